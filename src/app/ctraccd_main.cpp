@@ -9,13 +9,18 @@ int main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctraccd: real-time CTRACC joint-servo controller daemon"};
   DaemonOptions options;
-  bool check_only = false;
+  std::string check_path;
   double duration = 0.0;
   bool enable = false;
   std::string log_path, socket_path, state_dir;
-  app.add_option("--config", options.config_path, "YAML configuration")->required();
-  app.add_flag("--check-config", check_only,
-               "Validate the configuration (Riccati included) and exit");
+  app.add_option("--config", options.config_path, "YAML configuration");
+  // `--check-config FILE` (the documented form) or `--check-config --config FILE`.
+  CLI::Option* check_opt =
+      app.add_option("--check-config", check_path,
+                     "Validate the configuration (Riccati included) and exit; FILE may be given "
+                     "here instead of with --config")
+          ->expected(0, 1)
+          ->type_name("[FILE]");
   CLI::Option* duration_opt =
       app.add_option("--duration", duration, "Stop after tracking this long, s");
   CLI::Option* enable_opt = app.add_flag("--enable", enable, "Approach and track at once");
@@ -31,10 +36,22 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : kExitBadConfig;
   }
+  if (!check_path.empty()) {
+    if (!options.config_path.empty() && options.config_path != check_path) {
+      std::cerr << "ctraccd: --check-config " << check_path << " and --config "
+                << options.config_path << " name different files\n";
+      return kExitBadConfig;
+    }
+    options.config_path = check_path;
+  }
+  if (options.config_path.empty()) {
+    std::cerr << "ctraccd: --config FILE is required\nRun with --help for more information.\n";
+    return kExitBadConfig;
+  }
   if (duration_opt->count() > 0) options.duration_s = duration;
   if (enable_opt->count() > 0) options.enable_on_start = enable;
   if (log_opt->count() > 0) options.log_path = log_path;
   if (socket_opt->count() > 0) options.socket_path = socket_path;
   if (state_opt->count() > 0) options.state_dir = state_dir;
-  return check_only ? check_config(options) : run_daemon_process(options);
+  return check_opt->count() > 0 ? check_config(options) : run_daemon_process(options);
 }

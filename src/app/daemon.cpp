@@ -192,6 +192,9 @@ void Daemon::loop_body() noexcept {
   timer_options.rate_hz = config_.loop.rate_hz;
   rt::PeriodicTimer timer(timer_options);
   timer.start();
+  // The feedback read at start-up may be older than the staleness limit by the time the loop
+  // runs (drive start-up, thread creation): ages count from the loop's first deadline.
+  cycle_->guard().set_staleness_origin(timer.first_deadline_ns());
 
   DaemonState state = DaemonState::kDisabled;
   const traj::ApproachThenTrack* motion = nullptr;
@@ -213,6 +216,7 @@ void Daemon::loop_body() noexcept {
       handovers_done_.fetch_add(1);
     }
     if (safety::Guard* g = pending_guard_.exchange(nullptr)) {
+      g->set_staleness_origin(timing.wake_ns);
       cycle_->set_guard(*g);
       handovers_done_.fetch_add(1);
     }
@@ -227,6 +231,7 @@ void Daemon::loop_body() noexcept {
     if (commands & kEstop) cycle_->guard().emergency_stop(tick, loop_t);
     if ((commands & kReset) && state == DaemonState::kFaulted) {
       cycle_->guard().reset();
+      cycle_->guard().set_staleness_origin(timing.wake_ns);
       state = DaemonState::kDisabled;
     }
     const bool moving = state == DaemonState::kApproach || state == DaemonState::kTracking;
@@ -298,6 +303,13 @@ void Daemon::request_stop() noexcept {
 
 std::string Daemon::stop() {
   if (!started_.load() || stopped_.exchange(true)) return summary_;
+  if (!thread_.joinable() && !loop_running_.load()) {
+    // start() failed before the loop ran: only what it had started needs stopping.
+    bus_->stop();
+    if (log_) log_->stop();
+    summary_ = "ctraccd stopped before its loop ran";
+    return summary_;
+  }
   request_stop();
   thread_.join();
   bus_->stop();
@@ -412,7 +424,7 @@ nlohmann::json Daemon::reload() noexcept {
     }
     if (next.loop.rate_hz != config_.loop.rate_hz)
       return error_reply(next.file + ": loop.rate_hz: changed; needs a restart");
-    if (next.hal.type != config_.hal.type || next.hal.sim.urdf != config_.hal.sim.urdf) {
+    if (next.hal.source_text != config_.hal.source_text) {
       return error_reply(next.file + ": hal: changed; needs a restart");
     }
     std::unique_ptr<control::Ctracc> controller;

@@ -48,6 +48,9 @@ int check_config(const DaemonOptions& options) {
     std::cout << options.config_path << ": OK (" << c.dof() << " joints, case "
               << control::to_string(c.controller.control_case) << ", " << c.loop.rate_hz
               << " Hz)\n";
+    // The bus-load estimate of hal.socketcan (it fits, or the load above refused the file).
+    for (const hal::BusLoadCheck& load : c.hal.socketcan_bus_load)
+      std::cout << "bus load: " << load.message << '\n';
     return kExitOk;
   } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';

@@ -334,15 +334,15 @@ SimPlantConfig read_sim_plant(YamlMap m, std::size_t n, const std::string& defau
   return s;
 }
 
-HalConfig read_hal(YamlMap m, std::size_t n, const std::string& nominal_urdf) {
+HalConfig read_hal(YamlMap m, std::size_t n, const std::string& nominal_urdf, double rate_hz) {
   HalConfig h;
+  h.source_text = YAML::Dump(m.raw());
   const std::string type = m.choice("type", "sim", {"sim", "socketcan"});
   h.type = type == "socketcan" ? HalType::kSocketCan : HalType::kSim;
   // hal.sim is read with either type: with socketcan it is the plant ctracc-plantd emulates.
   h.sim = read_sim_plant(m.map("sim"), n, nominal_urdf);
   if (m.has("socketcan")) {
-    h.socketcan =
-        detail::read_socketcan_section(m.map("socketcan"), n, detail::loop_rate_of_file(m.file()));
+    h.socketcan = detail::read_socketcan_section(m.map("socketcan"), n, rate_hz);
     h.socketcan_bus_load = detail::socketcan_bus_load(h.socketcan);
   } else {
     m.node("socketcan");
@@ -438,7 +438,7 @@ Config load_config_file(const std::string& path) {
   c.loop = read_loop(root.map("loop"));
   c.controller = read_controller(root.map("controller"), n);
   c.trajectory = read_trajectory(root.map("trajectory"), n);
-  c.hal = read_hal(root.map("hal"), n, c.robot.urdf);
+  c.hal = read_hal(root.map("hal"), n, c.robot.urdf, c.loop.rate_hz);
   c.safety = read_safety(root.map("safety"), c.nominal, c.loop.rate_hz);
   YamlMap telemetry = root.map("telemetry");
   c.telemetry.log_path = telemetry.path_value("log_path", "");

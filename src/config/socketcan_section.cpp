@@ -351,16 +351,4 @@ sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {
   return s;
 }
 
-double loop_rate_of_file(const std::string& file) {
-  const YAML::Node root = load_yaml_file(file);
-  const YAML::Node loop = root.IsMap() ? root["loop"] : YAML::Node();
-  double rate = 1000.0;  // LoopConfig's default
-  if (loop.IsDefined() && loop.IsMap() && loop["rate_hz"].IsDefined() &&
-      loop["rate_hz"].IsScalar() && YAML::convert<double>::decode(loop["rate_hz"], rate) &&
-      std::isfinite(rate) && rate > 0.0) {
-    return rate;
-  }
-  return 1000.0;
-}
-
 }  // namespace ctracc::config::detail

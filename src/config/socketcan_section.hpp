@@ -25,9 +25,4 @@ std::vector<hal::BusLoadCheck> socketcan_bus_load(const hal::SocketCanBusOptions
 /// Reads `hal.plantd` for `n` joints.
 sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n);
 
-/// loop.rate_hz of `file` (default 1000 Hz), for the bus-load check of `hal.socketcan`:
-/// read_hal() is not handed the loop section, so the file is read a second time for this one
-/// key. The value was validated by the loop section before.
-double loop_rate_of_file(const std::string& file);
-
 }  // namespace ctracc::config::detail

@@ -54,6 +54,9 @@ class YamlMap {
   Eigen::MatrixXd matrix(const std::string& key, Eigen::Index size,
                          const Eigen::MatrixXd& fallback);
 
+  /// The node itself (to keep its text, e.g. for comparing sections on reload).
+  const YAML::Node& raw() const { return node_; }
+
   /// Refuses every key of this mapping that was never read.
   void finish() const;
 

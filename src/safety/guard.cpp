@@ -111,8 +111,9 @@ bool Guard::filter(const GuardInput& in, Eigen::Ref<Eigen::VectorXd> tau_out) no
           static_cast<std::uint32_t>(in.bus_status), in);
   }
   for (std::size_t j = 0; j < n_; ++j) {
+    const std::int64_t stamp = std::max(s.stamp_ns[j], staleness_origin_ns_);
     const std::int64_t age_ns =
-        s.stamp_ns[j] == 0 ? std::numeric_limits<std::int64_t>::max() : in.now_ns - s.stamp_ns[j];
+        s.stamp_ns[j] == 0 ? std::numeric_limits<std::int64_t>::max() : in.now_ns - stamp;
     if (age_ns > stale_after_ns_) {
       const double age_ticks =
           s.stamp_ns[j] == 0 ? kInf : static_cast<double>(age_ns) / (options_.period_s * 1e9);

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "../app/run_command.hpp"
 #include "daemon_process.hpp"
@@ -221,6 +223,42 @@ TEST(Daemon, CheckConfig) {
   EXPECT_EQ(bad.wait_exit(30), 2);
   EXPECT_NE(bad.file("stderr.txt").find("bad_riccati.yaml: controller: "), std::string::npos)
       << bad.file("stderr.txt");
+}
+
+TEST(Daemon, CheckConfigTakesTheFileAsItsValue) {
+  // The documented form `ctraccd --check-config FILE` (no --config).
+  const std::string out =
+      ctracc::test::run_command(CTRACC_BINARY_DIR "/src/app/ctraccd --check-config " + kFixtures +
+                                "socketcan_cia402.yaml")
+          .out;
+  EXPECT_NE(out.find("socketcan_cia402.yaml: OK (2 joints, case ctracc, 250 Hz)"),
+            std::string::npos)
+      << out;
+  // The bus-load estimate of hal.socketcan is part of the check.
+  EXPECT_NE(out.find("bus load: vcan0: "), std::string::npos) << out;
+}
+
+TEST(Daemon, ADriveBusThatCannotStartIsAClearErrorAndStatus1) {
+  // The CiA 402 test configuration on an interface no machine has: start() fails before the
+  // loop runs (no PF_CAN here, or no such interface where there is), and the daemon says why
+  // and exits 1 instead of crashing on the way out.
+  const std::string dir = temp_dir("nobus");
+  std::filesystem::create_directories(dir);
+  std::ifstream in(kFixtures + "socketcan_cia402.yaml");
+  std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto replace_all = [&yaml](const std::string& from, const std::string& to) {
+    for (std::size_t at = yaml.find(from); at != std::string::npos;
+         at = yaml.find(from, at + to.size()))
+      yaml.replace(at, from.size(), to);
+  };
+  replace_all("../../../config/urdf/", CTRACC_SOURCE_DIR "/config/urdf/");
+  replace_all("name: vcan0", "name: nocan9");
+  const std::string config = dir + "/nobus.yaml";
+  std::ofstream(config) << yaml;
+  DaemonProcess d(config, dir + "/run");
+  EXPECT_EQ(d.wait_exit(30), 1) << d.file("stderr.txt");
+  const std::string err = d.file("stderr.txt");
+  EXPECT_NE(err.find("ctraccd: CAN interface 'nocan9'"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -132,6 +132,23 @@ TEST(Guard, StaleFeedbackAfterTheConfiguredTicks) {
   EXPECT_EQ(r.guard.fault().joint, 0);
 }
 
+TEST(Guard, FeedbackAgesCountFromTheStalenessOrigin) {
+  // The daemon sets the origin at the loop's first deadline and on reset: feedback read at
+  // start-up, long before, is not stale at the first tick, but it ages from there.
+  auto o = limits();
+  o.stale_feedback_ticks = 3;
+  o.period_s = 1e-3;
+  Rig r(o);
+  r.guard.set_staleness_origin(50'000'000);
+  EXPECT_TRUE(r.tick(50'000'000 + 3'000'000));
+  EXPECT_FALSE(r.tick(50'000'000 + 3'000'001));
+  EXPECT_EQ(r.guard.fault().cause, FaultCause::kStaleFeedback);
+  // A stamp newer than the origin counts from itself.
+  Rig fresh(o);
+  fresh.guard.set_staleness_origin(500'000);
+  EXPECT_FALSE(fresh.tick(1'000'000 + 3'000'001));
+}
+
 TEST(Guard, NeverRefreshedFeedbackIsStale) {
   Rig r(limits());
   r.state.stamp_ns[1] = 0;

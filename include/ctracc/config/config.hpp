@@ -77,6 +77,8 @@ struct HalConfig {
   std::vector<hal::BusLoadCheck> socketcan_bus_load;
   /// `hal.plantd`: what ctracc-plantd adds to the drives it emulates (fault injection).
   sim::DriveEmulatorSettings plantd;
+  /// The section as read (YAML text): a reload refuses any change of it (needs a restart).
+  std::string source_text;
 };
 
 /// `safety`: the guard's limits (defaults from the URDF's <limit>) and reaction.

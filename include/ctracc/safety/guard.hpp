@@ -80,6 +80,10 @@ class Guard {
   /// rt-safe: clears the latch (the post-mortem snapshot stays until the next fault).
   void reset() noexcept;
 
+  /// rt-safe: feedback ages are counted from no earlier than `origin_ns` (the loop's start, a
+  /// reset): a stamp from before it counts as taken at it.
+  void set_staleness_origin(std::int64_t origin_ns) noexcept { staleness_origin_ns_ = origin_ns; }
+
   bool faulted() const noexcept { return fault_.cause != FaultCause::kNone; }
   const FaultRecord& fault() const noexcept { return fault_; }
 
@@ -106,6 +110,7 @@ class Guard {
   std::size_t n_;
   Options options_;
   std::int64_t stale_after_ns_;
+  std::int64_t staleness_origin_ns_ = 0;
   int overrun_streak_ = 0;
   int bus_error_streak_ = 0;
   FaultRecord fault_;
