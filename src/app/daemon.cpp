@@ -11,6 +11,7 @@
 
 #include "ctracc/app/json_eigen.hpp"
 #include "ctracc/app/reference_factory.hpp"
+#include "ctracc/app/simulated_robot.hpp"
 #include "ctracc/app/theta_store.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/model/urdf_loader.hpp"
@@ -54,21 +55,9 @@ std::unique_ptr<hal::JointBus> make_bus(const config::Config& c) {
       throw config::ConfigError(c.file, "hal.socketcan", e.what());
     }
   }
-  model::Chain truth = model::load_urdf_file(c.hal.sim.urdf, c.robot.chain);
-  truth.gravity = c.robot.gravity;
-  if (truth.joint_names() != c.nominal.joint_names()) {
-    throw config::ConfigError(c.file, "hal.sim.urdf", "its joints differ from robot.urdf's");
-  }
   const auto n = static_cast<Eigen::Index>(c.dof());
-  Eigen::VectorXd q0 = c.hal.sim.initial_position;
-  if (q0.size() == 0) {
-    // Like a robot switched on where it was left: at the trajectory's start.
-    auto trajectory = make_trajectory(c.trajectory, c.dof(), Eigen::VectorXd::Zero(n));
-    Eigen::VectorXd dqd(n), ddqd(n);
-    q0.resize(n);
-    trajectory->sample(0.0, q0, dqd, ddqd);
-  }
-  sim::Plant plant(std::move(truth), c.hal.sim.plant);
+  const Eigen::VectorXd q0 = simulated_start_position(c);
+  sim::Plant plant(load_simulated_robot(c), c.hal.sim.plant);
   plant.reset(q0, Eigen::VectorXd::Zero(n));
   sim::SimulatedJointBusOptions options;
   options.period_s = 1.0 / c.loop.rate_hz;

@@ -8,6 +8,7 @@
 
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/reference_factory.hpp"
+#include "ctracc/app/simulated_robot.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/safety/guard.hpp"
 #include "ctracc/sim/simulated_joint_bus.hpp"
@@ -42,13 +43,6 @@ OfflineRunResult run_offline(const config::Config& config, control::ControlCase 
   const double dt = 1.0 / config.loop.rate_hz;
   const auto ticks = static_cast<std::size_t>(std::llround(duration / dt));
 
-  model::Chain truth = model::load_urdf_file(config.hal.sim.urdf, config.robot.chain);
-  truth.gravity = config.robot.gravity;
-  if (truth.joint_names() != config.nominal.joint_names()) {
-    throw std::runtime_error(
-        fmt::format("{}: hal.sim.urdf: its joints differ from robot.urdf's", config.file));
-  }
-
   std::unique_ptr<traj::Reference> trajectory =
       make_trajectory(config.trajectory, n, Eigen::VectorXd::Zero(size));
   Eigen::VectorXd qd0(size), dqd0(size), ddqd0(size);
@@ -57,8 +51,7 @@ OfflineRunResult run_offline(const config::Config& config, control::ControlCase 
 
   // The paper starts at q(0) = qd(0), q̇(0) = 0; a configured initial position gets the
   // daemon's approach move first, and telemetry then runs on the trajectory's own time.
-  const Eigen::VectorXd q0 =
-      config.hal.sim.initial_position.size() > 0 ? config.hal.sim.initial_position : qd0;
+  const Eigen::VectorXd q0 = simulated_start_position(config);
   std::unique_ptr<traj::ApproachThenTrack> approach;
   if (config.hal.sim.initial_position.size() > 0) {
     approach = std::make_unique<traj::ApproachThenTrack>(std::move(trajectory), q0,
@@ -69,7 +62,7 @@ OfflineRunResult run_offline(const config::Config& config, control::ControlCase 
   const double approach_s = approach ? approach->approach_duration_s() : 0.0;
   const auto total_ticks = ticks + static_cast<std::size_t>(std::ceil(approach_s / dt));
 
-  sim::Plant plant(std::move(truth), config.hal.sim.plant);
+  sim::Plant plant(load_simulated_robot(config), config.hal.sim.plant);
   plant.reset(q0, Eigen::VectorXd::Zero(size));
   sim::SimulatedJointBus bus(std::move(plant), {dt, sim::TimeSource::kPlantTime});
   bus.start();

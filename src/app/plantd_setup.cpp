@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "ctracc/app/reference_factory.hpp"
+#include "ctracc/app/simulated_robot.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/hal/protocol/pdo.hpp"
 #include "ctracc/model/urdf_loader.hpp"
@@ -127,26 +128,11 @@ PlantdSetup make_plantd(const config::Config& c, const PlantdOptions& options) {
   o.max_step_s = 1.0 / (c.loop.rate_hz * c.hal.sim.plant.substeps);
 
   // The true plant, as make_bus() builds it for hal type sim.
-  model::Chain truth;
-  try {
-    truth = model::load_urdf_file(c.hal.sim.urdf, c.robot.chain);
-  } catch (const model::UrdfError& e) {
-    throw config::ConfigError(c.file, "hal.sim.urdf", e.what());
-  }
-  truth.gravity = c.robot.gravity;
-  if (truth.joint_names() != names)
-    throw config::ConfigError(c.file, "hal.sim.urdf", "its joints differ from robot.urdf's");
   const auto n = static_cast<Eigen::Index>(c.dof());
-  Eigen::VectorXd q0 = c.hal.sim.initial_position;
-  if (q0.size() == 0) {
-    auto trajectory = make_trajectory(c.trajectory, c.dof(), Eigen::VectorXd::Zero(n));
-    Eigen::VectorXd dqd(n), ddqd(n);
-    q0.resize(n);
-    trajectory->sample(0.0, q0, dqd, ddqd);
-  }
+  const Eigen::VectorXd q0 = simulated_start_position(c);
   sim::PlantOptions plant_options = c.hal.sim.plant;
   plant_options.substeps = 1;
-  sim::Plant plant(std::move(truth), plant_options);
+  sim::Plant plant(load_simulated_robot(c), plant_options);
   plant.reset(q0, Eigen::VectorXd::Zero(n));
 
   for (std::size_t k = 0; k < o.joints.size(); ++k) {
