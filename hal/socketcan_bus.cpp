@@ -96,6 +96,8 @@ struct SocketCanBus::Joint {
   std::uint16_t controlword = ds::cw::kDisableVoltage;
   std::uint32_t emcy_code = 0;
   bool restarted = false, not_operational = false, boot_seen = false;
+  // request_fault_reset(): on the way back to Operation Enabled until this time (0 = not).
+  std::int64_t recover_until_ns = 0;
   std::int64_t last_heartbeat_ns = 0;
   bool position_fresh = false, velocity_fresh = false, torque_fresh = false;
   std::int64_t position_stamp_ns = 0;
@@ -525,6 +527,8 @@ void SocketCanBus::dispatch(const can::CanFrame& f, std::int64_t now) noexcept {
         return;
       }
       j.emcy_code = m.error_code;  // 0000h: error reset / no error
+      // A new error while recovering: the recovery has failed, report it at once.
+      if (m.error_code != 0) j.recover_until_ns = 0;
       return;
     }
     case kHeartbeat: {
@@ -844,7 +848,23 @@ BusStatus SocketCanBus::read(JointState& state) noexcept {
       const bool heartbeat_lost =
           j.heartbeat_timeout_ns > 0 && now - j.last_heartbeat_ns > j.heartbeat_timeout_ns;
       const std::uint16_t sw = j.values.statusword;
-      if (j.emcy_code != 0) {
+      bool recovering = false;
+      if (j.recover_until_ns != 0) {
+        if (j.restarted || heartbeat_lost || j.not_operational) {
+          j.recover_until_ns = 0;  // not recoverable through the RPDO: report it
+        } else if (j.emcy_code == 0 &&
+                   ds::state_from_statusword(sw) == ds::State::kOperationEnabled) {
+          j.recover_until_ns = 0;  // back in operation
+        } else if (now < j.recover_until_ns) {
+          recovering = true;  // on its way: the old fault is not reported again
+        } else {
+          j.recover_until_ns = 0;  // not back in time: it reports its fault again
+          j.controlword = ds::cw::kEnableOperation;
+        }
+      }
+      if (recovering) {
+        code = 0;
+      } else if (j.emcy_code != 0) {
         code = j.emcy_code;
       } else if ((sw & ds::sw::kFault) != 0) {
         code = kDriveFaultStatusword;
@@ -887,8 +907,14 @@ BusStatus SocketCanBus::write(const Eigen::Ref<const Eigen::VectorXd>& tau) noex
     const double t = tau[static_cast<Eigen::Index>(j.index)];
     if (j.o.protocol == DriveProtocol::kCia402) {
       ds::ObjectValues v;
+      if (j.recover_until_ns != 0) {
+        // One step of the power state machine per tick, from the last statusword: fault reset
+        // (15), shutdown (2), switch on (3), enable operation (4); no torque on the way.
+        j.controlword = ds::next_controlword(ds::state_from_statusword(j.values.statusword),
+                                             j.controlword, true);
+      }
       v.controlword = j.controlword;
-      v.target_torque = j.scaling.torque_per_mille(t);
+      v.target_torque = j.recover_until_ns != 0 ? 0 : j.scaling.torque_per_mille(t);
       for (std::size_t p = 0; p < j.n_rpdo; ++p) {
         tx_[n] = ds::encode_pdo(j.rpdo[p], v);
         tx_[n++].interface = iface;
@@ -953,6 +979,20 @@ void SocketCanBus::shutdown_drives() noexcept {
   const can::SendResult r = transport_->send(std::span<const can::CanFrame>(tx_.data(), n));
   frames_sent_.fetch_add(r.sent, std::memory_order_relaxed);
   if (r.sent != n) send_errors_.fetch_add(n - r.sent, std::memory_order_relaxed);
+}
+
+bool SocketCanBus::request_fault_reset() noexcept {
+  if (!started_) return false;
+  const std::int64_t until = clock_() + to_ns(options_.enable_timeout_s);
+  bool any = false;
+  for (auto& jp : joints_) {
+    Joint& j = *jp;
+    if (j.o.protocol != DriveProtocol::kCia402) continue;
+    if (j.restarted || j.not_operational) continue;
+    j.recover_until_ns = until;
+    any = true;
+  }
+  return any;
 }
 
 void SocketCanBus::stop() noexcept {

@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       {"enable", "approach the trajectory's start and track it"},
       {"disable", "stop tracking: hold still"},
       {"estop", "emergency stop: latch a fault and apply the fault reaction"},
-      {"reset", "clear a latched fault"},
+      {"reset", "clear a latched fault (CiA 402 drives in Fault are reset too)"},
       {"reload", "read the configuration file again and apply it (like SIGHUP)"},
       {"stats", "the statistics of status (--json: the reply object as is)"},
       {"dump", "the post-mortem records of the latched fault, as CSV"},

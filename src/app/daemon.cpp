@@ -219,6 +219,9 @@ void Daemon::loop_body() noexcept {
     const std::uint32_t commands = commands_.exchange(0);
     if (commands & kEstop) cycle_->guard().emergency_stop(tick, loop_t);
     if ((commands & kReset) && state == DaemonState::kFaulted) {
+      // Drives that fault by themselves (CiA 402) are brought back too; the guard latches
+      // again if one does not come back.
+      bus_->request_fault_reset();
       cycle_->guard().reset();
       cycle_->guard().set_staleness_origin(timing.wake_ns);
       state = DaemonState::kDisabled;

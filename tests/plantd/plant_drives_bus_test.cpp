@@ -243,6 +243,86 @@ TEST(PlantDrivesBus, InjectedDriveFaultIsTheHostsDriveFaultWithTheEmcyCode) {
   EXPECT_EQ(rig.drives->cia402(0)->power_state(), ds::State::kOperationEnabled);
 }
 
+// `ctraccctl reset` after a drive fault: the host resets the drive through the cyclic RPDO
+// (fault reset, shutdown, switch on, enable operation), holds the torque at zero on the way and
+// the fault report back, and the guard, reset at the same tick, stays clear.
+TEST(PlantDrivesBus, FaultResetOnRequestBringsTheDriveBackThroughTheRpdo) {
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.faults.fault_joint = 1;
+  s.faults.fault_after_s = 0.1;
+  s.faults.fault_code = 0x3210;
+  PlantRig rig(two_cia402(), s, paper_plant({0.1, 0.1}));
+  rig.start_and_freeze();
+  safety::Guard guard = staleness_guard(rig.period_s, 25);
+  const Eigen::VectorXd tau = Eigen::Vector2d(1.0, 0.5);
+  std::uint64_t k = 0;
+  double torque_before = 0.0;  // the drive's torque for the same command before its fault
+  for (; k < 50; ++k) {
+    guard_ok(guard, rig, rig.tick(tau), k);
+    if (k == 10) torque_before = rig.drives->torque_Nm()[1];
+  }
+  ASSERT_NE(torque_before, 0.0);
+  ASSERT_TRUE(guard.faulted());
+  ASSERT_EQ(rig.drives->cia402(1)->power_state(), ds::State::kFault);
+  EXPECT_EQ(rig.state.drive_fault[1], 0x3210u);
+
+  // The daemon's reset: the bus first, then the guard.
+  EXPECT_TRUE(rig.bus->request_fault_reset());
+  guard.reset();
+  int ticks_to_operation = -1;
+  for (int t = 0; t < 50; ++t, ++k) {
+    const BusStatus st = rig.tick(tau);
+    EXPECT_TRUE(guard_ok(guard, rig, st, k)) << "tick " << t << ": " << hal::to_string(st);
+    EXPECT_EQ(rig.state.drive_fault[1], 0u) << "tick " << t;
+    if (ticks_to_operation < 0 &&
+        rig.drives->cia402(1)->power_state() == ds::State::kOperationEnabled) {
+      ticks_to_operation = t;
+    }
+    if (ticks_to_operation < 0) {
+      EXPECT_EQ(rig.drives->torque_Nm()[1], 0.0) << "torque before Operation Enabled";
+    }
+  }
+  // Fault -> Switch on disabled -> Ready to switch on -> Switched on -> Operation enabled: a
+  // tick per transition, plus the statusword's way back to the host.
+  EXPECT_GE(ticks_to_operation, 3);
+  EXPECT_LE(ticks_to_operation, 10);
+  EXPECT_EQ(rig.drives->cia402(1)->error_code(), 0);
+  EXPECT_EQ(rig.drives->cia402(0)->power_state(), ds::State::kOperationEnabled);
+  // Torque flows again, as before the fault.
+  EXPECT_EQ(rig.drives->torque_Nm()[1], torque_before);
+  EXPECT_FALSE(guard.faulted());
+}
+
+TEST(PlantDrivesBus, ADriveThatDoesNotComeBackReportsItsFaultAgain) {
+  // The drive faults, then falls silent (it still applies commands, the host sees nothing):
+  // the host cannot see it come back, so after the enable timeout it reports the fault again.
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.faults.fault_joint = 0;
+  s.faults.fault_after_s = 0.05;
+  s.faults.fault_code = 0x2310;  // continuous over-current
+  s.faults.silent_joint = 0;
+  s.faults.silent_after_s = 0.1;
+  std::vector<hal::SocketCanJointOptions> joints = two_cia402();
+  joints[0].cia402.heartbeat_timeout_s = 5.0;  // heartbeat loss must not end the wait here
+  hal::SocketCanBusOptions host;
+  host.enable_timeout_s = 0.2;
+  PlantRig rig(joints, s, paper_plant({0.1, 0.1}), host);
+  rig.start_and_freeze();
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  for (int k = 0; k < 50; ++k) rig.tick(tau);
+  ASSERT_EQ(rig.state.drive_fault[0], 0x2310u);
+  EXPECT_TRUE(rig.bus->request_fault_reset());
+  int held = 0;
+  for (int k = 0; k < 100; ++k) {
+    rig.tick(tau);
+    if (rig.state.drive_fault[0] == 0) ++held;
+  }
+  // Held back for the 0.2 s enable timeout (50 ticks at 250 Hz), then reported again.
+  EXPECT_NEAR(held, 50, 2);
+  EXPECT_EQ(rig.state.drive_fault[0], 0x2310u);
+  EXPECT_EQ(rig.state.drive_fault[1], 0u);
+}
+
 TEST(PlantDrivesBus, SilencedNodeGoesStaleThenItsHeartbeatIsLost) {
   sim::DriveEmulatorSettings s = settings_with_rated();
   s.faults.silent_joint = 1;

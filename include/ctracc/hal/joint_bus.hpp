@@ -86,6 +86,14 @@ class JointBus {
   /// Zero torque, drives disabled. Safe to call twice and from a fault.
   virtual void stop() noexcept = 0;
 
+  /// rt-safe, loop thread (between read() and write() calls): asks the drives that report a
+  /// fault to clear it and return to operation over the next ticks, with zero torque until they
+  /// are back (the daemon calls it on `ctraccctl reset`). While a drive is on its way its own
+  /// fault report is held back, for at most the backend's enable timeout; a drive that is not
+  /// back by then reports its fault again. Returns false when the backend has no such
+  /// recovery (then only a restart of the bus helps).
+  virtual bool request_fault_reset() noexcept { return false; }
+
   virtual BusCounters counters() const noexcept = 0;
 };
 

@@ -110,6 +110,12 @@ class SocketCanBus final : public JointBus {
   BusStatus write(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept override;  // rt-safe
   void stop() noexcept override;
   BusCounters counters() const noexcept override;
+  /// rt-safe. CiA 402 drives: fault reset (controlword bit 7, rising edge) and the power state
+  /// machine back to Operation Enabled through the cyclic RPDO, within enable_timeout_s; EMCY
+  /// 0000h from the drive clears its EMCY code. Not for a drive that rebooted, left NMT
+  /// Operational or lost its heartbeat (those need start() again), nor for MIT actuators:
+  /// false when no joint can be recovered this way.
+  bool request_fault_reset() noexcept override;
 
   /// Worst-case bus load per interface for these options (what start() checks).
   static std::vector<BusLoadCheck> estimate_bus_load(const Options& options);
