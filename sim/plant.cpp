@@ -39,7 +39,7 @@ Plant::Plant(model::Chain true_robot, PlantOptions options)
     throw PlantError(fmt::format("plant: substeps = {} must be at least 1", options_.substeps));
   const auto size = static_cast<Eigen::Index>(n);
   for (Eigen::VectorXd* v : {&q_, &dq_, &q_next_, &dq_next_, &stage_q_, &v2_, &v3_, &v4_, &a1_,
-                             &a2_, &a3_, &a4_, &net_, &f_}) {
+                             &a2_, &a3_, &a4_, &net_, &f_, &disturbance_}) {
     v->setZero(size);
   }
 }
@@ -54,8 +54,11 @@ void Plant::reset(const Eigen::Ref<const Eigen::VectorXd>& q,
 bool Plant::acceleration(const Eigen::VectorXd& q, const Eigen::VectorXd& dq, double t,
                          const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::VectorXd& ddq) {
   friction_torque(options_.friction, dq, f_);
-  disturbance_torque(options_.disturbance, t, net_);
-  net_ = tau - f_ - net_;  // τ − F of (1): friction and disturbance are on F's side
+  if (!(t == disturbance_t_)) {
+    disturbance_torque(options_.disturbance, t, disturbance_);
+    disturbance_t_ = t;
+  }
+  net_ = tau - f_ - disturbance_;  // τ − F of (1): friction and disturbance are on F's side
   return dynamics_.forward(q, dq, net_, ddq);
 }
 

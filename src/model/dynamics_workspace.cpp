@@ -36,8 +36,6 @@ DynamicsWorkspace::DynamicsWorkspace(const Chain& chain) {
   const auto size = static_cast<Eigen::Index>(n);
   mass_matrix = Eigen::MatrixXd::Zero(size, size);
   rhs = Eigen::VectorXd::Zero(size);
-  // compute() on a matrix of the final size sizes the factorisation's storage once, here.
-  llt.compute(Eigen::MatrixXd::Identity(size, size));
 }
 
 }  // namespace ctracc::model

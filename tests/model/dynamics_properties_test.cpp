@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <limits>
 #include <random>
 
 #include "allocation_counter.hpp"
@@ -86,6 +87,16 @@ TEST(DynamicsProperties, RandomChains) {
     Dynamics dyn(ctracc::model::load_urdf_string(urdf.xml, "random.urdf"));
     for (int k = 0; k < 5; ++k) check_properties(dyn, rng, "random chain " + std::to_string(c));
   }
+}
+
+TEST(DynamicsProperties, ForwardDynamicsRefusesANonFiniteState) {
+  // The plant relies on it to keep its last good state: a NaN reaches the Cholesky pivots.
+  Dynamics dyn(ctracc::model::load_urdf_file(CTRACC_SOURCE_DIR "/config/urdf/puma560.urdf"));
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(6, 0.3), dq = Eigen::VectorXd::Zero(6),
+                  tau = Eigen::VectorXd::Zero(6), ddq(6);
+  EXPECT_TRUE(dyn.forward(q, dq, tau, ddq));
+  q[3] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(dyn.forward(q, dq, tau, ddq));
 }
 
 TEST(DynamicsProperties, TheAlgorithmsAllocateNothing) {

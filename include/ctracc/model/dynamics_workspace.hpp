@@ -2,7 +2,6 @@
 // Preallocated scratch space for the recursive algorithms: constructing it allocates, using it
 // never does (DESIGN.md "Real-time rules").
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/StdVector>
 #include <vector>
@@ -45,9 +44,8 @@ struct DynamicsWorkspace {
   AlignedVector<Vector6d> acceleration;
   AlignedVector<Vector6d> force;
   AlignedVector<Inertia> composite_inertia;  ///< I^c_i of CRBA
-  Eigen::MatrixXd mass_matrix;               ///< forward-dynamics scratch: D(q)
-  Eigen::VectorXd rhs;                       ///< forward-dynamics scratch: τ − h
-  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::MatrixXd mass_matrix;               ///< forward-dynamics scratch: D(q), then its L
+  Eigen::VectorXd rhs;                       ///< forward-dynamics scratch: τ − h, then q̈
 };
 
 }  // namespace ctracc::model

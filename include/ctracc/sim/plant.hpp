@@ -4,6 +4,7 @@
 // the commanded torque is held constant over a control period (zero-order hold).
 
 #include <Eigen/Core>
+#include <limits>
 #include <stdexcept>
 
 #include "ctracc/model/dynamics.hpp"
@@ -62,6 +63,10 @@ class Plant {
   Eigen::VectorXd q_, dq_;
   // RK4 stages (velocities v2..v4, accelerations a1..a4) and scratch, preallocated.
   Eigen::VectorXd q_next_, dq_next_, stage_q_, v2_, v3_, v4_, a1_, a2_, a3_, a4_, net_, f_;
+  // δ(t) of the last time asked for: RK4's stages 2 and 3 (and a step's last stage and the
+  // next step's first) evaluate it at the same time.
+  Eigen::VectorXd disturbance_;
+  double disturbance_t_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace ctracc::sim
