@@ -850,15 +850,17 @@ BusStatus SocketCanBus::read(JointState& state) noexcept {
       const std::uint16_t sw = j.values.statusword;
       bool recovering = false;
       if (j.recover_until_ns != 0) {
-        if (j.restarted || heartbeat_lost || j.not_operational) {
-          j.recover_until_ns = 0;  // not recoverable through the RPDO: report it
-        } else if (j.emcy_code == 0 &&
-                   ds::state_from_statusword(sw) == ds::State::kOperationEnabled) {
-          j.recover_until_ns = 0;  // back in operation
-        } else if (now < j.recover_until_ns) {
+        const bool back =
+            j.emcy_code == 0 && ds::state_from_statusword(sw) == ds::State::kOperationEnabled;
+        // A reboot, a lost heartbeat or NMT state other than Operational cannot be recovered
+        // through the RPDO: reported at once.
+        const bool unrecoverable = j.restarted || heartbeat_lost || j.not_operational;
+        if (!back && !unrecoverable && now < j.recover_until_ns) {
           recovering = true;  // on its way: the old fault is not reported again
         } else {
-          j.recover_until_ns = 0;  // not back in time: it reports its fault again
+          // Back in operation, or given up (then it reports its fault again): the cyclic
+          // controlword is the usual one again.
+          j.recover_until_ns = 0;
           j.controlword = ds::cw::kEnableOperation;
         }
       }

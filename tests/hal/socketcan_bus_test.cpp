@@ -352,6 +352,46 @@ TEST(SocketCanBus, EmcyAndStatuswordFaultsReachJointState) {
   EXPECT_EQ(s.drive_fault[1], kDriveFaultNotEnabled);
 }
 
+TEST(SocketCanBus, FaultResetOnRequestWalksTheDriveBackAndARebootIsReportedAtOnce) {
+  SocketCanBus::Options o;
+  o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
+  Rig rig(o);
+  rig.add_drive(1);
+  rig.add_drive(2);
+  EXPECT_FALSE(rig.bus->request_fault_reset());  // not started: nothing to reset
+  rig.bus->start();
+  JointState s(2);
+  const Eigen::VectorXd tau = Eigen::Vector2d(0.5, 0.5);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
+  rig.fake.fault(rig.fake.drives[0], 0x2310);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
+  ASSERT_EQ(s.drive_fault[0], 0x2310u);
+
+  EXPECT_TRUE(rig.bus->request_fault_reset());
+  // The scripted drive takes the controlwords of the RPDO: fault reset (its EMCY code stays
+  // until an EMCY 0000h, which this fake does not send by itself), shutdown, switch on, enable.
+  rig.fake.emit(0, co::encode_emcy(1, co::EmcyMessage{}));
+  BusStatus st = BusStatus::kDriveFault;
+  int ticks = 0;
+  for (; ticks < 20 && !(st == BusStatus::kOk && rig.fake.drives[0].target_torque != 0); ++ticks) {
+    st = rig.tick(s, tau);
+    EXPECT_EQ(s.drive_fault[0], 0u) << "tick " << ticks;
+  }
+  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_LE(ticks, 8);
+  EXPECT_EQ(st, BusStatus::kOk);
+
+  // Again, but the drive reboots on its way: its configuration is gone, reported at once.
+  rig.fake.fault(rig.fake.drives[1], 0x3210);
+  rig.tick(s, tau);
+  ASSERT_EQ(s.drive_fault[1], 0x3210u);
+  EXPECT_TRUE(rig.bus->request_fault_reset());
+  rig.fake.heartbeat(rig.fake.drives[1], co::NmtState::kBootUp);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
+  EXPECT_NE(s.drive_fault[1], 0u);
+  EXPECT_EQ(s.drive_fault[0], 0u);
+}
+
 TEST(SocketCanBus, HostHeartbeatAndDriveHeartbeatMonitoring) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
