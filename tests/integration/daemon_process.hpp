@@ -2,25 +2,15 @@
 // ctraccd as a child process for integration tests: spawn, talk to its control socket, signal,
 // wait for its exit status and output.
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
-extern char** environ;
+#include "child_process.hpp"
+#include "control_request.hpp"
 
 namespace ctracc::test {
 
@@ -30,64 +20,17 @@ class DaemonProcess {
   /// [extra...]` with stdout/stderr to DIR/stdout.txt and DIR/stderr.txt.
   DaemonProcess(const std::string& config, const std::string& dir,
                 std::vector<std::string> extra = {})
-      : dir_(dir) {
-    std::filesystem::create_directories(dir);
-    std::vector<std::string> args = {CTRACC_BINARY_DIR "/src/app/ctraccd",
-                                     "--config",
-                                     config,
-                                     "--socket",
-                                     socket_path(),
-                                     "--log",
-                                     log_path(),
-                                     "--state-dir",
-                                     dir};
-    args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 1, (dir + "/stdout.txt").c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 2, (dir + "/stderr.txt").c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&actions);
-  }
-  ~DaemonProcess() {
-    if (pid_ > 0 && !exited_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
+      : dir_((std::filesystem::create_directories(dir), dir)),
+        process_(arguments(config, dir, std::move(extra)), dir + "/stdout.txt",
+                 dir + "/stderr.txt") {}
 
   std::string socket_path() const { return dir_ + "/ctracc.sock"; }
   std::string log_path() const { return dir_ + "/log.csv"; }
-  pid_t pid() const { return pid_; }
+  pid_t pid() const { return process_.pid(); }
 
   /// One request, one reply line; null if the socket is not there (yet).
   nlohmann::json request(const nlohmann::json& req) const {
-    const int fd = socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, socket_path().c_str(), sizeof addr.sun_path - 1);
-    if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-      close(fd);
-      return nullptr;
-    }
-    const std::string line = req.dump() + "\n";
-    if (write(fd, line.data(), line.size()) != static_cast<ssize_t>(line.size())) {
-      close(fd);
-      return nullptr;
-    }
-    std::string reply;
-    char buf[4096];
-    ssize_t n = 0;
-    while (reply.find('\n') == std::string::npos && (n = read(fd, buf, sizeof buf)) > 0)
-      reply.append(buf, static_cast<std::size_t>(n));
-    close(fd);
-    if (reply.empty()) return nullptr;
-    return nlohmann::json::parse(reply.substr(0, reply.find('\n')));
+    return control_request(socket_path(), req);
   }
   nlohmann::json command(const std::string& cmd) const { return request({{"cmd", cmd}}); }
 
@@ -110,35 +53,32 @@ class DaemonProcess {
     return !s.is_null() && s.value("state", "") == state;
   }
 
-  void signal(int sig) const { kill(pid_, sig); }
+  void signal(int sig) const { process_.signal(sig); }
 
-  /// Waits for the exit; returns the exit status (−1 on a timeout or a signal death).
-  int wait_exit(double timeout_s) {
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        exited_ = true;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return -1;
-  }
+  /// Waits for the exit; the exit status (128 + signal for a signal death), −1 on a timeout.
+  int wait_exit(double timeout_s) { return process_.wait_exit(timeout_s); }
 
   std::string file(const std::string& name) const { return read_text(dir_ + "/" + name); }
-  static std::string read_text(const std::string& path) {
-    std::ifstream f(path);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-  }
+  static std::string read_text(const std::string& path) { return ChildProcess::read_text(path); }
 
  private:
+  static std::vector<std::string> arguments(const std::string& config, const std::string& dir,
+                                            std::vector<std::string> extra) {
+    std::vector<std::string> args = {CTRACC_BINARY_DIR "/src/app/ctraccd",
+                                     "--config",
+                                     config,
+                                     "--socket",
+                                     dir + "/ctracc.sock",
+                                     "--log",
+                                     dir + "/log.csv",
+                                     "--state-dir",
+                                     dir};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return args;
+  }
+
   std::string dir_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
+  ChildProcess process_;
 };
 
 }  // namespace ctracc::test

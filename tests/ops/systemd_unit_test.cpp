@@ -7,13 +7,12 @@
 
 #include <filesystem>
 #include <fstream>
-#include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "../app/run_command.hpp"
 #include "socket_test_support.hpp"
+#include "unit_file.hpp"
 
 namespace ctracc::test {
 namespace {
@@ -24,31 +23,6 @@ const std::string kBuiltDaemon = CTRACC_BINARY_DIR "/src/app/ctraccd";
 
 bool have_tool(const std::string& name) {
   return run_command("command -v " + name + " >/dev/null").status == 0;
-}
-
-// The [Service] (and other) assignments of a unit file: key -> values in order.
-std::multimap<std::string, std::string> unit_settings(const std::string& text) {
-  std::multimap<std::string, std::string> settings;
-  std::istringstream in(text);
-  std::string line, section;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line[0] == ';') continue;
-    if (line[0] == '[') {
-      section = line.substr(1, line.find(']') - 1);
-      continue;
-    }
-    const auto eq = line.find('=');
-    if (eq == std::string::npos) continue;
-    settings.emplace(section + "." + line.substr(0, eq), line.substr(eq + 1));
-  }
-  return settings;
-}
-
-std::string setting(const std::multimap<std::string, std::string>& s, const std::string& key) {
-  std::string all;
-  auto [begin, end] = s.equal_range(key);
-  for (auto it = begin; it != end; ++it) all += (all.empty() ? "" : "|") + it->second;
-  return all;
 }
 
 // A copy of the unit whose ExecStart= binary exists here: systemd-analyze verify refuses a
@@ -66,29 +40,29 @@ std::string unit_copy(const TempDirectory& dir, std::string* binary) {
 }
 
 TEST(SystemdUnit, HasTheSettingsOfTheIssue) {
-  const auto s = unit_settings(read_whole_file(kUnit));
-  EXPECT_EQ(setting(s, "Service.Type"), "notify");
-  EXPECT_EQ(setting(s, "Service.ExecStart"), "/usr/bin/ctraccd --config /etc/ctracc/ctracc.yaml");
-  EXPECT_EQ(setting(s, "Service.ExecReload"), "/bin/kill -HUP $MAINPID");
-  EXPECT_EQ(setting(s, "Service.WatchdogSec"), "2s");
-  EXPECT_EQ(setting(s, "Service.Restart"), "on-failure");
-  EXPECT_EQ(setting(s, "Service.User"), "ctracc");
-  EXPECT_EQ(setting(s, "Service.DynamicUser"), "");
-  EXPECT_EQ(setting(s, "Service.RuntimeDirectory"), "ctracc");
-  EXPECT_EQ(setting(s, "Service.StateDirectory"), "ctracc");
-  EXPECT_EQ(setting(s, "Service.LimitRTPRIO"), "95");
-  EXPECT_EQ(setting(s, "Service.LimitMEMLOCK"), "infinity");
-  EXPECT_EQ(setting(s, "Service.CapabilityBoundingSet"), "CAP_SYS_NICE CAP_IPC_LOCK");
-  EXPECT_EQ(setting(s, "Service.AmbientCapabilities"), "CAP_SYS_NICE CAP_IPC_LOCK");
-  EXPECT_EQ(setting(s, "Service.ProtectSystem"), "strict");
-  EXPECT_EQ(setting(s, "Service.NoNewPrivileges"), "yes");
-  EXPECT_EQ(setting(s, "Service.PrivateTmp"), "yes");
-  EXPECT_EQ(setting(s, "Service.RestrictRealtime"), "no") << "SCHED_FIFO must stay allowed";
-  EXPECT_EQ(setting(s, "Service.PrivateNetwork"), "") << "SocketCAN lives in the host namespace";
-  EXPECT_EQ(setting(s, "Service.RestrictAddressFamilies"), "AF_UNIX AF_CAN AF_NETLINK");
-  EXPECT_EQ(setting(s, "Service.UMask"), "0027");
-  EXPECT_EQ(setting(s, "Service.SystemCallFilter"), "@system-service|~@privileged");
-  EXPECT_EQ(setting(s, "Install.WantedBy"), "multi-user.target");
+  auto s = unit_file_settings(read_whole_file(kUnit));
+  EXPECT_EQ(s["Service.Type"], "notify");
+  EXPECT_EQ(s["Service.ExecStart"], "/usr/bin/ctraccd --config /etc/ctracc/ctracc.yaml");
+  EXPECT_EQ(s["Service.ExecReload"], "/bin/kill -HUP $MAINPID");
+  EXPECT_EQ(s["Service.WatchdogSec"], "2s");
+  EXPECT_EQ(s["Service.Restart"], "on-failure");
+  EXPECT_EQ(s["Service.User"], "ctracc");
+  EXPECT_EQ(s["Service.DynamicUser"], "");
+  EXPECT_EQ(s["Service.RuntimeDirectory"], "ctracc");
+  EXPECT_EQ(s["Service.StateDirectory"], "ctracc");
+  EXPECT_EQ(s["Service.LimitRTPRIO"], "95");
+  EXPECT_EQ(s["Service.LimitMEMLOCK"], "infinity");
+  EXPECT_EQ(s["Service.CapabilityBoundingSet"], "CAP_SYS_NICE CAP_IPC_LOCK");
+  EXPECT_EQ(s["Service.AmbientCapabilities"], "CAP_SYS_NICE CAP_IPC_LOCK");
+  EXPECT_EQ(s["Service.ProtectSystem"], "strict");
+  EXPECT_EQ(s["Service.NoNewPrivileges"], "yes");
+  EXPECT_EQ(s["Service.PrivateTmp"], "yes");
+  EXPECT_EQ(s["Service.RestrictRealtime"], "no") << "SCHED_FIFO must stay allowed";
+  EXPECT_EQ(s["Service.PrivateNetwork"], "") << "SocketCAN lives in the host namespace";
+  EXPECT_EQ(s["Service.RestrictAddressFamilies"], "AF_UNIX AF_CAN AF_NETLINK");
+  EXPECT_EQ(s["Service.UMask"], "0027");
+  EXPECT_EQ(s["Service.SystemCallFilter"], "@system-service|~@privileged");
+  EXPECT_EQ(s["Install.WantedBy"], "multi-user.target");
 }
 
 TEST(SystemdUnit, SystemdAnalyzeVerifyHasNoWarnings) {

@@ -9,6 +9,7 @@ add_executable(test_plantd_vcan plantd_vcan_test.cpp)
 target_link_libraries(test_plantd_vcan PRIVATE ctracc::config ctracc::hal
                       nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main
                       ctracc_build_flags)
+target_include_directories(test_plantd_vcan PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(test_plantd_vcan PRIVATE
   CTRACC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRACC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(test_plantd_vcan ctracc-plantd ctraccd ctraccctl)

@@ -8,8 +8,6 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -28,6 +26,7 @@
 #include <vector>
 
 #include "child_process.hpp"
+#include "control_request.hpp"
 #include "ctracc/config/config.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 
@@ -124,32 +123,7 @@ class Pair {
   }
   /// The same request straight over the socket: cheap enough to poll (starting ctraccctl costs
   /// tens of ms of CPU in the VM, which the daemon and plantd share).
-  nlohmann::json poll_status() const {
-    const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, socket().c_str(), sizeof addr.sun_path - 1);
-    timeval tv{2, 0};
-    setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-    if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-      close(fd);
-      return nullptr;
-    }
-    const std::string request = "{\"cmd\":\"status\"}\n";
-    std::string reply;
-    if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
-      char buf[8192];
-      ssize_t n = 0;
-      while (reply.find('\n') == std::string::npos && (n = read(fd, buf, sizeof buf)) > 0)
-        reply.append(buf, static_cast<std::size_t>(n));
-    }
-    close(fd);
-    try {
-      return nlohmann::json::parse(reply.substr(0, reply.find('\n')));
-    } catch (const std::exception&) {
-      return nullptr;
-    }
-  }
+  nlohmann::json poll_status() const { return control_request(socket(), {{"cmd", "status"}}, 2); }
   /// Polls the status over the socket until `pred` holds, then reads it with ctraccctl into
   /// `last` and returns whether `pred` holds for that; false after `timeout_s`.
   template <class Pred>
