@@ -112,10 +112,10 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
   // Θ of the last run, when the controller's rule bases are the same (fingerprint).
   if (controller_->rule_base_count() > 0) {
     try {
-      const ThetaLoadResult restored = ThetaStore({config_.state_dir}).restore(*controller_);
-      theta_note_ = restored
-                        ? fmt::format("Θ restored from {}", ThetaStore({config_.state_dir}).path())
-                        : fmt::format("Θ starts at theta_initial: {}", restored.reason);
+      const ThetaStore store({config_.state_dir});
+      const ThetaLoadResult restored = store.restore(*controller_);
+      theta_note_ = restored ? fmt::format("Θ restored from {}", store.path())
+                             : fmt::format("Θ starts at theta_initial: {}", restored.reason);
     } catch (const std::exception& e) {
       theta_note_ = fmt::format("Θ starts at theta_initial: {}", e.what());
     }

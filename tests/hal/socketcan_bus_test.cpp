@@ -367,16 +367,21 @@ TEST(SocketCanBus, FaultResetOnRequestWalksTheDriveBackAndARebootIsReportedAtOnc
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   ASSERT_EQ(s.drive_fault[0], 0x2310u);
 
-  EXPECT_TRUE(rig.bus->request_fault_reset());
   // The scripted drive takes the controlwords of the RPDO: fault reset (its EMCY code stays
   // until an EMCY 0000h, which this fake does not send by itself), shutdown, switch on, enable.
   rig.fake.emit(0, co::encode_emcy(1, co::EmcyMessage{}));
+  // The request and the recovery ticks run on the loop thread: nothing allocated.
+  test::NoAllocationScope scope;
+  EXPECT_TRUE(rig.bus->request_fault_reset());
   BusStatus st = BusStatus::kDriveFault;
   int ticks = 0;
+  int reported = 0;
   for (; ticks < 20 && !(st == BusStatus::kOk && rig.fake.drives[0].target_torque != 0); ++ticks) {
     st = rig.tick(s, tau);
-    EXPECT_EQ(s.drive_fault[0], 0u) << "tick " << ticks;
+    if (s.drive_fault[0] != 0) ++reported;
   }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(reported, 0) << "the old fault was reported while the drive was on its way back";
   EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
   EXPECT_LE(ticks, 8);
   EXPECT_EQ(st, BusStatus::kOk);
