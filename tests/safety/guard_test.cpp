@@ -258,4 +258,65 @@ TEST(Guard, RefusesBadOptions) {
   EXPECT_THROW(Guard(3, limits()), ctracc::safety::SafetyOptionsError);
 }
 
+TEST(Guard, NewLimitsKeepTheLatchTheStalenessOriginAndTheStreaks) {
+  auto o = limits();
+  o.stale_feedback_ticks = 5;  // 5 ms at the default 1 ms period
+  o.overrun_streak_limit = 4;
+  Rig r(o);
+  r.guard.set_staleness_origin(2'000'000);
+  // Three overruns of a streak of four, then new limits (a reload): the streak goes on.
+  r.overrun = true;
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(r.tick(2'000'000));
+  auto looser = limits();
+  looser.stale_feedback_ticks = 5;
+  looser.overrun_streak_limit = 4;
+  looser.velocity_limit_rad_s << 5.0, 5.0;
+  const ctracc::safety::GuardLimits next(2, looser);
+  ASSERT_TRUE(r.guard.set_limits(next));
+  EXPECT_EQ(&r.guard.limits(), &next);
+  EXPECT_FALSE(r.tick(2'000'000));  // the fourth overrun in a row latches
+  EXPECT_EQ(r.guard.fault().cause, FaultCause::kOverrunStreak);
+  EXPECT_DOUBLE_EQ(r.guard.fault().value, 4.0);
+
+  // The latch survives another swap: the reaction goes on, the post-mortem stays.
+  const auto frozen = r.guard.postmortem_size();
+  const ctracc::safety::GuardLimits again(2, limits());
+  ASSERT_TRUE(r.guard.set_limits(again));
+  EXPECT_FALSE(r.tick(2'000'000));
+  EXPECT_EQ(r.guard.fault().cause, FaultCause::kOverrunStreak);
+  EXPECT_EQ(r.out, Eigen::Vector2d(-10.0 * 0.5, -4.0 * -0.5));  // damping of `again`
+  EXPECT_EQ(r.guard.postmortem_size(), frozen);
+
+  // The staleness origin survives a swap: stamps from 1 ms count from 2 ms, so at 7.5 ms the
+  // feedback is 5.5 ms old: stale under both limit sets.
+  r.guard.reset();
+  r.overrun = false;
+  ASSERT_TRUE(r.guard.set_limits(next));
+  EXPECT_TRUE(r.tick(6'900'000));
+  ASSERT_TRUE(r.guard.set_limits(again));
+  EXPECT_FALSE(r.tick(7'500'000));
+  EXPECT_EQ(r.guard.fault().cause, FaultCause::kStaleFeedback);
+}
+
+TEST(Guard, RefusesLimitsForAnotherNumberOfJoints) {
+  Rig r(limits());
+  const ctracc::safety::GuardLimits three(3, ctracc::safety::permissive_guard_options(3, 1.0));
+  EXPECT_FALSE(r.guard.set_limits(three));
+  r.tau << 70.0, -30.0;
+  EXPECT_TRUE(r.tick());
+  EXPECT_EQ(r.out, Eigen::Vector2d(50.0, -20.0));  // the old limits are still in force
+}
+
+TEST(Guard, LimitsRefuseNonPositiveVelocityAndTrackingLimits) {
+  auto o = limits();
+  o.velocity_limit_rad_s[0] = 0.0;
+  EXPECT_THROW(ctracc::safety::GuardLimits(2, o), ctracc::safety::SafetyOptionsError);
+  o = limits();
+  o.tracking_error_limit_rad[1] = -1.0;
+  EXPECT_THROW(ctracc::safety::GuardLimits(2, o), ctracc::safety::SafetyOptionsError);
+  o = limits();
+  o.damping_Nms[1] = kInf;
+  EXPECT_THROW(ctracc::safety::GuardLimits(2, o), ctracc::safety::SafetyOptionsError);
+}
+
 }  // namespace

@@ -3,46 +3,24 @@
 // torques at the effort limits, checks the feedback and the command every tick, latches the
 // first fault with its cause and joint, applies the configured reaction from then on, and keeps a
 // post-mortem ring of the last ticks, frozen at the moment a fault latches.
+//
+// The limits it enforces (GuardLimits) can be swapped at a tick boundary; what it has observed
+// (the latch, the staleness origin, the streaks, the rings) belongs to the Guard and survives
+// every swap, so a reload can neither erase a latched fault nor restart a staleness count.
 
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "ctracc/hal/joint_bus.hpp"
 #include "ctracc/safety/fault.hpp"
+#include "ctracc/safety/guard_limits.hpp"
 
 namespace ctracc::safety {
-
-struct GuardOptions {
-  /// Per-joint limits (size n). Infinite = no limit. Effort limits must be positive.
-  Eigen::VectorXd effort_limit_Nm;
-  Eigen::VectorXd position_lower_rad;
-  Eigen::VectorXd position_upper_rad;
-  Eigen::VectorXd velocity_limit_rad_s;
-  Eigen::VectorXd tracking_error_limit_rad;
-  /// Feedback older than this many loop periods is stale (a fault).
-  int stale_feedback_ticks = 5;
-  /// This many consecutive overruns latch a fault.
-  int overrun_streak_limit = 10;
-  /// This many consecutive kBusError ticks latch a fault.
-  int bus_error_streak_limit = 3;
-  FaultReaction reaction = FaultReaction::kDamping;
-  Eigen::VectorXd damping_Nms;         ///< d of the damping reaction, per joint, N·m·s/rad
-  double period_s = 1e-3;              ///< loop period, for staleness
-  std::size_t postmortem_ticks = 500;  ///< ticks kept in the post-mortem ring
-};
-
-/// All limits off except the effort limits: a guard that only saturates.
-GuardOptions permissive_guard_options(std::size_t dof, double effort_limit_Nm);
-
-/// Thrown by the constructor for inconsistent options.
-class SafetyOptionsError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 /// Everything the guard looks at in one tick.
 struct GuardInput {
@@ -65,10 +43,21 @@ class Guard {
   /// Post-mortem record per tick: time, then per joint q, q̇, qd, τ requested, τ applied.
   static constexpr std::size_t kPostmortemPerJoint = 5;
 
+  /// Throws SafetyOptionsError for inconsistent options; options.postmortem_ticks sizes the
+  /// post-mortem ring for the guard's lifetime.
   Guard(std::size_t dof, Options options);
+  Guard(Guard&&) noexcept = default;
 
   std::size_t dof() const noexcept { return n_; }
-  const Options& options() const noexcept { return options_; }
+  /// The options in force (those of the current limits).
+  const Options& options() const noexcept { return limits_->options(); }
+  const GuardLimits& limits() const noexcept { return *limits_; }
+
+  /// rt-safe: enforces `limits` from the next filter() on. The latch, the staleness origin, the
+  /// streaks and the post-mortem ring stay as they are. `limits` must outlive its use (the caller
+  /// releases it only after the next swap); false (nothing changed) when it is sized for another
+  /// number of joints.
+  bool set_limits(const GuardLimits& limits) noexcept;
 
   /// rt-safe: checks the tick, writes the torque to apply into `tau_out` (saturated command,
   /// or the fault reaction once latched). Returns true while no fault is latched.
@@ -108,8 +97,9 @@ class Guard {
   void freeze_postmortem() noexcept;
 
   std::size_t n_;
-  Options options_;
-  std::int64_t stale_after_ns_;
+  std::unique_ptr<const GuardLimits> own_limits_;  // the limits given at construction
+  const GuardLimits* limits_;                      // the limits in force
+  std::size_t postmortem_ticks_;
   std::int64_t staleness_origin_ns_ = 0;
   int overrun_streak_ = 0;
   int bus_error_streak_ = 0;
