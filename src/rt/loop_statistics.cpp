@@ -1,5 +1,7 @@
 #include "ctracc/rt/loop_statistics.hpp"
 
+#include <thread>
+
 namespace ctracc::rt {
 
 namespace {
@@ -12,6 +14,9 @@ LoopStatistics::LoopStatistics(const Options& options)
 void LoopStatistics::record_tick(std::int64_t wake_latency_ns, std::int64_t compute_ns,
                                  std::uint64_t missed_periods,
                                  std::uint64_t overrun_streak) noexcept {
+  const std::uint64_t s = sequence_.load(kRelaxed);
+  sequence_.store(s + 1, kRelaxed);
+  std::atomic_thread_fence(std::memory_order_release);  // the odd sequence before the stores
   wake_latency_.record(wake_latency_ns);
   compute_time_.record(compute_ns);
   // Single writer: relaxed load + store are exact increments; readers see untorn values.
@@ -23,17 +28,26 @@ void LoopStatistics::record_tick(std::int64_t wake_latency_ns, std::int64_t comp
   if (overrun_streak > longest_streak_.load(kRelaxed)) {
     longest_streak_.store(overrun_streak, kRelaxed);
   }
+  sequence_.store(s + 2, std::memory_order_release);  // the stores before the even sequence
 }
 
 LoopStatisticsSnapshot LoopStatistics::snapshot() const {
   LoopStatisticsSnapshot s;
-  s.wake_latency = wake_latency_.snapshot();
-  s.compute_time = compute_time_.snapshot();
-  s.ticks = ticks_.load(kRelaxed);
-  s.missed_periods = missed_periods_.load(kRelaxed);
-  s.overrun_ticks = overrun_ticks_.load(kRelaxed);
-  s.longest_overrun_streak = longest_streak_.load(kRelaxed);
-  return s;
+  for (;;) {
+    const std::uint64_t before = sequence_.load(std::memory_order_acquire);
+    if (before & 1U) {
+      std::this_thread::yield();
+      continue;
+    }
+    s.wake_latency = wake_latency_.snapshot();
+    s.compute_time = compute_time_.snapshot();
+    s.ticks = ticks_.load(kRelaxed);
+    s.missed_periods = missed_periods_.load(kRelaxed);
+    s.overrun_ticks = overrun_ticks_.load(kRelaxed);
+    s.longest_overrun_streak = longest_streak_.load(kRelaxed);
+    std::atomic_thread_fence(std::memory_order_acquire);  // the loads before the second read
+    if (sequence_.load(kRelaxed) == before) return s;
+  }
 }
 
 }  // namespace ctracc::rt

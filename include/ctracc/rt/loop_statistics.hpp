@@ -1,6 +1,7 @@
 #pragma once
-// Per-tick timing statistics of the loop (issue 4: wake latency, compute time and overruns
-// measured every tick; ros2_control publishes such statistics instead of logging each overrun).
+// Per-tick timing statistics of the loop: wake latency, compute time and overruns measured every
+// tick (ros2_control publishes such statistics instead of logging each overrun). A snapshot is
+// one consistent cut: the tick count, the counters and both histograms belong to the same tick.
 
 #include <atomic>
 #include <cstdint>
@@ -38,11 +39,13 @@ class LoopStatistics {
   void record_tick(std::int64_t wake_latency_ns, std::int64_t compute_ns,
                    std::uint64_t missed_periods, std::uint64_t overrun_streak) noexcept;
 
-  /// From any thread. Each histogram is internally consistent; the counters are exact values
-  /// that may be one tick apart from the histograms.
+  /// From any thread (allocates). Every field is of the same tick: ticks equals both
+  /// histograms' counts. A sequence lock over the whole record (as in LatencyHistogram); the
+  /// reader retries while a record_tick() overlaps its copy.
   LoopStatisticsSnapshot snapshot() const;
 
  private:
+  std::atomic<std::uint64_t> sequence_{0};  ///< odd while record_tick() is writing
   LatencyHistogram wake_latency_;
   LatencyHistogram compute_time_;
   std::atomic<std::uint64_t> ticks_{0};

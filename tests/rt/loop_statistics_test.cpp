@@ -1,0 +1,49 @@
+// LoopStatistics: a snapshot taken while the loop records is one consistent cut: the tick count
+// equals both histograms' counts, and the overrun counters belong to the same tick.
+
+#include "ctracc/rt/loop_statistics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+namespace {
+
+TEST(LoopStatistics, SnapshotsAreOneConsistentCut) {
+  ctracc::rt::LoopStatistics stats;
+  std::atomic<bool> stop{false};
+  std::thread loop([&] {
+    std::uint64_t k = 0;
+    while (!stop.load(std::memory_order_relaxed)) {
+      // Every 4th tick is an overrun of one missed period.
+      const bool overrun = (k % 4) == 3;
+      stats.record_tick(1000 + static_cast<std::int64_t>(k % 700), 5000, overrun ? 1 : 0,
+                        overrun ? 1 : 0);
+      ++k;
+      // A short pause, as between ticks: a writer recording back to back would starve readers.
+      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(2);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+    }
+  });
+  int checked = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+  while (std::chrono::steady_clock::now() < end) {
+    const ctracc::rt::LoopStatisticsSnapshot s = stats.snapshot();
+    ASSERT_EQ(s.wake_latency.count, s.ticks);
+    ASSERT_EQ(s.compute_time.count, s.ticks);
+    ASSERT_EQ(s.overrun_ticks, s.ticks / 4);
+    ASSERT_EQ(s.missed_periods, s.ticks / 4);
+    ++checked;
+  }
+  stop.store(true);
+  loop.join();
+  EXPECT_GT(checked, 100);
+  const auto last = stats.snapshot();
+  EXPECT_GT(last.ticks, 1000u);
+  EXPECT_EQ(last.wake_latency.count, last.ticks);
+}
+
+}  // namespace
