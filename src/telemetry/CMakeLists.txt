@@ -3,9 +3,12 @@
 ctracc_module(telemetry
   SOURCES
     csv_log_file.cpp
+    log_rotation.cpp
     log_writer.cpp
+    regular_file.cpp
     telemetry_csv_reader.cpp
     telemetry_log.cpp
     tick_record_layout.cpp
     tracking_metrics.cpp
-  PUBLIC_DEPS ctracc::rt Eigen3::Eigen Threads::Threads)
+  PUBLIC_DEPS ctracc::rt Eigen3::Eigen Threads::Threads
+  PRIVATE_DEPS fmt::fmt spdlog::spdlog)

@@ -1,6 +1,7 @@
 #include "ctracc/telemetry/csv_log_file.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -10,6 +11,7 @@
 #include <system_error>
 #include <utility>
 
+#include "ctracc/telemetry/regular_file.hpp"
 #include "ctracc/telemetry/telemetry_error.hpp"
 
 namespace ctracc::telemetry {
@@ -41,13 +43,15 @@ CsvLogFile::CsvLogFile(std::string path, const TickRecordLayout& layout, const O
     : path_(std::move(path)), options_(options), width_(layout.width()) {
   const std::size_t row = max_row_chars(width_);
   buffer_.resize(std::max(options.buffer_bytes, 2 * row));
-  fd_ = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd_ < 0) {
-    throw TelemetryError(path_ + ": cannot open the telemetry log for writing: " +
-                         std::generic_category().message(errno));
+  const SafeOpenResult opened =
+      open_file_safely(path_, O_WRONLY | O_CREAT | O_TRUNC, 0644, options_.regular_file_only);
+  if (!opened.ok()) {
+    throw TelemetryError(opened.message(path_, "cannot open the telemetry log for writing"));
   }
+  fd_ = opened.fd;
+  regular_ = opened.regular;
   const std::string header = layout.csv_header() + "\n";
-  if (!write_out(header.data(), header.size())) {
+  if (write_out(header.data(), header.size()) != header.size()) {
     const std::string message = error_message();
     ::close(fd_);
     fd_ = -1;
@@ -68,6 +72,7 @@ bool CsvLogFile::append(std::span<const double> record) noexcept {
   }
   used_ += format_csv_row(record, std::span<char>(buffer_).subspan(used_));
   ++rows_;
+  ++buffered_rows_;
   return true;
 }
 
@@ -75,9 +80,17 @@ bool CsvLogFile::flush() noexcept {
   if (fd_ < 0 || !ok()) {
     return false;
   }
-  const bool written = write_out(buffer_.data(), used_);
+  const std::size_t written = write_out(buffer_.data(), used_);
+  // Rows whose newline reached the file are whole in it; the rest (one of them perhaps cut
+  // short) are lost: after an error the file is not written again.
+  const auto whole =
+      static_cast<std::uint64_t>(std::count(buffer_.data(), buffer_.data() + written, '\n'));
+  rows_written_ += whole;
+  rows_lost_ += buffered_rows_ - whole;
+  buffered_rows_ = 0;
+  const bool complete = written == used_;
   used_ = 0;
-  return written;
+  return complete;
 }
 
 bool CsvLogFile::close() noexcept {
@@ -85,7 +98,7 @@ bool CsvLogFile::close() noexcept {
     return ok();
   }
   flush();
-  if (options_.fsync_on_close && ok() && ::fsync(fd_) != 0) {
+  if (options_.fsync_on_close && ok() && regular_ && ::fsync(fd_) != 0) {
     fail("fsync", errno);
   }
   if (::close(fd_) != 0 && ok()) {
@@ -102,20 +115,40 @@ std::string CsvLogFile::error_message() const {
   return path_ + ": " + failed_call_ + ": " + std::generic_category().message(error_number_);
 }
 
-bool CsvLogFile::write_out(const char* data, std::size_t size) noexcept {
-  while (size > 0) {
-    const ssize_t n = ::write(fd_, data, size);
-    if (n < 0) {
-      if (errno == EINTR) {
+std::size_t CsvLogFile::write_out(const char* data, std::size_t size) noexcept {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::write(fd_, data + done, size - done);
+    if (n > 0) {
+      done += static_cast<std::size_t>(n);  // a short write: the rest is retried
+      continue;
+    }
+    if (n < 0 && errno == EINTR) {
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && !regular_) {
+      // A pipe whose reader is slow: wait for room, but not forever (stop() joins the writer).
+      pollfd p{fd_, POLLOUT, 0};
+      const double wait_ms = std::clamp(options_.pipe_write_timeout_s * 1e3, 0.0, 3.6e6);
+      const int ready = ::poll(&p, 1, static_cast<int>(wait_ms));
+      if (ready > 0 && (p.revents & POLLOUT) != 0) {
         continue;
       }
-      fail("write", errno);
-      return false;
+      if (ready < 0 && errno == EINTR) {
+        continue;
+      }
+      if (ready > 0) {
+        continue;  // POLLERR/POLLHUP: the next write reports it (EPIPE)
+      }
+      fail("write", EAGAIN);
+      return done;
     }
-    data += n;
-    size -= static_cast<std::size_t>(n);
+    // EPIPE (the reader of a pipe is gone; SIGPIPE is ignored by the daemon), ENOSPC, EIO,
+    // EFBIG, or a write of 0 bytes, which would otherwise loop forever.
+    fail("write", n < 0 ? errno : EIO);
+    return done;
   }
-  return true;
+  return done;
 }
 
 void CsvLogFile::fail(const char* call, int error_number) noexcept {

@@ -1,9 +1,14 @@
 #include "ctracc/telemetry/log_writer.hpp"
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <sys/stat.h>
+
 #include <chrono>
 #include <cmath>
 #include <sstream>
 
+#include "ctracc/telemetry/log_rotation.hpp"
 #include "ctracc/telemetry/telemetry_error.hpp"
 
 namespace ctracc::telemetry {
@@ -27,7 +32,30 @@ const LogWriterOptions& validated(const LogWriterOptions& options) {
     msg << "telemetry poll_period_s " << options.poll_period_s << ": must be in (0, 1] s";
     throw TelemetryError(msg.str());
   }
+  if (options.keep_previous > kMaxKeepPrevious) {
+    throw TelemetryError("telemetry keep_previous " + std::to_string(options.keep_previous) +
+                         ": must be at most " + std::to_string(kMaxKeepPrevious));
+  }
+  if (!(options.loss_report_period_s > 0.0) || !std::isfinite(options.loss_report_period_s)) {
+    std::ostringstream msg;
+    msg << "telemetry loss_report_period_s " << options.loss_report_period_s
+        << ": must be positive and finite, s";
+    throw TelemetryError(msg.str());
+  }
   return options;
+}
+
+// "3 dropped at the ring (full or not running), 120 not written (PATH: write: No space left on
+// device)".
+std::string loss_parts(const LogWriterCounters& c, const std::string& error) {
+  std::string text;
+  if (c.dropped > 0) text = fmt::format("{} dropped at the ring (full or not running)", c.dropped);
+  if (c.write_failed > 0 || !error.empty()) {
+    if (!text.empty()) text += ", ";
+    text += fmt::format("{} not written", c.write_failed);
+    if (!error.empty()) text += " (" + error + ")";
+  }
+  return text;
 }
 }  // namespace
 
@@ -48,6 +76,13 @@ void LogWriter::start() {
   CsvLogFileOptions file_options;
   file_options.fsync_on_close = options_.fsync_on_stop;
   file_options.buffer_bytes = options_.file_buffer_bytes;
+  file_options.regular_file_only = options_.regular_file_only;
+  struct stat st {};
+  const bool pipe_or_device = !options_.regular_file_only &&
+                              ::stat(options_.path.c_str(), &st) == 0 && !S_ISREG(st.st_mode);
+  if (!pipe_or_device) {
+    rotate_previous_logs(options_.path, options_.keep_previous);
+  }
   file_ = std::make_unique<CsvLogFile>(options_.path, layout_, file_options);
   stop_requested_.store(false, kRelaxed);
   writer_ = std::thread([this] { writer_main(); });
@@ -106,15 +141,52 @@ bool LogWriter::push_record(std::span<const double> record) noexcept {
 std::size_t LogWriter::drain() noexcept {
   std::size_t n = 0;
   while (const double* record = ring_.front()) {
-    if (file_->append(std::span<const double>(record, layout_.width()))) {
-      bump(written_);
-    } else {
-      bump(write_failed_);
+    if (!file_->append(std::span<const double>(record, layout_.width()))) {
+      ++refused_appends_;  // the file failed before: this record is lost too
     }
     ring_.pop();
     ++n;
   }
+  publish_file_counters();
   return n;
+}
+
+void LogWriter::publish_file_counters() noexcept {
+  written_.store(file_->rows_written(), kRelaxed);
+  write_failed_.store(refused_appends_ + file_->rows_lost(), kRelaxed);
+  if (!file_->ok()) {
+    try {
+      std::lock_guard lock(error_mutex_);
+      if (error_.empty()) error_ = file_->error_message();
+    } catch (...) {
+      // std::bad_alloc of the message: the counters still tell the loss.
+    }
+  }
+}
+
+void LogWriter::report_losses(bool final) noexcept {
+  const LogWriterCounters c = counters();
+  const bool new_error = !reported_error_ && file_ && !file_->ok();
+  if (c.lost == reported_lost_ && !new_error) return;
+  const auto now = std::chrono::steady_clock::now();
+  const bool first = reported_lost_ == 0 && !reported_error_;
+  const auto period = std::chrono::duration<double>(options_.loss_report_period_s);
+  if (!first && !new_error && !final && now - last_report_ < period) return;
+  try {
+    const std::string parts = loss_parts(c, error());
+    if (first) {
+      spdlog::warn("telemetry log {}: records lost: {}", options_.path, parts);
+    } else {
+      const double since_s = std::chrono::duration<double>(now - last_report_).count();
+      spdlog::warn("telemetry log {}: {} more records lost in the last {:.1f} s; {} in all: {}",
+                   options_.path, c.lost - reported_lost_, since_s, c.lost, parts);
+    }
+  } catch (...) {
+    // Logging must not take the writer down; the counters keep the count.
+  }
+  reported_lost_ = c.lost;
+  reported_error_ = reported_error_ || new_error;
+  last_report_ = now;
 }
 
 void LogWriter::writer_main() noexcept {
@@ -129,7 +201,11 @@ void LogWriter::writer_main() noexcept {
     }
     if (drained == 0) {
       file_->flush();  // idle: keep the file current for readers (tail -f, ctracc report)
+      publish_file_counters();
+      report_losses(false);
       std::this_thread::sleep_for(poll);
+    } else {
+      report_losses(false);
     }
   }
 }
@@ -145,6 +221,8 @@ LogSummary LogWriter::stop() {
     writer_.join();
     drain();  // the writer is gone: this thread is now the only consumer
     file_->close();
+    publish_file_counters();
+    report_losses(true);
     summary.ok = file_->ok();
     summary.error = file_->error_message();
   }
@@ -162,7 +240,13 @@ LogWriterCounters LogWriter::counters() const noexcept {
   c.dropped = ring.overflows + rejected_.load(kRelaxed);
   c.written = written_.load(kRelaxed);
   c.write_failed = write_failed_.load(kRelaxed);
+  c.lost = c.dropped + c.write_failed;
   return c;
+}
+
+std::string LogWriter::error() const {
+  std::lock_guard lock(error_mutex_);
+  return error_;
 }
 
 }  // namespace ctracc::telemetry

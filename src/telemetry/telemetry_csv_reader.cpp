@@ -1,16 +1,20 @@
 #include "ctracc/telemetry/telemetry_csv_reader.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <optional>
 #include <sstream>
+#include <streambuf>
 #include <string_view>
 #include <system_error>
 #include <vector>
 
 #include "ctracc/common/csv_fields.hpp"
+#include "ctracc/telemetry/regular_file.hpp"
 #include "ctracc/telemetry/telemetry_error.hpp"
 
 namespace ctracc::telemetry {
@@ -64,6 +68,36 @@ std::size_t parse_header(const std::string& source, std::size_t line_number,
   return dof;
 }
 
+// A read-only stream buffer over a descriptor (the file was opened by open_file_safely, which
+// std::ifstream cannot do); closes it.
+class FdInputBuffer : public std::streambuf {
+ public:
+  explicit FdInputBuffer(int fd) : fd_(fd) {}
+  ~FdInputBuffer() override { ::close(fd_); }
+  FdInputBuffer(const FdInputBuffer&) = delete;
+  FdInputBuffer& operator=(const FdInputBuffer&) = delete;
+  int error_number() const noexcept { return error_number_; }
+
+ protected:
+  int_type underflow() override {
+    for (;;) {
+      const ssize_t n = ::read(fd_, buffer_, sizeof buffer_);
+      if (n > 0) {
+        setg(buffer_, buffer_, buffer_ + n);
+        return traits_type::to_int_type(buffer_[0]);
+      }
+      if (n < 0 && errno == EINTR) continue;
+      if (n < 0) error_number_ = errno;
+      return traits_type::eof();
+    }
+  }
+
+ private:
+  int fd_;
+  int error_number_ = 0;
+  char buffer_[1 << 16];
+};
+
 }  // namespace
 
 TelemetryLog parse_telemetry_csv(std::istream& in, const std::string& source) {
@@ -78,6 +112,16 @@ TelemetryLog parse_telemetry_csv(std::istream& in, const std::string& source) {
     const std::string_view text = trim_csv_field(line);
     if (text.empty()) {
       continue;  // blank lines (e.g. a trailing one) carry nothing
+    }
+    const bool cut_short = in.eof();  // getline stopped at the end, not at a newline
+    if (cut_short && !log) {
+      fail(source, line_number, "the header line is cut short (no newline at the end of the file)");
+    }
+    if (cut_short) {
+      log->add_warning(source + ":" + std::to_string(line_number) +
+                       ": the last row is cut short (no newline at the end of the file: the "
+                       "writer was interrupted or its disk is full); left out");
+      break;
     }
     if (!log) {
       log.emplace(parse_header(source, line_number, text), source);
@@ -124,12 +168,18 @@ TelemetryLog parse_telemetry_csv(std::istream& in, const std::string& source) {
 }
 
 TelemetryLog read_telemetry_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw TelemetryError(
-        path + ": cannot open the telemetry log: " + std::generic_category().message(errno));
+  const SafeOpenResult opened = open_file_safely(path, O_RDONLY, 0, true);
+  if (!opened.ok()) {
+    throw TelemetryError(opened.message(path, "cannot open the telemetry log"));
   }
-  return parse_telemetry_csv(in, path);
+  FdInputBuffer buffer(opened.fd);
+  std::istream in(&buffer);
+  TelemetryLog log = parse_telemetry_csv(in, path);
+  if (buffer.error_number() != 0) {
+    throw TelemetryError(path +
+                         ": read: " + std::generic_category().message(buffer.error_number()));
+  }
+  return log;
 }
 
 }  // namespace ctracc::telemetry

@@ -2,10 +2,13 @@
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <random>
 #include <vector>
@@ -103,13 +106,107 @@ TEST(CsvLogFile, UnopenablePathNamesTheFileAndTheReason) {
 }
 
 // /dev/full accepts open() and fails every write with ENOSPC: the header write already fails.
+// It is a character device: taken only when asked for (regular_file_only = false).
 TEST(CsvLogFile, WriteErrorIsReportedWithThePath) {
+  CsvLogFileOptions options;
+  options.regular_file_only = false;
   try {
-    CsvLogFile file("/dev/full", TickRecordLayout(2));
+    CsvLogFile file("/dev/full", TickRecordLayout(2), options);
     FAIL() << "/dev/full accepted the header";
   } catch (const TelemetryError& e) {
     EXPECT_STREQ(e.what(), "/dev/full: write: No space left on device");
   }
+}
+
+TEST(CsvLogFile, AnythingButARegularFileIsRefusedByItsKind) {
+  auto error_of = [](const std::string& path) -> std::string {
+    try {
+      CsvLogFile file(path, TickRecordLayout(2));
+    } catch (const TelemetryError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  EXPECT_EQ(error_of("/dev/full"), "/dev/full: is a character device, not a regular file");
+  EXPECT_EQ(error_of("/dev/null"), "/dev/null: is a character device, not a regular file");
+  const std::string dir = temp_path("a-directory");
+  std::filesystem::create_directories(dir);
+  EXPECT_EQ(error_of(dir), dir + ": is a directory, not a regular file");
+  // A symbolic link is not followed: a link planted in the log directory cannot make the daemon
+  // truncate the file it points to.
+  const std::string victim = temp_path("victim.txt");
+  testing::write_text(victim, "precious\n");
+  const std::string link = temp_path("link.csv");
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink(victim, link);
+  EXPECT_EQ(error_of(link),
+            link + ": is a symbolic link, not a regular file (symbolic links are not followed)");
+  EXPECT_EQ(read_text(victim), "precious\n");
+}
+
+// A FIFO with no reader used to block open(2) forever (the daemon hung at start-up); with a
+// reader it is refused all the same: a log is a regular file.
+TEST(CsvLogFile, AFifoIsRefusedAtOnceWithOrWithoutAReader) {
+  std::signal(SIGPIPE, SIG_IGN);  // as the daemon does
+  const std::string fifo = temp_path("log.fifo");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  auto open_log = [&] { CsvLogFile file(fifo, TickRecordLayout(2)); };
+  EXPECT_EQ(testing::error_of_call_on_fifo(open_log, fifo, O_RDONLY),
+            fifo + ": is a FIFO, not a regular file");
+  const int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(reader, 0);
+  EXPECT_EQ(testing::error_of_call_on_fifo(open_log, fifo, O_RDONLY),
+            fifo + ": is a FIFO, not a regular file");
+  ::close(reader);
+}
+
+// Asked to write to a pipe (regular_file_only = false), a reader that goes away is a write error
+// (EPIPE, SIGPIPE ignored as by the daemon), kept like any other; the rows it cut off are counted.
+TEST(CsvLogFile, APipeWhoseReaderExitsIsAWriteErrorNotACrash) {
+  std::signal(SIGPIPE, SIG_IGN);
+  int ends[2];
+  ASSERT_EQ(::pipe(ends), 0);
+  const std::string path = "/proc/self/fd/" + std::to_string(ends[1]);
+  CsvLogFileOptions options;
+  options.regular_file_only = false;
+  options.buffer_bytes = 1024;
+  CsvLogFile file(path, TickRecordLayout(2), options);
+  ::close(ends[1]);  // the log holds its own descriptor of the pipe
+  char header[256];
+  EXPECT_GT(::read(ends[0], header, sizeof header), 0);
+  ::close(ends[0]);  // the reader exits
+  const std::vector<double> row(13, 0.5);
+  bool refused = false;
+  for (int i = 0; i < 1000 && !refused; ++i) refused = !file.append(row);
+  EXPECT_TRUE(refused);
+  EXPECT_FALSE(file.close());
+  EXPECT_EQ(file.error_message(), path + ": write: Broken pipe");
+  EXPECT_EQ(file.error_number(), EPIPE);
+  EXPECT_EQ(file.rows_written(), 0u);
+  EXPECT_EQ(file.rows_lost(), file.rows());
+  EXPECT_GT(file.rows_lost(), 0u);
+}
+
+// A pipe whose reader stays but does not read: the write waits pipe_write_timeout_s, then the
+// rows are lost with EAGAIN instead of the writer (and the daemon's stop) hanging.
+TEST(CsvLogFile, APipeThatIsNotReadTimesOutInsteadOfBlocking) {
+  int ends[2];
+  ASSERT_EQ(::pipe(ends), 0);
+  CsvLogFileOptions options;
+  options.regular_file_only = false;
+  options.pipe_write_timeout_s = 0.05;
+  CsvLogFile file("/proc/self/fd/" + std::to_string(ends[1]), TickRecordLayout(2), options);
+  const std::vector<double> row(13, 0.5);
+  const auto start = std::chrono::steady_clock::now();
+  bool refused = false;
+  for (int i = 0; i < 100000 && !refused; ++i) refused = !file.append(row);  // > 64 KiB pipe
+  EXPECT_TRUE(refused);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(5));
+  EXPECT_EQ(file.error_number(), EAGAIN);
+  file.close();
+  ::close(ends[0]);
+  ::close(ends[1]);
 }
 
 // A file-size limit makes write(2) fail with EFBIG part-way through the log (SIGXFSZ ignored, as
@@ -135,6 +232,12 @@ TEST(CsvLogFile, WriteErrorWhileLoggingIsKeptAndReported) {
     EXPECT_FALSE(file.ok());
     EXPECT_FALSE(file.close());
     message = file.error_message();
+    // Rows whose newline is in the file were written; the others, a cut one among them, lost.
+    const std::string text = read_text(path);
+    EXPECT_EQ(text.size(), 4096u);
+    EXPECT_EQ(file.rows_written(), testing::complete_lines(text) - 1);  // less the header
+    EXPECT_GT(file.rows_lost(), 0u);
+    EXPECT_EQ(file.rows_written() + file.rows_lost(), file.rows());
   }
   setrlimit(RLIMIT_FSIZE, &saved);
   std::signal(SIGXFSZ, old_handler);

@@ -1,10 +1,22 @@
 #include "ctracc/telemetry/log_writer.hpp"
 
 #include <gtest/gtest.h>
+#include <sched.h>
+#include <spdlog/sinks/base_sink.h>
+#include <spdlog/spdlog.h>
+#include <sys/mount.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <mutex>
+#include <sstream>
 #include <thread>
 
 #include "allocation_counter.hpp"
@@ -16,6 +28,8 @@
 namespace ctracc::telemetry {
 namespace {
 
+using testing::complete_lines;
+using testing::read_text;
 using testing::temp_path;
 
 // One tick of a fake two-joint loop: values derived from the tick number, so that a row read
@@ -232,6 +246,343 @@ TEST(LogWriter, IoErrorWhileRunningIsReportedAtStop) {
   EXPECT_EQ(summary.error, options.path + ": write: File too large");
   EXPECT_GT(summary.counters.write_failed, 0u);
   EXPECT_EQ(summary.counters.written + summary.counters.write_failed, summary.counters.queued);
+  // `written` is what is in the file: the rows the failed write carried are not counted there.
+  EXPECT_EQ(summary.counters.written, complete_lines(read_text(options.path)) - 1);
+  EXPECT_EQ(summary.counters.lost, summary.counters.write_failed + summary.counters.dropped);
+}
+
+// spdlog lines, captured from any thread.
+class LineSink : public spdlog::sinks::base_sink<std::mutex> {
+ public:
+  std::vector<std::string> lines() {
+    std::lock_guard lock(mutex_);
+    return lines_;
+  }
+
+ protected:
+  void sink_it_(const spdlog::details::log_msg& message) override {
+    lines_.emplace_back(message.payload.data(), message.payload.size());
+  }
+  void flush_() override {}
+
+ private:
+  std::vector<std::string> lines_;
+};
+
+class CapturedLog {
+ public:
+  CapturedLog() : previous_(spdlog::default_logger()), sink_(std::make_shared<LineSink>()) {
+    spdlog::set_default_logger(std::make_shared<spdlog::logger>("capture", sink_));
+  }
+  ~CapturedLog() { spdlog::set_default_logger(previous_); }
+  std::vector<std::string> lines() { return sink_->lines(); }
+
+ private:
+  std::shared_ptr<spdlog::logger> previous_;
+  std::shared_ptr<LineSink> sink_;
+};
+
+bool starts_with(const std::string& text, const std::string& prefix) {
+  return text.rfind(prefix, 0) == 0;
+}
+
+// Polls `condition` for up to 5 s.
+template <class Condition>
+bool eventually(Condition condition) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!condition()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+// The disk fills while the daemon runs (a file-size limit here; a real tmpfs below): the loss
+// shows in counters() while the writer still runs (status reads them), with the error, and the
+// writer thread logs it at once, then at most one summary per loss_report_period_s.
+TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
+  CapturedLog log;
+  rlimit saved{};
+  getrlimit(RLIMIT_FSIZE, &saved);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = saved;
+  small.rlim_cur = 8192;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  LogWriterOptions options;
+  options.path = temp_path("full-live.csv");
+  options.file_buffer_bytes = 1024;
+  options.poll_period_s = 0.005;
+  options.loss_report_period_s = 0.25;
+  LogWriter writer(options, 2);
+  writer.start();
+  FakeTick tick;
+  std::uint64_t k = 0;
+  auto push_some = [&](int n) {
+    for (int i = 0; i < n; ++i, ++k) {
+      tick.set(k);
+      tick.push(writer);
+    }
+  };
+  push_some(200);  // ~50 kB of rows: beyond the limit
+  EXPECT_TRUE(eventually([&] { return writer.counters().lost > 0; }));
+  EXPECT_EQ(writer.error(), options.path + ": write: File too large");
+  const LogWriterCounters live = writer.counters();
+  EXPECT_EQ(live.lost, live.write_failed + live.dropped);
+  EXPECT_TRUE(eventually([&] { return !log.lines().empty(); }));
+  ASSERT_EQ(log.lines().size(), 1u) << "the first loss is logged once, at once";
+  EXPECT_TRUE(starts_with(log.lines()[0], "telemetry log " + options.path + ": records lost: "))
+      << log.lines()[0];
+  EXPECT_NE(log.lines()[0].find(" not written (" + options.path + ": write: File too large)"),
+            std::string::npos)
+      << log.lines()[0];
+  // 1.2 s of losses at 0.25 s between summaries: at most 5 more lines, and at least 3.
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1200)) {
+    push_some(10);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  const std::size_t while_running = log.lines().size();
+  const LogSummary summary = writer.stop();
+  setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_GE(while_running, 4u);
+  EXPECT_LE(while_running, 6u);
+  const std::vector<std::string> lines = log.lines();
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    EXPECT_TRUE(starts_with(lines[i], "telemetry log " + options.path + ": "));
+    EXPECT_NE(lines[i].find(" more records lost in the last "), std::string::npos) << lines[i];
+  }
+  EXPECT_NE(lines.back().find(std::to_string(summary.counters.lost) + " in all: "),
+            std::string::npos)
+      << "stop() reports the rest: " << lines.back();
+  EXPECT_EQ(summary.counters.lost, summary.counters.write_failed + summary.counters.dropped);
+  EXPECT_EQ(summary.counters.written + summary.counters.write_failed, summary.counters.queued);
+}
+
+// A full ring is a loss too: counted by the producer and logged by the writer within its poll
+// period, not only in the summary at stop.
+TEST(LogWriter, RingFullLossIsLoggedWhileRunning) {
+  CapturedLog log;
+  LogWriterOptions options;
+  options.path = temp_path("ring-full.csv");
+  options.ring_capacity_records = 4;
+  options.poll_period_s = 0.05;
+  LogWriter writer(options, 2);
+  writer.start();
+  FakeTick tick;
+  for (std::uint64_t k = 0; k < 100; ++k) {
+    tick.set(k);
+    tick.push(writer);
+  }
+  EXPECT_GT(writer.counters().dropped, 0u);
+  EXPECT_EQ(writer.counters().lost, writer.counters().dropped);
+  EXPECT_TRUE(eventually([&] { return !log.lines().empty(); }));
+  ASSERT_FALSE(log.lines().empty());
+  EXPECT_TRUE(starts_with(log.lines()[0], "telemetry log " + options.path + ": records lost: "))
+      << log.lines()[0];
+  EXPECT_NE(log.lines()[0].find(" dropped at the ring (full or not running)"), std::string::npos)
+      << log.lines()[0];
+  writer.stop();
+}
+
+// The reader of a pipe exits: EPIPE (SIGPIPE ignored, as by the daemon) is counted loss, and the
+// daemon does not crash.
+TEST(LogWriter, APipeWhoseReaderExitsIsCountedLoss) {
+  CapturedLog log;
+  std::signal(SIGPIPE, SIG_IGN);
+  int ends[2];
+  ASSERT_EQ(::pipe(ends), 0);
+  LogWriterOptions options;
+  options.path = "/proc/self/fd/" + std::to_string(ends[1]);
+  options.regular_file_only = false;
+  options.file_buffer_bytes = 1024;
+  options.poll_period_s = 0.005;
+  LogWriter writer(options, 2);
+  writer.start();
+  ::close(ends[1]);
+  ::close(ends[0]);  // the reader exits
+  FakeTick tick;
+  for (std::uint64_t k = 0; k < 500; ++k) {
+    tick.set(k);
+    tick.push(writer);
+  }
+  EXPECT_TRUE(eventually([&] { return writer.counters().write_failed > 0; }));
+  EXPECT_EQ(writer.error(), options.path + ": write: Broken pipe");
+  const LogSummary summary = writer.stop();
+  EXPECT_FALSE(summary.ok);
+  EXPECT_EQ(summary.counters.written, 0u);
+  EXPECT_EQ(summary.counters.write_failed, summary.counters.queued);
+  EXPECT_EQ(summary.counters.lost, 500u);
+  ASSERT_FALSE(log.lines().empty());
+  EXPECT_NE(log.lines()[0].find("write: Broken pipe"), std::string::npos) << log.lines()[0];
+}
+
+// ENOSPC for real, as root: a 64 KiB tmpfs mounted in a private mount namespace of a child
+// process (gone with it). The child reports the figures on a pipe.
+TEST(LogWriter, AFullTmpfsIsCountedLossAndTheLogReadsBack) {
+  if (::geteuid() != 0) GTEST_SKIP() << "mounting a tmpfs needs root";
+  int ends[2];
+  ASSERT_EQ(::pipe(ends), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(ends[0]);
+    std::string report;
+    int status = 0;
+    char dir[] = "/tmp/ctracc-tmpfs-XXXXXX";
+    if (::unshare(CLONE_NEWNS) != 0 ||
+        ::mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0 ||
+        ::mkdtemp(dir) == nullptr || ::mount("tmpfs", dir, "tmpfs", 0, "size=64k") != 0) {
+      report = std::string("skip: ") + std::strerror(errno);
+      status = 3;
+    } else {
+      try {
+        LogWriterOptions options;
+        options.path = std::string(dir) + "/log.csv";
+        options.ring_capacity_records = 1 << 15;
+        LogWriter writer(options, 2);
+        writer.start();
+        FakeTick tick;
+        for (std::uint64_t k = 0; k < 5000; ++k) {
+          tick.set(k);
+          tick.push(writer);
+        }
+        const LogSummary s = writer.stop();
+        const std::string text = read_text(options.path);
+        const TelemetryLog back = read_telemetry_csv(options.path);
+        report = std::to_string(s.counters.queued) + " " + std::to_string(s.counters.written) +
+                 " " + std::to_string(s.counters.write_failed) + " " +
+                 std::to_string(s.counters.lost) + " " + std::to_string(back.size()) + " " +
+                 std::to_string(complete_lines(text)) + " " +
+                 std::to_string(back.warnings().size()) + " " + std::to_string(text.size()) + "\n" +
+                 s.error + "\n" + (back.warnings().empty() ? "" : back.warnings()[0]);
+      } catch (const std::exception& e) {
+        report = std::string("error: ") + e.what();
+        status = 1;
+      }
+      ::umount2(dir, MNT_DETACH);
+      ::rmdir(dir);
+    }
+    [[maybe_unused]] const ssize_t n = ::write(ends[1], report.data(), report.size());
+    ::_exit(status);
+  }
+  ::close(ends[1]);
+  std::string report;
+  char chunk[4096];
+  for (ssize_t n; (n = ::read(ends[0], chunk, sizeof chunk)) > 0;) report.append(chunk, n);
+  ::close(ends[0]);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  if (WEXITSTATUS(status) == 3) GTEST_SKIP() << report;
+  ASSERT_EQ(WEXITSTATUS(status), 0) << report;
+  std::istringstream in(report);
+  std::uint64_t queued = 0, written = 0, failed = 0, lost = 0, rows = 0, lines = 0, warnings = 0,
+                bytes = 0;
+  in >> queued >> written >> failed >> lost >> rows >> lines >> warnings >> bytes;
+  std::string error, warning;
+  std::getline(in, error);
+  std::getline(in, error);
+  std::getline(in, warning);
+  EXPECT_EQ(queued, 5000u);
+  EXPECT_GT(written, 100u) << report;
+  EXPECT_GT(failed, 0u);
+  EXPECT_EQ(written + failed, queued);
+  EXPECT_EQ(lost, failed);
+  EXPECT_EQ(rows, written) << "the reader reads exactly the rows counted written";
+  EXPECT_EQ(lines, written + 1);
+  EXPECT_NE(error.find("/log.csv: write: No space left on device"), std::string::npos) << error;
+  EXPECT_EQ(bytes, 64u * 1024u) << "the disk is full to the last byte";
+  // The write that filled the disk cut a row: the reader leaves it out and says so.
+  EXPECT_EQ(warnings, 1u);
+  EXPECT_NE(warning.find(": the last row is cut short"), std::string::npos) << warning;
+}
+
+// Logs of previous runs are kept (PATH.1 newest ... PATH.keep oldest); a log with no data row
+// (a start that failed) is overwritten, not kept; keep_previous 0 truncates as before.
+TEST(LogWriter, PreviousLogsAreKept) {
+  const std::string path = temp_path("kept/run.csv");
+  std::filesystem::remove_all(temp_path("kept"));
+  std::filesystem::create_directories(temp_path("kept"));
+  auto run = [&](std::uint64_t first_tick, std::size_t keep) {
+    LogWriterOptions options;
+    options.path = path;
+    options.keep_previous = keep;
+    LogWriter writer(options, 2);
+    writer.start();
+    FakeTick tick;
+    tick.set(first_tick);
+    tick.push(writer);
+    writer.stop();
+  };
+  auto first_tick_of = [](const std::string& file) -> long {
+    const TelemetryLog log = read_telemetry_csv(file);
+    return log.empty() ? -1 : static_cast<long>(std::lround(log.time_s(0) * 1e3));
+  };
+  run(1, 2);
+  EXPECT_FALSE(std::filesystem::exists(path + ".1"));
+  run(2, 2);
+  EXPECT_EQ(first_tick_of(path), 2);
+  EXPECT_EQ(first_tick_of(path + ".1"), 1);
+  run(3, 2);
+  EXPECT_EQ(first_tick_of(path), 3);
+  EXPECT_EQ(first_tick_of(path + ".1"), 2);
+  EXPECT_EQ(first_tick_of(path + ".2"), 1);
+  run(4, 2);
+  EXPECT_EQ(first_tick_of(path), 4);
+  EXPECT_EQ(first_tick_of(path + ".1"), 3);
+  EXPECT_EQ(first_tick_of(path + ".2"), 2);
+  EXPECT_FALSE(std::filesystem::exists(path + ".3"));
+  // A start that logged nothing (header only) does not push the last real log out.
+  {
+    LogWriterOptions options;
+    options.path = path;
+    options.keep_previous = 2;
+    LogWriter writer(options, 2);
+    writer.start();
+    writer.stop();
+  }
+  EXPECT_EQ(first_tick_of(path), -1);
+  EXPECT_EQ(first_tick_of(path + ".1"), 4);
+  {
+    LogWriterOptions options;
+    options.path = path;
+    options.keep_previous = 2;
+    LogWriter writer(options, 2);
+    writer.start();
+    writer.stop();
+  }
+  EXPECT_EQ(first_tick_of(path + ".1"), 4);
+  EXPECT_EQ(first_tick_of(path + ".2"), 3);
+  // 0: truncated, nothing moved.
+  run(5, 2);
+  run(6, 0);
+  EXPECT_EQ(first_tick_of(path), 6);
+  EXPECT_EQ(first_tick_of(path + ".1"), 4);
+  EXPECT_EQ(LogWriterOptions{}.keep_previous, 5u);
+}
+
+TEST(LogWriter, AFifoOrLinkAtThePathIsRefusedAtOnce) {
+  const std::string fifo = temp_path("writer.fifo");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::size_t keep : {std::size_t{0}, std::size_t{5}}) {
+    LogWriterOptions options;
+    options.path = fifo;
+    options.keep_previous = keep;
+    LogWriter writer(options, 2);
+    EXPECT_EQ(testing::error_of_call_on_fifo([&] { writer.start(); }, fifo, O_RDONLY),
+              fifo + ": is a FIFO, not a regular file")
+        << "keep_previous " << keep;
+    EXPECT_FALSE(writer.running());
+  }
+  LogWriterOptions options;
+  options.path = temp_path("x.csv");
+  options.keep_previous = kMaxKeepPrevious + 1;
+  EXPECT_THROW(LogWriter(options, 2), TelemetryError);
+  options.keep_previous = 1;
+  options.loss_report_period_s = std::nan("");
+  EXPECT_THROW(LogWriter(options, 2), TelemetryError);
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 #include "ctracc/telemetry/telemetry_csv_reader.hpp"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
+#include <filesystem>
+#include <random>
 #include <sstream>
 
 #include "ctracc/telemetry/telemetry_error.hpp"
@@ -94,6 +97,113 @@ TEST(TelemetryCsvReader, HeaderOnlyGivesAnEmptyLog) {
   const TelemetryLog log = read_telemetry_csv(path);
   EXPECT_EQ(log.dof(), 1u);
   EXPECT_TRUE(log.empty());
+}
+
+// The writer ends every line with a newline: a last line without one was cut by a crash or a full
+// disk, even when it happens to hold the right number of numbers (here "6" was "6.25").
+TEST(TelemetryCsvReader, ALastRowCutShortIsLeftOutWithAWarning) {
+  for (const std::string cut : {"0.002,1,2,3,4,5,6", "0.002,1,2,3", "0.002,1,2,3,4,5,6.2e"}) {
+    std::istringstream in(std::string(kHeader1) + "0,1,2,3,4,5,6\n0.001,1,2,3,4,5,6\n" + cut);
+    const TelemetryLog log = parse_telemetry_csv(in, "run.csv");
+    EXPECT_EQ(log.size(), 2u) << cut;
+    ASSERT_EQ(log.warnings().size(), 1u) << cut;
+    EXPECT_EQ(log.warnings()[0],
+              "run.csv:4: the last row is cut short (no newline at the end of the file: the writer "
+              "was interrupted or its disk is full); left out");
+  }
+  // A complete file has no warning; trailing blanks without a newline are nothing.
+  std::istringstream whole(std::string(kHeader1) + "0,1,2,3,4,5,6\n  \r");
+  const TelemetryLog log = parse_telemetry_csv(whole, "run.csv");
+  EXPECT_EQ(log.size(), 1u);
+  EXPECT_TRUE(log.warnings().empty());
+  // A header cut short (here at a joint boundary: it would read as one joint) is an error.
+  EXPECT_EQ(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1"),
+            "run.csv:1: the header line is cut short (no newline at the end of the file)");
+}
+
+// read_telemetry_csv on a FIFO used to wait for a writer forever; anything but a regular file is
+// refused at once, by its kind.
+TEST(TelemetryCsvReader, AFifoOrDirectoryIsRefusedAtOnce) {
+  const std::string fifo = testing::temp_path("reader.fifo");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_EQ(testing::error_of_call_on_fifo([&] { read_telemetry_csv(fifo); }, fifo, O_WRONLY),
+            fifo + ": is a FIFO, not a regular file");
+  const std::string dir = testing::temp_path("reader-dir");
+  std::filesystem::create_directories(dir);
+  try {
+    read_telemetry_csv(dir);
+    FAIL();
+  } catch (const TelemetryError& e) {
+    EXPECT_EQ(std::string(e.what()), dir + ": is a directory, not a regular file");
+  }
+}
+
+// Thousands of mutations of a valid log (bytes flipped, inserted, deleted, lines duplicated or
+// cut): the reader either reads it or throws TelemetryError naming the source; nothing else.
+TEST(TelemetryCsvReader, MutatedLogsGiveATelemetryErrorOrALog) {
+  std::string valid = "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2\n";
+  for (int k = 0; k < 20; ++k) {
+    valid += std::to_string(k * 1e-3);
+    for (int i = 0; i < 12; ++i) valid += "," + std::to_string(0.25 * (k + i) - 1.5);
+    valid += "\n";
+  }
+  std::mt19937 rng(20240611);
+  const std::string alphabet = "0123456789.,-+eEnaif \t\r\n\x00\xff";
+  std::size_t logs = 0, errors = 0;
+  for (int round = 0; round < 5000; ++round) {
+    std::string text = valid;
+    const int edits = 1 + static_cast<int>(rng() % 8);
+    for (int e = 0; e < edits && !text.empty(); ++e) {
+      const std::size_t at = rng() % text.size();
+      switch (rng() % 6) {
+        case 0:
+          text[at] = alphabet[rng() % alphabet.size()];
+          break;
+        case 1:
+          text.insert(at, 1, alphabet[rng() % alphabet.size()]);
+          break;
+        case 2:
+          text.erase(at, 1 + rng() % 16);
+          break;
+        case 3:
+          text.resize(at);
+          break;
+        case 4: {
+          const std::size_t end = text.find('\n', at);
+          if (end != std::string::npos) text.insert(at, text.substr(at, end - at + 1));
+          break;
+        }
+        default:
+          text[at] = static_cast<char>(rng() % 256);
+      }
+    }
+    std::istringstream in(text);
+    try {
+      const TelemetryLog log = parse_telemetry_csv(in, "mutant.csv");
+      ++logs;
+      EXPECT_LE(log.warnings().size(), 1u);
+    } catch (const TelemetryError& e) {
+      ++errors;
+      ASSERT_EQ(std::string(e.what()).rfind("mutant.csv", 0), 0u) << e.what();
+    } catch (const std::exception& e) {
+      FAIL() << "not a TelemetryError: " << e.what() << "\n" << text;
+    }
+  }
+  EXPECT_GT(logs, 100u);
+  EXPECT_GT(errors, 100u);
+  // The same through files, a few hundred of them.
+  for (int round = 0; round < 300; ++round) {
+    std::string text = valid;
+    text.resize(rng() % (text.size() + 1));
+    const std::string path = testing::temp_path("mutant.csv");
+    testing::write_text(path, text);
+    try {
+      read_telemetry_csv(path);
+    } catch (const TelemetryError& e) {
+      ASSERT_EQ(std::string(e.what()).rfind(path, 0), 0u) << e.what();
+    }
+  }
 }
 
 }  // namespace

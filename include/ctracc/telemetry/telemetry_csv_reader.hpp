@@ -4,6 +4,10 @@
 // joints numbered 1..n in order); the number of joints is taken from it. Every data row must have
 // as many numbers as the header has columns, and t must increase strictly from row to row.
 // Errors name the file and the 1-based line: "run.csv:17: field 4 (dqd1): '1.2.3' is not a number".
+// Every line the writer writes ends with a newline, so a last line without one was cut short (a
+// crash, a full disk): it is left out, whatever it holds, and TelemetryLog::warnings() says so
+// ("run.csv:17: the last row is cut short (no newline at the end of the file); left out"). A
+// header cut short is an error.
 
 #include <istream>
 #include <string>
@@ -12,7 +16,9 @@
 
 namespace ctracc::telemetry {
 
-/// Reads `path`; throws TelemetryError (file cannot be opened, malformed header or row).
+/// Reads `path`; throws TelemetryError (file cannot be opened or is not a regular file, e.g.
+/// "PATH: is a FIFO, not a regular file" at once instead of waiting for a writer; malformed header
+/// or row).
 TelemetryLog read_telemetry_csv(const std::string& path);
 
 /// Parses CSV text from `in`; `source` names it in error messages.

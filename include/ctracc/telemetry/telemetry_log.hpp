@@ -42,10 +42,16 @@ class TelemetryLog {
   Eigen::VectorXd column(Quantity quantity, std::size_t joint) const;
   Eigen::VectorXd time_column() const;
 
+  /// What the reader left out, one line each ("run.csv:9: the last row is cut short ..."): a
+  /// report must show these beside its figures.
+  const std::vector<std::string>& warnings() const noexcept { return warnings_; }
+  void add_warning(std::string warning) { warnings_.push_back(std::move(warning)); }
+
  private:
   TickRecordLayout layout_;
   std::string source_;
   std::vector<double> values_;  // row-major, width() per row
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace ctracc::telemetry
