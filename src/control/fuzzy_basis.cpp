@@ -34,6 +34,18 @@ FuzzyBasis::FuzzyBasis(const Options& options) {
         out << where << ": sigma " << sigma << " of label " << k << " is not positive";
         throw ControlOptionsError(out.str());
       }
+      // A subnormal σ makes 1/(√2 σ) infinite; a σ tiny against the centre's distance makes
+      // t = (z − c)/(√2 σ) overflow, or t_k + t_min in evaluate() (then 0 · ∞ = NaN). Either way
+      // evaluate() would fail or return NaN near the states the controller sees, so the basis is
+      // refused here rather than left unevaluable: 2 t must stay finite for |z| ≤ the range.
+      const double reach = (kEvaluableRange + std::abs(in.centres[k])) / (std::sqrt(2.0) * sigma);
+      if (!std::isnormal(sigma) || !std::isfinite(2.0 * reach)) {
+        std::ostringstream out;
+        out.precision(17);
+        out << where << ": sigma " << sigma << " of label " << k << " (centre " << in.centres[k]
+            << ") is too small: (z - c) / (sqrt(2) sigma) overflows for |z| <= " << kEvaluableRange;
+        throw ControlOptionsError(out.str());
+      }
       centres_.push_back(in.centres[k]);
       inv_sqrt2_sigma_.push_back(1.0 / (std::sqrt(2.0) * sigma));
     }
@@ -96,9 +108,11 @@ FuzzyBasis::FuzzyBasis(const Options& options) {
   for (std::size_t l = 0; l < rule_count_; ++l) identity_[l] = static_cast<std::uint32_t>(l);
   result_xi_.assign(rule_count_, 0.0);
   result_rules_ = identity_;
-  // Start from z = 0 so that the basis is defined before the first evaluate().
+  // Start from z = 0 so that the basis is defined before the first evaluate(). With the checks
+  // above this cannot fail; if it did, the object would have no tail (tail_xi_ null), so it is
+  // refused instead of being returned half built.
   const Eigen::VectorXd zero = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(m));
-  evaluate(zero);
+  if (!evaluate(zero)) throw ControlOptionsError("fuzzy basis: cannot be evaluated at z = 0");
 }
 
 bool FuzzyBasis::evaluate(const Eigen::Ref<const Eigen::VectorXd>& z) noexcept {

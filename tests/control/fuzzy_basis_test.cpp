@@ -243,6 +243,27 @@ TEST(FuzzyBasis, EvaluateAndSumAllocateNothing) {
   EXPECT_NEAR(sum, 10.0, 1e-12);
 }
 
+// The smallest σ the constructor accepts is still evaluable over the whole documented state
+// range, at the range's ends and at the centre itself.
+TEST(FuzzyBasis, EveryAcceptedSigmaIsEvaluableOverTheStateRange) {
+  const double range = FuzzyBasis::kEvaluableRange;
+  for (const double centre : {0.0, 1e3, -1e10}) {
+    // 2 (range + |c|) / (√2 σ) just below DBL_MAX (1.8e308).
+    const double sigma = (range + std::abs(centre)) / (std::sqrt(2.0) * 0.8e308);
+    FuzzyBasis basis({{MembershipOptions{{centre, centre + 1.0}, {sigma}}}});
+    for (const double z : {-range, range, 0.0, centre}) {
+      if (std::abs(z) > range) continue;
+      Eigen::VectorXd state(1);
+      state[0] = z;
+      ASSERT_TRUE(basis.evaluate(state)) << "centre " << centre << ", z " << z;
+      // The nearer label takes it all (the other is 1e300 σ farther).
+      const double near = std::abs(z - centre) <= std::abs(z - centre - 1.0) ? 0 : 1;
+      EXPECT_EQ(basis.normalised_membership(0, near == 0 ? 0 : 1), 1.0) << centre << " " << z;
+      EXPECT_EQ(basis.normalised_membership(0, near == 0 ? 1 : 0), 0.0) << centre << " " << z;
+    }
+  }
+}
+
 std::string options_error(const FuzzyBasis::Options& options) {
   try {
     FuzzyBasis basis(options);
@@ -265,6 +286,15 @@ TEST(FuzzyBasis, RefusesInadmissibleOptions) {
   EXPECT_NE(options_error({{MembershipOptions{{0.0, std::nan("")}, {0.2}}}})
                 .find("centre 1 is not finite"),
             std::string::npos);
+  // A subnormal σ (1/(√2 σ) = inf) and a σ tiny against the centres' distance from the states
+  // (|z - c| / (√2 σ) overflows): evaluate() would fail at every z, and the basis used to be
+  // returned without a tail.
+  EXPECT_EQ(options_error({{MembershipOptions{{0.0}, {1.0e-320}}}}),
+            "fuzzy basis: input 0: sigma 9.9998886718268301e-321 of label 0 (centre 0) is too "
+            "small: (z - c) / (sqrt(2) sigma) overflows for |z| <= 1000000");
+  EXPECT_EQ(options_error({{MembershipOptions{}, MembershipOptions{{1e10}, {1e-300}}}}),
+            "fuzzy basis: input 1: sigma 1e-300 of label 0 (centre 10000000000) "
+            "is too small: (z - c) / (sqrt(2) sigma) overflows for |z| <= 1000000");
   // Six joints with the paper's labels: 5^12 rules.
   const std::string too_many = options_error({std::vector<MembershipOptions>(12)});
   EXPECT_NE(too_many.find("more than 1048576 rules"), std::string::npos) << too_many;

@@ -48,8 +48,13 @@ class FuzzyBasis {
     std::size_t max_rules = std::size_t{1} << 20;
   };
 
-  /// Throws ControlOptionsError (no inputs, no labels, a σ not positive or of the wrong count,
-  /// non-finite centres, more than max_rules rules).
+  /// States |z_i| up to this (rad, rad/s) are always evaluable: the constructor refuses a σ for
+  /// which (z − c)/(√2 σ) could overflow there (subnormal σ, or σ tiny against |c| + 1e6).
+  static constexpr double kEvaluableRange = 1e6;
+
+  /// Throws ControlOptionsError (no inputs, no labels, a σ not positive, subnormal, too small
+  /// for kEvaluableRange or of the wrong count, non-finite centres, more than max_rules rules).
+  /// A constructed basis has been evaluated at z = 0.
   explicit FuzzyBasis(const Options& options);
 
   std::size_t input_count() const { return input_count_; }
