@@ -1,6 +1,13 @@
-// URDF -> serial Chain. urdfdom parses the XML; everything it does not check (positive mass,
-// physical inertia, non-zero axis, a serial path, supported joint types) is checked here, and
-// every defect becomes one UrdfError naming the file, the element and the reason.
+// URDF -> serial Chain.
+//
+// The text is checked first (xml_text_check: size, characters, markup, nesting depth), then read
+// with TinyXML into a UrdfDocument with every number parsed strictly (urdf_document), then
+// checked to be one tree (kinematic_tree), then handed to urdfdom for everything else it
+// validates (geometry, materials, ...). The chain is built from the document and the tree, not
+// from urdfdom's Link pointers: every walk is a loop bounded by the number of links, and
+// everything urdfdom does not check (positive mass, physical inertia, non-zero axis, a serial
+// path, supported joint types) is checked here. Every defect becomes one UrdfError naming the
+// file, the element and the reason.
 
 #include "ctracc/model/urdf_loader.hpp"
 
@@ -8,19 +15,23 @@
 #include <fmt/format.h>
 #include <urdf_parser/urdf_parser.h>
 
-#include <Eigen/Eigenvalues>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
-#include <map>
 #include <mutex>
-#include <sstream>
 
+#include "kinematic_tree.hpp"
 #include "rigid_body_merge.hpp"
+#include "urdf_document.hpp"
+#include "urdf_text_file.hpp"
+#include "xml_text_check.hpp"
 
 namespace ctracc::model {
 namespace {
+
+using detail::KinematicTree;
+using detail::kNoIndex;
+using detail::UrdfDocument;
+using detail::UrdfJoint;
+using detail::UrdfJointType;
 
 // Captures urdfdom's console_bridge messages for the duration of one parse, so that its reason
 // for rejecting a file ends up in our exception instead of on stderr.
@@ -48,13 +59,101 @@ class CapturedParserLog final : public console_bridge::OutputHandler {
 
 std::mutex g_parser_mutex;  // console_bridge's handler is process-global
 
-Eigen::Isometry3d to_isometry(const urdf::Pose& pose) {
+// urdfdom's links own their children (shared_ptr), so dropping a model frees a chain of N links
+// by N nested destructor calls, and a cycle not at all. Cutting every parent-to-child pointer
+// first leaves each link owned by the model's map alone.
+void release_model(urdf::ModelInterfaceSharedPtr& model) {
+  for (auto& [name, link] : model->links_) {
+    link->child_links.clear();
+    link->child_joints.clear();
+    link->parent_joint.reset();
+  }
+  model->root_link_.reset();
+  model.reset();
+}
+
+int urdfdom_type(UrdfJointType type) {
+  switch (type) {
+    case UrdfJointType::kRevolute:
+      return urdf::Joint::REVOLUTE;
+    case UrdfJointType::kContinuous:
+      return urdf::Joint::CONTINUOUS;
+    case UrdfJointType::kPrismatic:
+      return urdf::Joint::PRISMATIC;
+    case UrdfJointType::kFixed:
+      return urdf::Joint::FIXED;
+    case UrdfJointType::kFloating:
+      return urdf::Joint::FLOATING;
+    case UrdfJointType::kPlanar:
+      return urdf::Joint::PLANAR;
+  }
+  return urdf::Joint::UNKNOWN;
+}
+
+// urdfdom checks what the loader does not read (visual and collision geometry, materials, mimic
+// joints, ...). It parses the same text with the same TinyXML, so it must see the same links
+// and joints; a difference would mean the chain is built from something urdfdom reads otherwise.
+void validate_with_urdfdom(const std::string& xml, const std::string& source,
+                           const UrdfDocument& doc) {
+  urdf::ModelInterfaceSharedPtr model;
+  std::string parser_error;
+  {
+    std::lock_guard<std::mutex> lock(g_parser_mutex);
+    CapturedParserLog log;
+    model = urdf::parseURDF(xml);
+    parser_error = log.first_error();
+  }
+  if (!model) {
+    throw UrdfError(fmt::format("{}: not a valid URDF: {}", source,
+                                parser_error.empty() ? "urdfdom rejected it" : parser_error));
+  }
+  bool same =
+      model->links_.size() == doc.links.size() && model->joints_.size() == doc.joints.size();
+  for (std::size_t j = 0; same && j < doc.joints.size(); ++j) {
+    const auto it = model->joints_.find(doc.joints[j].name);
+    same = it != model->joints_.end() && it->second->type == urdfdom_type(doc.joints[j].type) &&
+           it->second->parent_link_name == doc.joints[j].parent_link &&
+           it->second->child_link_name == doc.joints[j].child_link;
+  }
+  const std::size_t urdfdom_links = model->links_.size();
+  const std::size_t urdfdom_joints = model->joints_.size();
+  release_model(model);
+  if (!same) {
+    throw UrdfError(fmt::format(
+        "{}: urdfdom reads {} links and {} joints where the loader reads {} and {}, or joints "
+        "of other types or links",
+        source, urdfdom_links, urdfdom_joints, doc.links.size(), doc.joints.size()));
+  }
+}
+
+// URDF <origin>: R = Rz(yaw) Ry(pitch) Rx(roll), computed as urdfdom does (a quaternion from
+// the half angles, normalised), so that chains come out as they did when urdfdom's numbers were
+// used.
+Eigen::Isometry3d to_isometry(const detail::UrdfOrigin& origin) {
+  const double phi = origin.rpy.x() / 2.0;
+  const double the = origin.rpy.y() / 2.0;
+  const double psi = origin.rpy.z() / 2.0;
+  double x =
+      std::sin(phi) * std::cos(the) * std::cos(psi) - std::cos(phi) * std::sin(the) * std::sin(psi);
+  double y =
+      std::cos(phi) * std::sin(the) * std::cos(psi) + std::sin(phi) * std::cos(the) * std::sin(psi);
+  double z =
+      std::cos(phi) * std::cos(the) * std::sin(psi) - std::sin(phi) * std::sin(the) * std::cos(psi);
+  double w =
+      std::cos(phi) * std::cos(the) * std::cos(psi) + std::sin(phi) * std::sin(the) * std::sin(psi);
+  const double s = std::sqrt(x * x + y * y + z * z + w * w);
+  if (s == 0.0) {
+    x = y = z = 0.0;
+    w = 1.0;
+  } else {
+    x /= s;
+    y /= s;
+    z /= s;
+    w /= s;
+  }
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() << pose.position.x, pose.position.y, pose.position.z;
-  T.linear() =
-      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
-          .normalized()
-          .toRotationMatrix();
+  T.translation() = origin.xyz;
+  T.linear() = Eigen::Quaterniond(w, x, y, z).normalized().toRotationMatrix();
   return T;
 }
 
@@ -62,88 +161,75 @@ bool is_finite(const Eigen::Isometry3d& T) {
   return T.matrix().allFinite();
 }
 
-bool is_moving(const urdf::Joint& joint) {
-  return joint.type == urdf::Joint::REVOLUTE || joint.type == urdf::Joint::CONTINUOUS ||
-         joint.type == urdf::Joint::PRISMATIC;
+bool is_moving(UrdfJointType type) {
+  return type == UrdfJointType::kRevolute || type == UrdfJointType::kContinuous ||
+         type == UrdfJointType::kPrismatic;
 }
 
-const char* urdf_type_name(int type) {
-  switch (type) {
-    case urdf::Joint::REVOLUTE:
-      return "revolute";
-    case urdf::Joint::CONTINUOUS:
-      return "continuous";
-    case urdf::Joint::PRISMATIC:
-      return "prismatic";
-    case urdf::Joint::FLOATING:
-      return "floating";
-    case urdf::Joint::PLANAR:
-      return "planar";
-    case urdf::Joint::FIXED:
-      return "fixed";
-    default:
-      return "unknown";
-  }
+bool is_finite(const RigidBodyInertia& body) {
+  return std::isfinite(body.mass) && body.com.allFinite() && body.inertia_com.allFinite();
 }
 
 class ChainBuilder {
  public:
-  ChainBuilder(const urdf::ModelInterface& model, std::string source)
-      : model_(model), source_(std::move(source)) {}
+  ChainBuilder(const UrdfDocument& doc, const KinematicTree& tree, const std::string& source)
+      : doc_(doc), tree_(tree), source_(source) {}
 
   Chain build(const UrdfLoadOptions& options) {
-    reject_closed_loops();
-    const urdf::Link& base = resolve_base(options.base_link);
-    base_name_ = base.name;
-    const urdf::Link& tip =
+    const std::size_t base =
+        options.base_link.empty() ? tree_.root : resolve_link(options.base_link);
+    base_name_ = link_name(base);
+    const std::size_t tip =
         options.tip_link.empty() ? default_tip(base) : resolve_link(options.tip_link);
-    const std::vector<const urdf::Link*> path = path_from(base, tip);
+    const std::vector<std::size_t> path = path_from(base, tip);
 
     Chain chain;
     chain.source = source_;
-    chain.base_link = base.name;
-    chain.tip_link = tip.name;
+    chain.base_link = base_name_;
+    chain.tip_link = link_name(tip);
 
     // Pose of the link being visited in the frame of the last moving joint (or of the base).
     Eigen::Isometry3d link_in_body = Eigen::Isometry3d::Identity();
     detail::RigidBodyAccumulator body;
     for (std::size_t k = 1; k < path.size(); ++k) {
-      const urdf::Link& link = *path[k];
-      const urdf::Joint& joint = *link.parent_joint;
-      const Eigen::Isometry3d origin = to_isometry(joint.parent_to_joint_origin_transform);
+      const std::size_t link = path[k];
+      const std::size_t j = tree_.parent_joint[link];
+      const UrdfJoint& joint = doc_.joints[j];
+      const Eigen::Isometry3d origin = to_isometry(joint.origin);
       if (!is_finite(origin))
         fail(fmt::format("joint '{}' <origin>: not a finite pose", joint.name));
-      if (is_moving(joint)) {
+      if (is_moving(joint.type)) {
         if (!chain.joints.empty()) chain.joints.back().body = body.result();
         body = detail::RigidBodyAccumulator{};
         chain.joints.push_back(make_joint(joint, link_in_body * origin));
         link_in_body = Eigen::Isometry3d::Identity();
-      } else if (joint.type == urdf::Joint::FIXED) {
+      } else if (joint.type == UrdfJointType::kFixed) {
         link_in_body = link_in_body * origin;
       } else {
         fail(
             fmt::format("joint '{}': type {} cannot be part of a serial chain of revolute, "
                         "continuous and prismatic joints",
-                        joint.name, urdf_type_name(joint.type)));
+                        joint.name, to_string(joint.type)));
       }
       if (chain.joints.empty()) continue;  // still on the static base: inertia irrelevant
       add_inertial(body, link, link_in_body);
       // Everything rigidly attached to this link off the path belongs to the same body.
-      const urdf::Link* next = k + 1 < path.size() ? path[k + 1] : nullptr;
-      for (const auto& child : link.child_joints) {
-        if (next != nullptr && child->child_link_name == next->name) continue;
-        if (next == nullptr && is_moving(*child)) continue;  // beyond the tip: not ours
-        merge_fixed_subtree(body, *child, link_in_body, link.name, tip.name);
+      const std::size_t next = k + 1 < path.size() ? path[k + 1] : kNoIndex;
+      for (const std::size_t child : tree_.child_joints[link]) {
+        if (next != kNoIndex && tree_.joint_child[child] == next) continue;
+        if (next == kNoIndex && is_moving(doc_.joints[child].type)) continue;  // beyond the tip
+        merge_fixed_subtree(body, child, link_in_body, chain.tip_link);
       }
     }
     if (chain.joints.empty()) {
       fail(
           fmt::format("no revolute, continuous or prismatic joint between base link '{}' and tip "
                       "link '{}'",
-                      base.name, tip.name));
+                      base_name_, chain.tip_link));
     }
     chain.joints.back().body = body.result();
     chain.tip_placement = link_in_body;
+    check_finite(chain);
     return chain;
   }
 
@@ -152,116 +238,89 @@ class ChainBuilder {
     throw UrdfError(fmt::format("{}: {}", source_, what));
   }
 
-  // urdfdom keeps only the last parent of a link that is the child of two joints, silently
-  // opening the loop; refuse such a model instead.
-  void reject_closed_loops() const {
-    std::map<std::string, std::string> parent_joint_of;
-    for (const auto& [name, joint] : model_.joints_) {
-      const auto [it, inserted] = parent_joint_of.emplace(joint->child_link_name, name);
-      if (!inserted) {
-        fail(
-            fmt::format("link '{}' is the child of two joints, '{}' and '{}': a closed loop, "
-                        "which a serial chain cannot represent",
-                        joint->child_link_name, it->second, name));
-      }
-    }
-  }
+  const std::string& link_name(std::size_t link) const { return doc_.links[link].name; }
 
-  const urdf::Link& resolve_link(const std::string& name) const {
-    auto link = model_.getLink(name);
-    if (!link) {
-      std::vector<urdf::LinkSharedPtr> links;
-      model_.getLinks(links);
+  std::size_t child_link(std::size_t joint) const { return tree_.joint_child[joint]; }
+
+  std::size_t resolve_link(const std::string& name) const {
+    const auto it = tree_.link_index.find(name);
+    if (it == tree_.link_index.end()) {
+      // Sorted, as urdfdom's map lists them; at most 20 (a URDF may have thousands).
+      constexpr std::size_t kListed = 20;
       std::string names;
-      for (const auto& l : links) names += (names.empty() ? "" : ", ") + l->name;
+      std::size_t listed = 0;
+      for (const auto& [link, index] : tree_.link_index) {
+        if (listed == kListed) {
+          names += fmt::format(", ... ({} links)", tree_.link_index.size());
+          break;
+        }
+        names += (names.empty() ? "" : ", ") + link;
+        ++listed;
+      }
       fail(fmt::format("no link named '{}' (links: {})", name, names));
     }
-    return *link;
-  }
-
-  const urdf::Link& resolve_base(const std::string& name) const {
-    if (!name.empty()) return resolve_link(name);
-    auto root = model_.getRoot();
-    if (!root) fail("the model has no root link");
-    return *root;
-  }
-
-  static bool subtree_has_moving_joint(const urdf::Link& link) {
-    for (const auto& child : link.child_links) {
-      if ((child->parent_joint && is_moving(*child->parent_joint)) ||
-          subtree_has_moving_joint(*child)) {
-        return true;
-      }
-    }
-    return false;
-  }
-
-  const urdf::Link& child_of(const urdf::Link& link, const urdf::Joint& joint) const {
-    for (const auto& l : link.child_links) {
-      if (l->name == joint.child_link_name) return *l;
-    }
-    fail(fmt::format("joint '{}': child link '{}' not found", joint.name, joint.child_link_name));
+    return it->second;
   }
 
   // Follow the only branch that leads to moving joints; at its end, follow a unique fixed
-  // chain (a tool flange, say) to its leaf.
-  const urdf::Link& default_tip(const urdf::Link& base) const {
-    const urdf::Link* link = &base;
+  // chain (a tool flange, say) to its leaf. The tree is acyclic (kinematic_tree), so each loop
+  // ends within as many steps as there are links.
+  std::size_t default_tip(std::size_t base) const {
+    std::size_t link = base;
     for (;;) {
-      std::vector<const urdf::Joint*> moving_branches;
-      for (const auto& child : link->child_joints) {
-        const urdf::Link& next = child_of(*link, *child);
-        if (is_moving(*child) || subtree_has_moving_joint(next))
-          moving_branches.push_back(child.get());
+      std::vector<std::size_t> moving_branches;
+      for (const std::size_t child : tree_.child_joints[link]) {
+        if (is_moving(doc_.joints[child].type) || tree_.moving_below[child_link(child)])
+          moving_branches.push_back(child);
       }
       if (moving_branches.size() > 1) {
         fail(
             fmt::format("the tip link is ambiguous: below link '{}' the tree branches into joints "
                         "'{}' and '{}'; name the tip link explicitly",
-                        link->name, moving_branches[0]->name, moving_branches[1]->name));
+                        link_name(link), doc_.joints[moving_branches[0]].name,
+                        doc_.joints[moving_branches[1]].name));
       }
       if (moving_branches.empty()) break;
-      link = &child_of(*link, *moving_branches.front());
+      link = child_link(moving_branches.front());
     }
-    while (link->child_joints.size() == 1) link = &child_of(*link, *link->child_joints.front());
-    return *link;
+    while (tree_.child_joints[link].size() == 1) link = child_link(tree_.child_joints[link][0]);
+    return link;
   }
 
-  std::vector<const urdf::Link*> path_from(const urdf::Link& base, const urdf::Link& tip) const {
-    std::vector<const urdf::Link*> reversed;
-    const urdf::Link* link = &tip;
-    while (link != nullptr && link != &base) {
+  std::vector<std::size_t> path_from(std::size_t base, std::size_t tip) const {
+    std::vector<std::size_t> reversed;
+    std::size_t link = tip;
+    while (link != kNoIndex && link != base && reversed.size() <= doc_.links.size()) {
       reversed.push_back(link);
-      auto parent = link->getParent();
-      link = parent.get();
+      link = tree_.parent_link(link);
     }
-    if (link == nullptr) {
-      fail(fmt::format("tip link '{}' is not below base link '{}'", tip.name, base.name));
+    if (link != base) {
+      fail(fmt::format("tip link '{}' is not below base link '{}'", link_name(tip),
+                       link_name(base)));
     }
-    reversed.push_back(&base);
+    reversed.push_back(base);
     return {reversed.rbegin(), reversed.rend()};
   }
 
-  Joint make_joint(const urdf::Joint& urdf_joint, const Eigen::Isometry3d& placement) const {
+  Joint make_joint(const UrdfJoint& urdf_joint, const Eigen::Isometry3d& placement) const {
     Joint joint;
     joint.name = urdf_joint.name;
-    joint.child_link = urdf_joint.child_link_name;
+    joint.child_link = urdf_joint.child_link;
     joint.placement = placement;
-    joint.type = urdf_joint.type == urdf::Joint::PRISMATIC    ? JointType::kPrismatic
-                 : urdf_joint.type == urdf::Joint::CONTINUOUS ? JointType::kContinuous
-                                                              : JointType::kRevolute;
-    const Eigen::Vector3d axis(urdf_joint.axis.x, urdf_joint.axis.y, urdf_joint.axis.z);
-    if (!axis.allFinite() || axis.norm() < 1e-12) {
+    joint.type = urdf_joint.type == UrdfJointType::kPrismatic    ? JointType::kPrismatic
+                 : urdf_joint.type == UrdfJointType::kContinuous ? JointType::kContinuous
+                                                                 : JointType::kRevolute;
+    const Eigen::Vector3d& axis = urdf_joint.axis;
+    // stableNorm: xyz="1e300 0 0" is a direction even though its squared norm overflows.
+    if (!axis.allFinite() || !(axis.stableNorm() >= 1e-12)) {
       fail(fmt::format("joint '{}' <axis>: xyz=\"{} {} {}\" is not a direction", joint.name,
                        axis.x(), axis.y(), axis.z()));
     }
-    joint.axis = axis.normalized();
-    if (urdf_joint.limits) {
-      const urdf::JointLimits& l = *urdf_joint.limits;
-      if (!std::isfinite(l.lower) || !std::isfinite(l.upper) || !std::isfinite(l.effort) ||
-          !std::isfinite(l.velocity)) {
-        fail(fmt::format("joint '{}' <limit>: values must be finite", joint.name));
-      }
+    joint.axis = std::isfinite(axis.squaredNorm())
+                     ? axis.normalized()
+                     : Eigen::Vector3d(axis / axis.cwiseAbs().maxCoeff()).normalized();
+    if (urdf_joint.limit) {
+      const detail::UrdfLimit& l = *urdf_joint.limit;
       if (l.effort < 0.0 || l.velocity < 0.0) {
         fail(fmt::format("joint '{}' <limit>: effort {} and velocity {} must not be negative",
                          joint.name, l.effort, l.velocity));
@@ -281,47 +340,76 @@ class ChainBuilder {
     return joint;
   }
 
-  void add_inertial(detail::RigidBodyAccumulator& body, const urdf::Link& link,
+  void add_inertial(detail::RigidBodyAccumulator& body, std::size_t link,
                     const Eigen::Isometry3d& link_in_body) const {
-    if (!link.inertial) return;  // a massless frame
-    const urdf::Inertial& in = *link.inertial;
-    const std::string where = fmt::format("link '{}' <inertial>", link.name);
-    if (!std::isfinite(in.mass) || in.mass <= 0.0) {
-      fail(fmt::format("{}: mass {} is not positive", where, in.mass));
+    const auto& inertial = doc_.links[link].inertial;
+    if (!inertial) return;  // a massless frame
+    const std::string where = fmt::format("link '{}' <inertial>", link_name(link));
+    if (!(inertial->mass > 0.0)) {
+      fail(fmt::format("{}: mass {} is not positive", where, inertial->mass));
     }
-    Eigen::Matrix3d I;
-    I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-    if (!I.allFinite()) fail(fmt::format("{}: inertia values must be finite", where));
-    const Eigen::Isometry3d frame = to_isometry(in.origin);
+    const Eigen::Matrix3d& I = inertial->inertia;
+    const Eigen::Isometry3d frame = to_isometry(inertial->origin);
     if (!is_finite(frame)) fail(fmt::format("{} <origin>: not a finite pose", where));
     const std::string defect = detail::inertia_defect(I);
     if (!defect.empty()) fail(fmt::format("{}: {}", where, defect));
     const Eigen::Isometry3d inertial_in_body = link_in_body * frame;
     const Eigen::Matrix3d R = inertial_in_body.linear();
-    body.add(in.mass, inertial_in_body.translation(), R * I * R.transpose());
+    body.add(inertial->mass, inertial_in_body.translation(), R * I * R.transpose());
   }
 
-  void merge_fixed_subtree(detail::RigidBodyAccumulator& body, const urdf::Joint& joint,
-                           const Eigen::Isometry3d& parent_in_body, const std::string& at_link,
-                           const std::string& tip) const {
-    if (is_moving(joint) || joint.type != urdf::Joint::FIXED) {
-      fail(
-          fmt::format("joint '{}' ({}) branches off the chain at link '{}': a serial chain from "
-                      "'{}' to '{}' cannot carry it",
-                      joint.name, urdf_type_name(joint.type), at_link, base_name_, tip));
-    }
-    const Eigen::Isometry3d origin = to_isometry(joint.parent_to_joint_origin_transform);
-    const Eigen::Isometry3d link_in_body = parent_in_body * origin;
-    auto child = model_.getLink(joint.child_link_name);
-    if (!child) fail(fmt::format("joint '{}': child link missing", joint.name));
-    add_inertial(body, *child, link_in_body);
-    for (const auto& grandchild : child->child_joints) {
-      merge_fixed_subtree(body, *grandchild, link_in_body, child->name, tip);
+  // Depth first with an explicit stack, children in the tree's order: the same order (and so
+  // the same sums) as a recursive walk, without recursion on the depth of the URDF.
+  void merge_fixed_subtree(detail::RigidBodyAccumulator& body, std::size_t first_joint,
+                           const Eigen::Isometry3d& parent_in_body, const std::string& tip) const {
+    struct Pending {
+      std::size_t joint;
+      Eigen::Isometry3d parent_in_body;
+    };
+    std::vector<Pending> stack{{first_joint, parent_in_body}};
+    while (!stack.empty()) {
+      const Pending pending = stack.back();
+      stack.pop_back();
+      const UrdfJoint& joint = doc_.joints[pending.joint];
+      if (joint.type != UrdfJointType::kFixed) {
+        fail(
+            fmt::format("joint '{}' ({}) branches off the chain at link '{}': a serial chain from "
+                        "'{}' to '{}' cannot carry it",
+                        joint.name, to_string(joint.type),
+                        link_name(tree_.joint_parent[pending.joint]), base_name_, tip));
+      }
+      const Eigen::Isometry3d link_in_body = pending.parent_in_body * to_isometry(joint.origin);
+      const std::size_t child = child_link(pending.joint);
+      add_inertial(body, child, link_in_body);
+      const auto& grandchildren = tree_.child_joints[child];
+      for (auto it = grandchildren.rbegin(); it != grandchildren.rend(); ++it) {
+        stack.push_back({*it, link_in_body});
+      }
     }
   }
 
-  const urdf::ModelInterface& model_;
-  std::string source_;
+  // Each number was finite, but sums and products of large ones need not be (xyz="1e308 0 0"
+  // twice in a row, a mass of 1e300 kg at 1e10 m).
+  void check_finite(const Chain& chain) const {
+    for (const Joint& joint : chain.joints) {
+      if (!is_finite(joint.placement)) {
+        fail(fmt::format("joint '{}': its pose overflows (origins too large)", joint.name));
+      }
+      if (!is_finite(joint.body)) {
+        fail(
+            fmt::format("joint '{}': the inertia of the body it moves overflows (masses, "
+                        "inertias or offsets too large)",
+                        joint.name));
+      }
+    }
+    if (!is_finite(chain.tip_placement)) {
+      fail(fmt::format("link '{}': its pose overflows (origins too large)", chain.tip_link));
+    }
+  }
+
+  const UrdfDocument& doc_;
+  const KinematicTree& tree_;
+  const std::string& source_;
   std::string base_name_;
 };
 
@@ -329,28 +417,15 @@ class ChainBuilder {
 
 Chain load_urdf_string(const std::string& xml, const std::string& source_name,
                        const UrdfLoadOptions& options) {
-  urdf::ModelInterfaceSharedPtr model;
-  std::string parser_error;
-  {
-    std::lock_guard<std::mutex> lock(g_parser_mutex);
-    CapturedParserLog log;
-    model = urdf::parseURDF(xml);
-    parser_error = log.first_error();
-  }
-  if (!model) {
-    throw UrdfError(fmt::format("{}: not a valid URDF: {}", source_name,
-                                parser_error.empty() ? "urdfdom rejected it" : parser_error));
-  }
-  return ChainBuilder(*model, source_name).build(options);
+  detail::check_xml_text(xml, source_name);
+  const UrdfDocument doc = detail::read_urdf_document(xml, source_name);
+  const KinematicTree tree = detail::build_kinematic_tree(doc, source_name);
+  validate_with_urdfdom(xml, source_name, doc);
+  return ChainBuilder(doc, tree, source_name).build(options);
 }
 
 Chain load_urdf_file(const std::string& path, const UrdfLoadOptions& options) {
-  std::ifstream file(path);
-  if (!file) throw UrdfError(fmt::format("{}: cannot read: {}", path, std::strerror(errno)));
-  std::ostringstream text;
-  text << file.rdbuf();
-  if (file.bad()) throw UrdfError(fmt::format("{}: read error: {}", path, std::strerror(errno)));
-  return load_urdf_string(text.str(), path, options);
+  return load_urdf_string(detail::read_urdf_text(path), path, options);
 }
 
 }  // namespace ctracc::model

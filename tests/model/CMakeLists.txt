@@ -11,3 +11,5 @@ target_link_libraries(ctracc_kdl_oracle PUBLIC Eigen3::Eigen PRIVATE PkgConfig::
                       ${KDL_PARSER_LIBRARY} ctracc_build_flags)
 ctracc_add_test(test_model_vs_kdl SOURCES dynamics_vs_kdl_test.cpp
                 LIBS ctracc::model ctracc_kdl_oracle LABELS unit)
+ctracc_add_test(test_model_urdf_tree SOURCES urdf_tree_test.cpp LIBS ctracc::model LABELS unit)
+ctracc_add_test(test_model_urdf_text SOURCES urdf_text_test.cpp LIBS ctracc::model LABELS unit)

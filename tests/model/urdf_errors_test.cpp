@@ -57,9 +57,17 @@ TEST(UrdfErrors, MissingFile) {
 }
 
 TEST(UrdfErrors, XmlSyntaxError) {
-  const std::string msg = error_of("<robot name=\"x\"><link name=\"a\"></robot>");
-  EXPECT_EQ(msg.rfind("arm.urdf: not a valid URDF: ", 0), 0u) << msg;
-  EXPECT_GT(msg.size(), std::string("arm.urdf: not a valid URDF: ").size() + 5) << msg;
+  // Found by the loader's own check of the text, with the line of each tag.
+  EXPECT_EQ(error_of("<robot name=\"x\">\n<link name=\"a\">\n</robot>"),
+            "arm.urdf: line 3: end tag '</robot>' does not close <link> of line 2");
+}
+
+TEST(UrdfErrors, WhatOnlyUrdfdomChecksIsStillRefused) {
+  // The loader does not read <mimic>; urdfdom does, and its reason is kept.
+  std::string xml = arm();
+  const std::string child = "<child link=\"l2\"/>";
+  xml.insert(xml.find(child) + child.size(), "<mimic/>");
+  EXPECT_EQ(error_of(xml), "arm.urdf: not a valid URDF: joint mimic: no mimic joint specified");
 }
 
 TEST(UrdfErrors, NoSuchLink) {

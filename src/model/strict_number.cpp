@@ -1,0 +1,113 @@
+#include "strict_number.hpp"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+#include <system_error>
+
+namespace ctracc::model::detail {
+namespace {
+
+// XML 1.0 white space (production S): space, tab, carriage return, line feed.
+bool is_xml_space(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
+}
+
+std::string_view trim(std::string_view text) {
+  while (!text.empty() && is_xml_space(text.front())) text.remove_prefix(1);
+  while (!text.empty() && is_xml_space(text.back())) text.remove_suffix(1);
+  return text;
+}
+
+// One token without surrounding white space; the reason is about the token only.
+std::string parse_token(std::string_view token, double& value) {
+  if (token.empty()) return "'' is not a number";
+  std::string_view digits = token;
+  // std::from_chars takes a leading '-' but not '+', which strtod and urdfdom's cast accept.
+  if (digits.front() == '+') {
+    digits.remove_prefix(1);
+    if (digits.empty() || digits.front() == '-' || digits.front() == '+') {
+      return fmt::format("{} is not a finite number", quoted_for_message(token));
+    }
+  }
+  double parsed = 0.0;
+  const char* const end = digits.data() + digits.size();
+  const auto [ptr, ec] = std::from_chars(digits.data(), end, parsed, std::chars_format::general);
+  if (ec == std::errc::result_out_of_range) {
+    return fmt::format("{} is outside the range of a double", quoted_for_message(token));
+  }
+  if (ec != std::errc{} || ptr != end || !std::isfinite(parsed)) {
+    return fmt::format("{} is not a finite number", quoted_for_message(token));
+  }
+  value = parsed;
+  return {};
+}
+
+}  // namespace
+
+std::string parse_finite_number(std::string_view text, double& value) {
+  const std::string_view token = trim(text);
+  if (token.empty()) return fmt::format("{} is not a number", quoted_for_message(text));
+  for (char c : token) {
+    if (is_xml_space(c)) return fmt::format("{} is not one number", quoted_for_message(text));
+  }
+  return parse_token(token, value);
+}
+
+std::string parse_finite_numbers(std::string_view text, std::span<double> values) {
+  std::size_t count = 0;
+  std::string_view rest = text;
+  for (;;) {
+    while (!rest.empty() && is_xml_space(rest.front())) rest.remove_prefix(1);
+    if (rest.empty()) break;
+    std::size_t length = 0;
+    while (length < rest.size() && !is_xml_space(rest[length])) ++length;
+    const std::string_view token = rest.substr(0, length);
+    rest.remove_prefix(length);
+    if (count < values.size()) {
+      double value = 0.0;
+      const std::string reason = parse_token(token, value);
+      if (!reason.empty()) return fmt::format("{}: {}", quoted_for_message(text), reason);
+      values[count] = value;
+    }
+    ++count;  // counting on past the expected number only for the message
+  }
+  if (count != values.size()) {
+    return fmt::format("{} has {} number{}, {} expected", quoted_for_message(text), count,
+                       count == 1 ? "" : "s", values.size());
+  }
+  return {};
+}
+
+std::string quoted_for_message(std::string_view text) {
+  constexpr std::size_t kShown = 40;
+  std::string out = "'";
+  std::size_t shown = 0;
+  for (char c : text) {
+    // Cut only before the first byte of a UTF-8 sequence, never inside one.
+    const bool continuation = (static_cast<unsigned char>(c) & 0xC0U) == 0x80U;
+    if (shown >= kShown && !continuation) {
+      out += "...";
+      break;
+    }
+    switch (c) {
+      case '\t':
+        out += "\\t";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
+      default:
+        out += c;
+    }
+    ++shown;
+  }
+  out += '\'';
+  return out;
+}
+
+}  // namespace ctracc::model::detail
