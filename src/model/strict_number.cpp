@@ -9,15 +9,10 @@
 namespace ctracc::model::detail {
 namespace {
 
-// XML 1.0 white space (production S): space, tab, carriage return, line feed.
-bool is_xml_space(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n';
-}
-
-std::string_view trim(std::string_view text) {
-  while (!text.empty() && is_xml_space(text.front())) text.remove_prefix(1);
-  while (!text.empty() && is_xml_space(text.back())) text.remove_suffix(1);
-  return text;
+// urdfdom splits xyz="..." at spaces only (a tab or line break inside makes it fail), so the
+// numbers of a triple are separated by spaces here too.
+bool is_separator(char c) {
+  return c == ' ';
 }
 
 // One token without surrounding white space; the reason is about the token only.
@@ -47,22 +42,18 @@ std::string parse_token(std::string_view token, double& value) {
 }  // namespace
 
 std::string parse_finite_number(std::string_view text, double& value) {
-  const std::string_view token = trim(text);
-  if (token.empty()) return fmt::format("{} is not a number", quoted_for_message(text));
-  for (char c : token) {
-    if (is_xml_space(c)) return fmt::format("{} is not one number", quoted_for_message(text));
-  }
-  return parse_token(token, value);
+  // No white space around a single number: urdfdom's own cast reads "2.5 " as 0.
+  return parse_token(text, value);
 }
 
 std::string parse_finite_numbers(std::string_view text, std::span<double> values) {
   std::size_t count = 0;
   std::string_view rest = text;
   for (;;) {
-    while (!rest.empty() && is_xml_space(rest.front())) rest.remove_prefix(1);
+    while (!rest.empty() && is_separator(rest.front())) rest.remove_prefix(1);
     if (rest.empty()) break;
     std::size_t length = 0;
-    while (length < rest.size() && !is_xml_space(rest[length])) ++length;
+    while (length < rest.size() && !is_separator(rest[length])) ++length;
     const std::string_view token = rest.substr(0, length);
     rest.remove_prefix(length);
     if (count < values.size()) {

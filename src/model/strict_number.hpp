@@ -10,15 +10,16 @@
 
 namespace ctracc::model::detail {
 
-/// Reads `text` as one finite decimal number: optional XML white space around it, an optional
-/// sign, digits with an optional fraction and exponent (std::from_chars, general format).
+/// Reads `text` as one finite decimal number: an optional sign, digits with an optional
+/// fraction and exponent (std::from_chars, general format), nothing else (no white space).
 /// Returns the empty string and sets `value` on success; otherwise the reason, e.g.
 /// "'abc' is not a finite number". Refused: empty text, trailing characters ("5.464xyz"),
 /// nan, inf, hexadecimal, and values outside the range of double ("1e999", "1e-999").
 std::string parse_finite_number(std::string_view text, double& value);
 
-/// Reads exactly values.size() finite numbers separated by XML white space (URDF's
-/// xyz="0 0 1"). Returns the empty string on success, otherwise the reason, e.g.
+/// Reads exactly values.size() finite numbers separated by spaces (URDF's xyz="0 0 1"; any
+/// number of spaces around and between them; urdfdom refuses tabs and line breaks there). Returns
+/// the empty string on success, otherwise the reason, e.g.
 /// "'0 0' has 2 numbers, 3 expected" or "'1 nan 0': 'nan' is not a finite number".
 std::string parse_finite_numbers(std::string_view text, std::span<double> values);
 
