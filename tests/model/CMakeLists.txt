@@ -15,3 +15,4 @@ ctracc_add_test(test_model_urdf_tree SOURCES urdf_tree_test.cpp LIBS ctracc::mod
 ctracc_add_test(test_model_urdf_text SOURCES urdf_text_test.cpp LIBS ctracc::model LABELS unit)
 ctracc_add_test(test_model_urdf_numbers SOURCES urdf_numbers_test.cpp LIBS ctracc::model LABELS unit)
 ctracc_add_test(test_model_urdf_file SOURCES urdf_file_test.cpp LIBS ctracc::model LABELS unit)
+ctracc_add_test(test_model_urdf_fuzz SOURCES urdf_fuzz_test.cpp LIBS ctracc::model LABELS unit)
