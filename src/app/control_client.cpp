@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <thread>
 #include <utility>
 
 #include "ctracc/app/status_text.hpp"
@@ -60,6 +61,22 @@ std::string connect_error(const std::string& path, int error, double timeout_s) 
       return fmt::format("ctraccd is not running: a component of {} is not a directory", path);
     default:
       return fmt::format("cannot connect to the control socket {}: {}", path, std::strerror(error));
+  }
+}
+
+// One request on a new connection; again, on another, while the daemon answers "retry": true
+// (it closed the connection to make room before reading the request: nothing was executed), up
+// to 5 times within the timeout. An estop must get through while other clients hold the slots.
+nlohmann::json request_with_retry(const ControlClientOptions& options, const std::string& command) {
+  const auto deadline = deadline_after(options.timeout_s);
+  for (int attempt = 1;; ++attempt) {
+    ControlClient client(options);
+    nlohmann::json reply = client.request({{"cmd", command}});
+    const auto retry = reply.find("retry");
+    const bool again = !reply["ok"].get<bool>() && retry != reply.end() && retry->is_boolean() &&
+                       retry->get<bool>();
+    if (!again || attempt == 5 || Clock::now() >= deadline) return reply;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5 * attempt));
   }
 }
 
@@ -117,11 +134,16 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
       continue;
     } else if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
       if (!wait_for(fd_, POLLOUT, deadline)) throw ControlClientError(timeout_text);
+    } else if (n < 0 && (errno == EPIPE || errno == ECONNRESET)) {
+      // The daemon closed the connection: what it said before closing (e.g. "too many
+      // clients") is still to be read, and is the answer, rather than "Broken pipe".
+      break;
     } else {
       throw ControlClientError(fmt::format("sending to ctraccd on {} failed: {}",
                                            options_.socket_path, std::strerror(errno)));
     }
   }
+  const bool request_sent = sent == line.size();
 
   std::size_t scanned = 0;
   for (;;) {
@@ -150,10 +172,11 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
     const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
     if (n > 0) {
       pending_.append(buffer, static_cast<std::size_t>(n));
-    } else if (n == 0) {
-      throw ControlClientError(pending_.empty()
-                                   ? "ctraccd closed the connection without a reply"
-                                   : "ctraccd closed the connection in the middle of a reply");
+    } else if (n == 0 || (n < 0 && errno == ECONNRESET)) {
+      throw ControlClientError(
+          !request_sent      ? "ctraccd closed the connection before the request was sent"
+          : pending_.empty() ? "ctraccd closed the connection without a reply"
+                             : "ctraccd closed the connection in the middle of a reply");
     } else if (errno == EINTR) {
       continue;
     } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
@@ -177,8 +200,7 @@ int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ost
     return kCtlExitUsage;
   }
   try {
-    ControlClient client(invocation.client);
-    const nlohmann::json reply = client.request({{"cmd", command}});
+    const nlohmann::json reply = request_with_retry(invocation.client, command);
     if (invocation.json)
       out << reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     if (!reply["ok"].get<bool>()) {

@@ -20,6 +20,8 @@
 #include <utility>
 #include <vector>
 
+#include "ctracc/telemetry/regular_file.hpp"
+
 namespace ctracc::app {
 namespace {
 
@@ -31,6 +33,13 @@ std::string errno_text(int error) {
 
 std::string error_line(const std::string& message) {
   nlohmann::json reply = {{"ok", false}, {"error", message}};
+  return reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+// An error whose request was not executed: "retry": true tells a client that sending it again
+// on a new connection is safe (docs/PROTOCOLS.md, "Control socket").
+std::string error_line_with_retry(const std::string& message) {
+  nlohmann::json reply = {{"ok", false}, {"error", message}, {"retry", true}};
   return reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
@@ -168,8 +177,9 @@ void ControlSocketServer::start() {
   if (!(options_.idle_timeout_s > 0.0) || !std::isfinite(options_.idle_timeout_s)) {
     throw ControlSocketError("control socket: idle_timeout_s must be positive and finite");
   }
-  if ((options_.mode & ~mode_t{07777}) != 0) {
-    throw ControlSocketError("control socket " + path + ": invalid mode");
+  if ((options_.mode & ~mode_t{0777}) != 0) {
+    throw ControlSocketError("control socket " + path +
+                             ": invalid mode: only the permission bits 0777 apply to a socket");
   }
 
   remove_stale_socket(path);
@@ -179,26 +189,45 @@ void ControlSocketServer::start() {
     throw ControlSocketError("control socket " + path + ": socket(): " + errno_text(errno));
   }
   const sockaddr_un address = socket_address(path);
-  if (::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) != 0) {
-    const int error = errno;
-    if (error == ENOENT) {
+  // The socket file gets its mode from bind(2) itself, which creates it with 0777 & ~umask: a
+  // chmod(2) of the path afterwards would follow a symbolic link that anyone who can write to
+  // the directory put there in between (fchmod(2) of the socket before bind does set the mode
+  // on Linux, but the umask is still applied to it, so it cannot add the group's write bit under
+  // the usual 022). The umask is process-wide; setting it here is safe because the daemon starts
+  // the server from its main thread before it starts any thread that creates files
+  // (daemon_process.cpp: the loop and the telemetry writer start after server.start()), and it
+  // is restored right after the one call.
+  const mode_t old_mask = ::umask(static_cast<mode_t>(~options_.mode & 0777));
+  const int bound =
+      ::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address);
+  const int bind_error = errno;
+  ::umask(old_mask);
+  if (bound != 0) {
+    if (bind_error == ENOENT) {
       throw ControlSocketError("control socket " + path + ": its directory does not exist");
     }
-    if (error == EADDRINUSE) {
+    if (bind_error == EADDRINUSE) {
       throw ControlSocketError("control socket " + path +
                                ": the path was created by another process meanwhile");
     }
-    throw ControlSocketError("control socket " + path + ": bind(): " + errno_text(error));
+    throw ControlSocketError("control socket " + path + ": bind(): " + errno_text(bind_error));
   }
-  // From here on the file is ours: remove it again if anything fails. The mode is set before
-  // listen(), so nobody connects while the bits are still those of the umask.
+  // From here on the file is ours: remove it again if anything fails. The mode was set before
+  // listen(), so nobody connects while the bits are wrong.
   struct stat st {};
   auto fail = [&](const std::string& what, int error) {
     ::unlink(path.c_str());
     throw ControlSocketError("control socket " + path + ": " + what + ": " + errno_text(error));
   };
-  if (::chmod(path.c_str(), options_.mode) != 0) fail("chmod()", errno);
-  if (::stat(path.c_str(), &st) != 0) fail("stat()", errno);
+  if (::lstat(path.c_str(), &st) != 0) fail("lstat()", errno);
+  if (!S_ISSOCK(st.st_mode)) {
+    // Replaced between bind() and here by someone with write access to the directory: what is
+    // there now is not ours to remove.
+    throw ControlSocketError("control socket " + path + ": replaced by " +
+                             telemetry::file_kind(st.st_mode) +
+                             " right after bind(); not using it (who else writes to its "
+                             "directory?)");
+  }
   const int backlog = static_cast<int>(std::clamp<std::size_t>(options_.max_clients, 16, 512));
   if (::listen(listener.get(), backlog) != 0) fail("listen()", errno);
   FileDescriptor wake(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
@@ -231,7 +260,7 @@ void ControlSocketServer::stop() noexcept {
     listen_fd_ = -1;
     // Only our own file: a daemon started after us may have replaced it.
     struct stat st {};
-    if (::stat(options_.path.c_str(), &st) == 0 && st.st_dev == socket_dev_ &&
+    if (::lstat(options_.path.c_str(), &st) == 0 && st.st_dev == socket_dev_ &&
         st.st_ino == socket_ino_) {
       ::unlink(options_.path.c_str());
     }
@@ -342,6 +371,47 @@ void ControlSocketServer::run() noexcept {
     }
   };
 
+  // Answers what is complete; a client that closed its side (or that we close after an error
+  // reply) is done once nothing is left to send.
+  auto settle = [&](Client& c, Clock::time_point now) {
+    if (c.dead) return;
+    answer(c, now);
+    if (!c.dead && c.out.empty() && (c.close_after_write || c.peer_closed)) c.dead = true;
+  };
+
+  auto reap = [&] {
+    clients.erase(std::remove_if(clients.begin(), clients.end(),
+                                 [](const std::unique_ptr<Client>& c) { return c->dead; }),
+                  clients.end());
+  };
+
+  // At max_clients a new connection is never turned away (that locked the operator out: 16 idle
+  // connections and `ctraccctl estop` got nothing): the connection that made no progress for
+  // the longest (the oldest deadline: connected, or last answered, longest ago) is closed to
+  // make room. What it already sent is answered first, so a request that arrived is never
+  // dropped; then it is told why and closed.
+  const std::string room_notice =
+      error_line_with_retry("too many clients (" + std::to_string(options_.max_clients) +
+                            " connected): this connection, the longest idle, is closed to make "
+                            "room for a new one; try again") +
+      "\n";
+  auto evict_one = [&](Clock::time_point now) {
+    Client* victim = nullptr;
+    for (const auto& c : clients) {
+      if (!c->dead && (victim == nullptr || c->deadline < victim->deadline)) victim = c.get();
+    }
+    if (victim == nullptr) return;
+    Client& c = *victim;
+    if (!c.peer_closed && c.out.empty()) receive(c);
+    answer(c, now);
+    if (!c.dead && c.out.empty()) {
+      c.out = room_notice;
+      flush(c, now);
+    }
+    c.dead = true;
+    rejected_clients_.fetch_add(1, std::memory_order_relaxed);
+  };
+
   for (;;) {
     const Clock::time_point now = Clock::now();
     fds.clear();
@@ -383,39 +453,12 @@ void ControlSocketServer::run() noexcept {
         }
         if ((revents & (POLLIN | POLLHUP)) != 0 && c.out.empty() && !c.dead) receive(c);
       }
-      if ((fds[1].revents & POLLIN) != 0) {
-        for (;;) {
-          const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-          if (fd < 0) break;  // EAGAIN, or a connection that vanished before accept
-          if (clients.size() >= options_.max_clients) {
-            const std::string reply =
-                error_line("too many clients (" + std::to_string(options_.max_clients) +
-                           " connected); try again") +
-                "\n";
-            rejected_clients_.fetch_add(1, std::memory_order_relaxed);  // counted before closing
-            [[maybe_unused]] const ssize_t sent =
-                ::send(fd, reply.data(), reply.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
-            ::close(fd);
-            continue;
-          }
-          auto c = std::make_unique<Client>(fd);
-          c->deadline = after + idle;
-          clients.push_back(std::move(c));
-          connections_.fetch_add(1, std::memory_order_relaxed);
-        }
-      }
     }
 
     for (auto& client : clients) {
       Client& c = *client;
+      settle(c, after);
       if (c.dead) continue;
-      answer(c, after);
-      if (c.dead) continue;
-      if (c.out.empty() && (c.close_after_write || c.peer_closed)) {
-        // Closed by the peer (a partial last line is dropped) or by us after an error reply.
-        c.dead = true;
-        continue;
-      }
       if (after >= c.deadline) {
         if (c.out.empty()) {
           const std::string reply = error_line("idle timeout: no complete request within " +
@@ -428,9 +471,41 @@ void ControlSocketServer::run() noexcept {
         c.dead = true;
       }
     }
-    clients.erase(std::remove_if(clients.begin(), clients.end(),
-                                 [](const std::unique_ptr<Client>& c) { return c->dead; }),
-                  clients.end());
+    // Reaped before accepting: a connection that closed in this round frees its slot for the
+    // ones accepted below (reaped a round later, quick connect/request/close clients found the
+    // server full).
+    reap();
+
+    if (ready > 0 && (fds[1].revents & POLLIN) != 0) {
+      // At most max_clients per round, so that a flood of connections cannot keep the thread
+      // from the clients it has.
+      for (std::size_t k = 0; k < options_.max_clients; ++k) {
+        const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+        if (fd < 0) break;  // EAGAIN, or a connection that vanished before accept
+        if (clients.size() >= options_.max_clients) {
+          // Full: first look for connections closed since the poll (a quick client closes its
+          // last connection just before it opens the next), then make room.
+          for (auto& client : clients) {
+            if (!client->peer_closed && client->out.empty() && !client->dead) receive(*client);
+            settle(*client, after);
+          }
+          reap();
+        }
+        if (clients.size() >= options_.max_clients) {
+          evict_one(after);
+          reap();
+        }
+        clients.push_back(std::make_unique<Client>(fd));
+        Client& c = *clients.back();
+        c.deadline = after + idle;
+        connections_.fetch_add(1, std::memory_order_relaxed);
+        // A request sent right behind the connect (ctraccctl does) is answered now, before a
+        // burst of connections behind it could make this one the longest idle.
+        receive(c);
+        settle(c, after);
+        if (c.dead) clients.pop_back();
+      }
+    }
   }
   clients.clear();
 }

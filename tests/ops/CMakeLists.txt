@@ -2,6 +2,9 @@
 # notification, Θ persistence, the unit file and the install rules.
 ctracc_add_test(test_ops_control_socket_server SOURCES control_socket_server_test.cpp
                 LIBS ctracc::app nlohmann_json::nlohmann_json Threads::Threads LABELS unit)
+# bind(2) interposed (a link planted right after it): its own binary.
+ctracc_add_test(test_ops_control_socket_mode SOURCES control_socket_mode_test.cpp
+                LIBS ctracc::app nlohmann_json::nlohmann_json LABELS unit)
 ctracc_add_test(test_ops_status_text SOURCES status_text_test.cpp
                 LIBS ctracc::app nlohmann_json::nlohmann_json LABELS unit)
 ctracc_add_test(test_ops_control_client SOURCES control_client_test.cpp
@@ -30,3 +33,17 @@ foreach(target ${ops_app_targets})
 endforeach()
 ctracc_add_test(test_ops_theta_store SOURCES theta_store_test.cpp LIBS ctracc::app fmt::fmt
                 LABELS unit)
+
+# One daemon per state directory, with real processes.
+ctracc_add_test(test_ops_state_dir_lock SOURCES state_dir_lock_test.cpp LIBS ctracc::app
+                LABELS unit)
+# state_dir_lock.cpp belongs in ctracc_app (src/app/CMakeLists.txt); until it is listed there the
+# test builds it itself.
+get_target_property(ops_app_sources ctracc_app SOURCES)
+if(NOT "state_dir_lock.cpp" IN_LIST ops_app_sources)
+  target_sources(test_ops_state_dir_lock PRIVATE ${PROJECT_SOURCE_DIR}/src/app/state_dir_lock.cpp)
+endif()
+
+# The numeric command-line options of the binaries.
+ctracc_add_test(test_ops_cli_numbers SOURCES cli_numbers_test.cpp LABELS unit)
+add_dependencies(test_ops_cli_numbers ctraccd ctraccctl)

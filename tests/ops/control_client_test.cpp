@@ -8,6 +8,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -25,6 +26,8 @@ namespace {
 using nlohmann::json;
 using test::TempDirectory;
 using namespace std::chrono_literals;
+
+const std::string kCtl = CTRACC_BINARY_DIR "/src/app/ctraccctl";
 
 /// Replies the way docs/OPERATIONS.md says the daemon does.
 class FakeDaemon : public ControlHandler {
@@ -298,8 +301,74 @@ TEST(ControlClient, ASilentDaemonTimesOut) {
   EXPECT_NE(err.str().find("ctraccctl: status: no reply"), std::string::npos) << err.str();
 }
 
+// The operator's estop gets through while max_clients (16) connections sit idle or hold half a
+// request: the old server turned the 17th away and ctraccctl printed "Broken pipe".
+TEST_F(ControlClientTest, AnEstopGetsThroughMaxIdleClients) {
+  std::vector<std::unique_ptr<test::RawClient>> idle;
+  for (int i = 0; i < 16; ++i) {
+    idle.push_back(std::make_unique<test::RawClient>(server->options().path));
+    ASSERT_TRUE(idle.back()->connected());
+    if (i % 2 == 1) {
+      ASSERT_TRUE(idle.back()->send_all("{\"cmd\": \"sta"));
+    }
+  }
+  std::this_thread::sleep_for(50ms);  // all accepted
+  for (int round = 0; round < 3; ++round) {
+    const Run r = run(invocation("estop"));
+    EXPECT_EQ(r.code, kCtlExitOk) << r.err;
+    EXPECT_EQ(r.err, "");
+    EXPECT_EQ(daemon.last_cmd, "estop");
+    daemon.last_cmd.clear();
+  }
+  // The binary too, as the operator runs it.
+  const auto r = test::run_command(kCtl + " --socket " + server->options().path + " estop");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(daemon.last_cmd, "estop");
+  // The first estop made room by closing one idle connection; the later ones took its slot.
+  EXPECT_EQ(server->stats().rejected_clients, 1u);
+}
+
+// A daemon that closes the connection with an error line before reading the request (as the
+// server does to the connection idle the longest): ctraccctl prints that line, not "Broken
+// pipe"; with "retry": true it tries again on a new connection, at most 5 times.
+TEST(ControlClient, AClosedConnectionsLastWordIsTheAnswer) {
+  TempDirectory dir;
+  const std::string path = dir.file("ctracc.sock");
+  const int listener = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+  ASSERT_EQ(::bind(listener, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+  ASSERT_EQ(::listen(listener, 16), 0);
+  std::atomic<int> accepted{0};
+  const std::string notice =
+      R"({"ok": false, "error": "too many clients (16 connected): this connection, the longest )"
+      R"(idle, is closed to make room for a new one; try again", "retry": true})"
+      "\n";
+  std::thread fake([&] {
+    for (int i = 0; i < 6; ++i) {
+      const int fd = ::accept(listener, nullptr, nullptr);
+      if (fd < 0) return;
+      accepted.fetch_add(1);
+      [[maybe_unused]] const ssize_t n = ::send(fd, notice.data(), notice.size(), MSG_NOSIGNAL);
+      ::close(fd);  // before the request is read: the client's send may fail with EPIPE
+    }
+  });
+  CtlInvocation i;
+  i.command = "estop";
+  i.client = {path, 5.0};
+  std::ostringstream out, err;
+  EXPECT_EQ(run_ctl_command(i, out, err), kCtlExitFailed);
+  EXPECT_EQ(err.str(),
+            "ctraccctl: estop: too many clients (16 connected): this connection, the longest "
+            "idle, is closed to make room for a new one; try again\n");
+  EXPECT_EQ(accepted.load(), 5) << "retried on new connections, 5 attempts in all";
+  ::shutdown(listener, SHUT_RDWR);
+  ::close(listener);
+  fake.join();
+}
+
 // The binary, as a user runs it.
-const std::string kCtl = CTRACC_BINARY_DIR "/src/app/ctraccctl";
 
 TEST_F(ControlClientTest, TheBinary) {
   const std::string socket = " --socket " + server->options().path;

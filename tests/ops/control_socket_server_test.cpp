@@ -183,7 +183,10 @@ TEST_F(ControlSocketServerTest, ManyClientsAtOnceEachGetTheirOwnRepliesInOrder) 
   EXPECT_EQ(server.stats().connections, static_cast<std::uint64_t>(kClients));
 }
 
-TEST_F(ControlSocketServerTest, ClientsBeyondTheLimitAreToldSoAndClosed) {
+// At the limit a new client is let in and the connection idle the longest is closed to make
+// room, told why (the old server turned the newcomer away: 16 idle clients locked the operator
+// out).
+TEST_F(ControlSocketServerTest, AtTheLimitTheLongestIdleConnectionMakesRoom) {
   auto o = options();
   o.max_clients = 2;
   ControlSocketServer server(handler, o);
@@ -191,25 +194,80 @@ TEST_F(ControlSocketServerTest, ClientsBeyondTheLimitAreToldSoAndClosed) {
   RawClient a(o.path), b(o.path);
   ASSERT_TRUE(a.connected() && b.connected());
   EXPECT_EQ(reply_of(a, "{\"cmd\":\"status\"}\n")["ok"], true);
-  EXPECT_EQ(reply_of(b, "{\"cmd\":\"status\"}\n")["ok"], true);
+  EXPECT_EQ(reply_of(b, "{\"cmd\":\"status\"}\n")["ok"], true);  // a is now the longest idle
   RawClient c(o.path);
-  ASSERT_TRUE(c.connected());  // the kernel accepts; the server turns it away
-  const auto line = c.read_line();
+  ASSERT_TRUE(c.connected());
+  EXPECT_EQ(reply_of(c, "{\"cmd\":\"estop\"}\n")["echo"]["cmd"], "estop");
+  const auto line = a.read_line();
   ASSERT_TRUE(line);
-  const json reply = json::parse(*line);
-  EXPECT_EQ(reply["ok"], false);
-  EXPECT_NE(reply["error"].get<std::string>().find("too many clients"), std::string::npos);
-  EXPECT_TRUE(c.wait_eof());
+  EXPECT_EQ(json::parse(*line),
+            json::parse(R"({"ok": false, "error": "too many clients (2 connected): this )"
+                        R"(connection, the longest idle, is closed to make room for a new one; )"
+                        R"(try again", "retry": true})"));
+  EXPECT_TRUE(a.wait_eof());
   EXPECT_EQ(server.stats().rejected_clients, 1u);
-  a.close();
-  // The freed slot is taken by the next client.
-  for (int attempt = 0; attempt < 50; ++attempt) {
-    RawClient d(o.path);
-    const json r = reply_of(d, "{\"cmd\":\"status\"}\n");
-    if (r["ok"] == true) return;
-    std::this_thread::sleep_for(20ms);
+  // b is answered again, so c is now the longest idle: the next newcomer makes c go.
+  EXPECT_EQ(reply_of(b, "{\"cmd\":\"status\"}\n")["ok"], true);
+  RawClient d(o.path);
+  EXPECT_EQ(reply_of(d, "{\"cmd\":\"status\"}\n")["ok"], true);
+  EXPECT_TRUE(c.wait_eof());
+  EXPECT_EQ(reply_of(b, "{\"cmd\":\"status\"}\n")["ok"], true);
+}
+
+// A request that already arrived on the connection chosen to make room is answered before it
+// is closed: a client at the limit never loses an executed request's reply nor has one dropped.
+TEST_F(ControlSocketServerTest, TheRequestOfAConnectionClosedToMakeRoomIsAnsweredFirst) {
+  auto o = options();
+  o.max_clients = 1;
+  ControlSocketServer server(handler, o);
+  server.start();
+  for (int round = 0; round < 50; ++round) {
+    RawClient first(o.path);
+    ASSERT_TRUE(first.send_all("{\"cmd\":\"estop\",\"n\":" + std::to_string(round) + "}\n"));
+    RawClient second(o.path);  // may arrive before the server read first's request
+    ASSERT_TRUE(second.send_all("{\"cmd\":\"status\"}\n"));
+    const auto reply = first.read_line();
+    ASSERT_TRUE(reply) << round;
+    EXPECT_EQ(json::parse(*reply)["echo"]["n"], round) << *reply;
+    const auto other = second.read_line();
+    ASSERT_TRUE(other);
+    EXPECT_EQ(json::parse(*other)["ok"], true);
   }
-  ADD_FAILURE() << "no slot was freed after a client left";
+}
+
+// Quick clients (connect, one request, close) in a loop: a connection that closed is reaped in
+// the same poll round, before new ones are accepted. The old server reaped it a round late and
+// refused about half the requests of 12 such clients with "too many clients".
+TEST_F(ControlSocketServerTest, QuickClientsAreAllAnswered) {
+  ControlSocketServer server(handler, options());  // max_clients 16
+  server.start();
+  constexpr int kClients = 12;
+  constexpr int kRequests = 200;
+  std::atomic<int> answered{0}, refused{0};
+  std::vector<std::thread> threads;
+  for (int c = 0; c < kClients; ++c) {
+    threads.emplace_back([&, c] {
+      for (int r = 0; r < kRequests; ++r) {
+        RawClient client(server.options().path);
+        if (!client.send_all(json{{"cmd", "status"}, {"c", c}, {"r", r}}.dump() + "\n")) {
+          refused.fetch_add(1);
+          continue;
+        }
+        const auto line = client.read_line();
+        const json reply = line ? json::parse(*line, nullptr, false) : json();
+        if (reply.is_object() && reply.value("ok", false) && reply["echo"]["c"] == c &&
+            reply["echo"]["r"] == r) {
+          answered.fetch_add(1);
+        } else {
+          refused.fetch_add(1);
+        }
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(answered.load(), kClients * kRequests);
+  EXPECT_EQ(refused.load(), 0);
+  EXPECT_EQ(server.stats().rejected_clients, 0u);
 }
 
 TEST_F(ControlSocketServerTest, AClientVanishingMidLineIsForgottenAndOthersAreServed) {

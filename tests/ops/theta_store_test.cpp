@@ -3,6 +3,7 @@
 
 #include "ctracc/app/theta_store.hpp"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -11,9 +12,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -157,57 +161,164 @@ TEST(ThetaStore, RoundTripIsExact) {
   EXPECT_TRUE(none.theta->empty());
 }
 
-TEST(ThetaStore, WrongFilesAreRefusedWithTheReason) {
+// Every refusal is "FILE: reason" or "FILE: field.path: reason", exactly; a field of the wrong
+// type used to escape as nlohmann's own exception text without the file.
+TEST(ThetaStore, WrongFilesAreRefusedWithTheFileAndTheField) {
   TempDirectory dir;
   ThetaStore store({dir.path(), "theta.json", false});
   const std::string f = "fnv1a64:0123456789abcdef";
+  const std::string file = store.path();
   ThetaLoadResult r = store.load(f, {25});
   EXPECT_FALSE(r);
-  EXPECT_EQ(r.reason, "no saved Theta (" + store.path() + " does not exist)");
+  EXPECT_EQ(r.reason, file + ": does not exist (no saved Theta)");
 
   store.save(f, random_theta({25, 25}, 3));
   r = store.load("fnv1a64:fedcba9876543210", {25, 25});
   EXPECT_FALSE(r);
-  EXPECT_NE(r.reason.find("saved for another controller layout (fingerprint " + f +
-                          ", now fnv1a64:fedcba9876543210)"),
-            std::string::npos)
-      << r.reason;
+  EXPECT_EQ(r.reason, file + ": fingerprint: \"" + f +
+                          "\" was saved for another controller layout (now "
+                          "fnv1a64:fedcba9876543210); starting from theta_initial");
   r = store.load(f, {25});
-  EXPECT_FALSE(r);
-  EXPECT_NE(r.reason.find("holds 2 rule bases, the controller has 1"), std::string::npos)
-      << r.reason;
+  EXPECT_EQ(r.reason, file + ": rule_bases: holds 2 rule bases, the controller has 1");
   r = store.load(f, {25, 24});
-  EXPECT_FALSE(r);
-  EXPECT_NE(r.reason.find("rule base 1 holds 25 values, the controller's has 24 rules"),
-            std::string::npos)
-      << r.reason;
+  EXPECT_EQ(
+      r.reason,
+      file + ": rule_bases[1].theta: holds 25 values, the controller's rule base has 24 rules");
 
-  const std::string head =
-      R"({"format": "ctracc-theta", "version": 1, "fingerprint": ")" + f + R"(", "rule_bases": [)";
+  const std::string head0 = R"({"format": "ctracc-theta", "version": 1, )";
+  const std::string head = head0 + R"("fingerprint": ")" + f + R"(", "rule_bases": [)";
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"", "is corrupt (not JSON"},
-      {std::string("\x00\x01garbage", 9), "is corrupt (not JSON"},
-      {"[1, 2, 3]", "is not a ctracc Theta file"},
-      {R"({"format": "something else"})", "is not a ctracc Theta file"},
-      {R"({"format": "ctracc-theta", "version": 2})", "version 2 is not supported"},
-      {R"({"format": "ctracc-theta", "fingerprint": "x"})", "version missing is not supported"},
-      {head.substr(0, head.size() - 17) + "}", "is corrupt (no rule_bases list)"},
+      {"",
+       ": is corrupt (not JSON: parse error at line 1, column 1: syntax error while parsing value "
+       "- "
+       "unexpected end of input; "
+       "expected '[', '{', or a literal); ignoring it"},
+      {"[1, 2, 3]", ": is not a ctracc Theta file (a JSON array, not an object); ignoring it"},
+      {"{}", ": format: missing: not a ctracc Theta file"},
+      {R"({"format": "something else"})",
+       ": format: is \"something else\", expected \"ctracc-theta\": not a ctracc Theta file"},
+      {R"({"format": 5})", ": format: is 5, expected \"ctracc-theta\": not a ctracc Theta file"},
+      {R"({"format": "ctracc-theta", "version": 2})", ": version: 2 is not supported (expected 1)"},
+      {R"({"format": "ctracc-theta", "version": 4294967297})",
+       ": version: 4294967297 is not supported (expected 1)"},
+      {R"({"format": "ctracc-theta", "version": -1})",
+       ": version: -1 is not supported (expected 1)"},
+      {R"({"format": "ctracc-theta", "version": "1"})",
+       ": version: is \"1\", expected the integer 1"},
+      {R"({"format": "ctracc-theta", "version": 1.0})",
+       ": version: is 1.0, expected the integer 1"},
+      {R"({"format": "ctracc-theta", "fingerprint": "x"})", ": version: missing"},
+      {head0.substr(0, head0.size() - 2) + "}", ": fingerprint: missing"},
+      {head0 + R"("fingerprint": 7})", ": fingerprint: is 7, expected a string"},
+      {head0 + R"("fingerprint": null})", ": fingerprint: is null, expected a string"},
+      {head0 + R"("saved_unix_s": "yesterday", "fingerprint": "x"})",
+       ": saved_unix_s: is \"yesterday\", expected an integer number of seconds"},
+      {head0 + R"("fingerprint": ")" + f + R"("})", ": rule_bases: missing"},
+      {head0 + R"("fingerprint": ")" + f + R"(", "rule_bases": {"a": 1}})",
+       ": rule_bases: is {\"a\":1}, expected a list"},
+      {head + "7]}", ": rule_bases[0]: is 7, expected an object"},
+      {head + R"({"rules": 2}]})", ": rule_bases[0].theta: missing"},
+      {head + R"({"rules": 2, "theta": "12"}]})",
+       ": rule_bases[0].theta: is \"12\", expected a list"},
+      {head + R"({"theta": [1, 2]}]})", ": rule_bases[0].rules: missing"},
+      {head + R"({"rules": 3, "theta": [1, 2]}]})",
+       ": rule_bases[0].rules: is 3, but theta holds 2 values"},
+      {head + R"({"rules": "2", "theta": [1, 2]}]})",
+       ": rule_bases[0].rules: is \"2\", but theta holds 2 values"},
+      {head + R"({"rules": -2, "theta": [1, 2]}]})",
+       ": rule_bases[0].rules: is -2, but theta holds 2 values"},
       {head + R"({"rules": 2, "theta": [1, -0.5]}]})",
-       "value 1 is -0.5 (not a finite number >= 0)"},
-      {head + R"({"rules": 2, "theta": [1, null]}]})", "value 1 is null"},
-      {head + R"({"rules": 2, "theta": [1, "2"]}]})", "value 1 is \"2\""},
-      {head + R"({"rules": 3, "theta": [1, 2]}]})", "no theta list of \"rules\" values"},
-      {head + R"({"theta": [1, 2]}]})", "no theta list of \"rules\" values"},
+       ": rule_bases[0].theta[1]: is -0.5 (not a finite number >= 0)"},
+      {head + R"({"rules": 2, "theta": [1, null]}]})",
+       ": rule_bases[0].theta[1]: is null (not a finite number >= 0)"},
+      {head + R"({"rules": 2, "theta": ["2", 1]}]})",
+       ": rule_bases[0].theta[0]: is \"2\" (not a finite number >= 0)"},
+      {head + R"({"rules": 2, "theta": [1, [1]]}]})",
+       ": rule_bases[0].theta[1]: is [1] (not a finite number >= 0)"},
+      {head + R"({"rules": 2, "theta": [1, 1e999]}]})",
+       ": is corrupt (not JSON: number overflow parsing '1e999'); ignoring it"},
+      {head + R"({"rules": 2, "theta": [1, ")" + std::string(100, 'x') + R"("]}]})",
+       ": rule_bases[0].theta[1]: is \"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (not a finite "
+       "number >= 0)"},
   };
   for (const auto& [text, expected] : cases) {
     write_file(store.path(), text);
     r = store.load(f, {2});
     EXPECT_FALSE(r) << text;
-    EXPECT_NE(r.reason.find(expected), std::string::npos) << text << " -> " << r.reason;
-    EXPECT_NE(r.reason.find(store.path()), std::string::npos) << r.reason;
+    EXPECT_EQ(r.reason, file + expected) << text;
+  }
+  // Binary garbage and invalid UTF-8 are JSON errors too, with the file first.
+  for (const std::string& text : {std::string("\x00\x01garbage", 9),
+                                  head + R"({"rules": 1, "theta": [")" + "\xff\xfe" + R"("]}]})"}) {
+    write_file(store.path(), text);
+    r = store.load(f, {1});
+    EXPECT_EQ(r.reason.rfind(file + ": is corrupt (not JSON: ", 0), 0u) << r.reason;
   }
   write_file(store.path(), head + R"({"rules": 2, "theta": [1, 2e3]}]})");
   EXPECT_TRUE(store.load(f, {2})) << "a hand-written valid file loads";
+}
+
+// Every value of a valid file replaced by one of each JSON type: load() never throws, and every
+// refusal names the file and the field.
+TEST(ThetaStore, EveryFieldOfTheWrongTypeIsAFieldError) {
+  TempDirectory dir;
+  ThetaStore store({dir.path(), "theta.json", false});
+  const std::string f = "fnv1a64:0123456789abcdef";
+  const std::vector<std::string> replacements = {
+      "null", "true", "-3", "2.5", "\"s\"", "[]", "{}", "[1,2]", "18446744073709551615"};
+  const nlohmann::json valid = {{"format", "ctracc-theta"},
+                                {"version", 1},
+                                {"fingerprint", f},
+                                {"saved_unix_s", 1700000000},
+                                {"rule_bases", {{{"rules", 2}, {"theta", {1.0, 2.0}}}}}};
+  const std::vector<std::pair<nlohmann::json::json_pointer, std::string>> fields = {
+      {"/format"_json_pointer, "format"},
+      {"/version"_json_pointer, "version"},
+      {"/fingerprint"_json_pointer, "fingerprint"},
+      {"/saved_unix_s"_json_pointer, "saved_unix_s"},
+      {"/rule_bases"_json_pointer, "rule_bases"},
+      {"/rule_bases/0"_json_pointer, "rule_bases[0]"},
+      {"/rule_bases/0/rules"_json_pointer, "rule_bases[0].rules"},
+      {"/rule_bases/0/theta"_json_pointer, "rule_bases[0].theta"},
+      {"/rule_bases/0/theta/1"_json_pointer, "rule_bases[0].theta[1]"},
+  };
+  for (const auto& [pointer, field] : fields) {
+    for (const std::string& replacement : replacements) {
+      nlohmann::json doc = valid;
+      doc[pointer] = nlohmann::json::parse(replacement);
+      write_file(store.path(), doc.dump());
+      ThetaLoadResult r;
+      ASSERT_NO_THROW(r = store.load(f, {2})) << field << " = " << replacement;
+      if (r) continue;  // e.g. theta[1] = -3 is refused, 2.5 is a valid value
+      EXPECT_EQ(r.reason.rfind(store.path() + ": ", 0), 0u) << r.reason;
+      // The field (or, for a whole rule base or list replaced, the field inside it that is now
+      // missing or of another size) is named.
+      EXPECT_NE(r.reason.find(": " + field), std::string::npos)
+          << field << " = " << replacement << " -> " << r.reason;
+    }
+  }
+}
+
+// A FIFO at the path used to block the daemon's start in open(2) until someone wrote to it.
+TEST(ThetaStore, AFifoOrALinkAtThePathIsRefusedAtOnce) {
+  TempDirectory dir;
+  ThetaStore store({dir.path(), "theta.json", false});
+  ASSERT_EQ(::mkfifo(store.path().c_str(), 0600), 0);
+  auto load = std::async(std::launch::async, [&] { return store.load("f", {1}); });
+  if (load.wait_for(std::chrono::seconds(5)) != std::future_status::ready) {
+    const int writer = ::open(store.path().c_str(), O_WRONLY | O_NONBLOCK);
+    load.wait();
+    if (writer >= 0) ::close(writer);
+    FAIL() << "load() blocked on the FIFO";
+  }
+  EXPECT_EQ(load.get().reason, store.path() + ": is a FIFO, not a regular file");
+  fs::remove(store.path());
+  store.save("f", random_theta({1}, 3));
+  fs::rename(store.path(), dir.file("real.json"));
+  fs::create_symlink(dir.file("real.json"), store.path());
+  EXPECT_EQ(
+      store.load("f", {1}).reason,
+      store.path() + ": is a symbolic link, not a regular file (symbolic links are not followed)");
 }
 
 TEST(ThetaStore, EveryTruncationIsDetected) {

@@ -31,10 +31,14 @@ class ControlSocketError : public std::runtime_error {
 
 struct ControlSocketServerOptions {
   std::string path = kDefaultControlSocketPath;
-  /// Permission bits of the socket file; connecting needs write permission, so 0660 lets the
+  /// Permission bits of the socket file (within 0777, set by bind(2) itself: never by a chmod
+  /// that could follow a symbolic link); connecting needs write permission, so 0660 lets the
   /// daemon's user and group in.
   mode_t mode = 0660;
-  /// Connections served at once; one more is told so and closed.
+  /// Connections served at once. One more is always accepted: the connection idle the longest
+  /// is closed to make room (after its complete requests are answered), with
+  /// {"ok": false, "error": "too many clients ...", "retry": true}. Idle clients can never lock
+  /// the operator out.
   std::size_t max_clients = 16;
   /// A request line longer than this (without its newline) gets an error reply and the client
   /// is disconnected.
@@ -47,7 +51,7 @@ struct ControlSocketServerOptions {
 /// Counters of the server since start() (any thread may read them).
 struct ControlSocketStats {
   std::uint64_t connections = 0;       ///< accepted and served
-  std::uint64_t rejected_clients = 0;  ///< turned away because max_clients were connected
+  std::uint64_t rejected_clients = 0;  ///< closed to make room: max_clients were connected
   std::uint64_t requests = 0;          ///< well-formed requests passed to the handler
   std::uint64_t malformed = 0;         ///< lines answered with an error without the handler
   std::uint64_t oversized = 0;         ///< lines over max_line_bytes (client disconnected)

@@ -74,10 +74,13 @@ class ThetaStore {
   /// (non-finite values included); the previous file is then untouched.
   void save(const std::string& fingerprint, const std::vector<Eigen::VectorXd>& theta) const;
 
-  /// Reads the file; returns no Θ, with the reason, when it is missing, unreadable, corrupt,
-  /// saved under another fingerprint, of another number of rule bases or sizes, or holds a value
-  /// that is not finite and ≥ 0. `sizes` are the rule counts the caller expects. Never throws
-  /// (except std::bad_alloc).
+  /// Reads the file; returns no Θ, with the reason, when it is missing, unreadable, not a regular
+  /// file (a FIFO is refused at once, never waited on; a symbolic link is not followed), over
+  /// 64 MiB, corrupt, saved under another fingerprint, of another number of rule bases or sizes,
+  /// or holds a value that is not finite and ≥ 0. The reason is "FILE: reason" or
+  /// "FILE: field.path: reason" ("theta.json: rule_bases[1].theta[3]: is -0.5 (not a finite
+  /// number >= 0)"). `sizes` are the rule counts the caller expects. Never throws (except
+  /// std::bad_alloc).
   ThetaLoadResult load(const std::string& fingerprint, const std::vector<std::size_t>& sizes) const;
 
   /// save() of the controller's Θ under its fingerprint.
