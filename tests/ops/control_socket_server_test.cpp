@@ -12,13 +12,16 @@
 #include <atomic>
 #include <chrono>
 #include <fstream>
+#include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "ctracc/app/control_client.hpp"
 #include "socket_test_support.hpp"
 
 namespace ctracc::app {
@@ -562,6 +565,83 @@ TEST_F(ControlSocketServerTest, RandomBytesFromManyClientsNeverStopTheServer) {
   for (auto& t : threads) t.join();
   EXPECT_GT(replies.load(), 0);
   EXPECT_EQ(bad_lines.load(), 0) << "every reply line is a JSON object with \"ok\"";
+  RawClient after(o.path);
+  EXPECT_EQ(reply_of(after, "{\"cmd\":\"status\"}\n")["ok"], true);
+}
+
+// The attack: for 3 s, 8 threads open connections that sit idle, send random bytes, lines over
+// the limit, half a request, or ask for a 1 MiB reply and close mid-reply, holding up to 4
+// connections each (twice max_clients in all). Meanwhile the operator sends estop in a loop,
+// through ControlClient with its retry: every estop is answered, at once.
+TEST_F(ControlSocketServerTest, AnEstopIsAlwaysAnsweredUnderAttack) {
+  auto o = options();
+  o.max_line_bytes = 4096;
+  ControlSocketServer server(handler, o);
+  server.start();
+  std::atomic<bool> attacking{true};
+  std::atomic<int> attacks{0};
+  std::vector<std::thread> attackers;
+  for (int a = 0; a < 8; ++a) {
+    attackers.emplace_back([&, a] {
+      std::mt19937 rng(static_cast<unsigned>(1000 + a));
+      std::vector<std::unique_ptr<RawClient>> held;
+      while (attacking.load()) {
+        auto client = std::make_unique<RawClient>(o.path);
+        attacks.fetch_add(1);
+        switch (rng() % 5) {
+          case 0:
+            break;  // idle
+          case 1: {
+            std::string bytes(rng() % 2000, '\0');
+            for (char& c : bytes) c = static_cast<char>(rng() % 256);
+            client->send_all(bytes);
+            break;
+          }
+          case 2:
+            client->send_all(std::string(8000 + rng() % 8000, 'x'));  // over the line limit
+            break;
+          case 3:
+            client->send_all("{\"cmd\": \"sta");  // half a request
+            break;
+          default:
+            client->send_all("{\"cmd\":\"big\"}\n");  // then closed without reading
+            client->close();
+        }
+        held.push_back(std::move(client));
+        if (held.size() > 4) held.erase(held.begin() + static_cast<long>(rng() % held.size()));
+        std::this_thread::sleep_for(std::chrono::microseconds(rng() % 2000));
+      }
+    });
+  }
+  int estops = 0, answered = 0;
+  double slowest_s = 0.0;
+  const auto end = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < end) {
+    CtlInvocation estop;
+    estop.command = "estop";
+    estop.client.socket_path = o.path;
+    estop.client.timeout_s = 5.0;
+    std::ostringstream out, err;
+    const auto start = std::chrono::steady_clock::now();
+    const int code = run_ctl_command(estop, out, err);
+    slowest_s = std::max(
+        slowest_s, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    ++estops;
+    if (code == kCtlExitOk) {
+      ++answered;
+    } else {
+      ADD_FAILURE() << "estop " << estops << ": exit " << code << ": " << err.str();
+    }
+    std::this_thread::sleep_for(10ms);
+  }
+  attacking = false;
+  for (auto& t : attackers) t.join();
+  EXPECT_GT(estops, 10);
+  EXPECT_EQ(answered, estops);
+  EXPECT_LT(slowest_s, 1.0);
+  EXPECT_GT(attacks.load(), 1000);
+  std::cout << estops << " estops answered under " << attacks.load()
+            << " attacking connections; slowest " << slowest_s << " s\n";
   RawClient after(o.path);
   EXPECT_EQ(reply_of(after, "{\"cmd\":\"status\"}\n")["ok"], true);
 }
