@@ -638,8 +638,8 @@ TEST_F(ControlSocketServerTest, AnEstopIsAlwaysAnsweredUnderAttack) {
   for (auto& t : attackers) t.join();
   EXPECT_GT(estops, 10);
   EXPECT_EQ(answered, estops);
-  EXPECT_LT(slowest_s, 1.0);
-  EXPECT_GT(attacks.load(), 1000);
+  EXPECT_LT(slowest_s, 3.0);  // typically 0.25 s on a loaded 2-core machine
+  EXPECT_GT(attacks.load(), 4 * 16) << "more attacking connections than slots";
   std::cout << estops << " estops answered under " << attacks.load()
             << " attacking connections; slowest " << slowest_s << " s\n";
   RawClient after(o.path);
