@@ -2,9 +2,13 @@
 // standard error and exit status 2 for bad input.
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "run_command.hpp"
@@ -18,6 +22,23 @@ Result run(const std::string& args) {
 }
 
 const std::string kTwoLink = CTRACC_SOURCE_DIR "/config/urdf/two_link_paper.urdf";
+const std::string kCycle = CTRACC_SOURCE_DIR "/tests/fixtures/urdf/kinematic_cycle.urdf";
+const std::string kFixedCycle = CTRACC_SOURCE_DIR "/tests/fixtures/urdf/kinematic_cycle_fixed.urdf";
+
+// Bounded: these inputs once made the command spin, grow memory or crash.
+Result run_bounded(const std::string& args) {
+  return ctracc::test::run_command("timeout 60 " CTRACC_BINARY_DIR "/src/app/ctracc " + args);
+}
+
+std::string temp_path(const std::string& name) {
+  return ::testing::TempDir() + "/ctracc_model_cmd_" + std::to_string(::getpid()) + "_" + name;
+}
+
+std::string write_file(const std::string& name, const std::string& contents) {
+  const std::string path = temp_path(name);
+  std::ofstream(path) << contents;
+  return path;
+}
 
 TEST(ModelCommand, JsonIsOneObjectWithTheDocumentedKeys) {
   const Result r = run("model --urdf " + kTwoLink + " --q 0.3,0.5 --dq 0.2,-0.1 --ddq 1,2 --json");
@@ -73,6 +94,65 @@ TEST(ModelCommand, BadUrdfIsOneLineAndStatus2) {
   const Result r = run("model --urdf /nonexistent.urdf --q 0");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "ctracc model: /nonexistent.urdf: cannot read: No such file or directory\n");
+}
+
+TEST(ModelCommand, KinematicCycleIsOneLineAndStatus2) {
+  const std::string expected =
+      ": joint 'b_to_a': closes the kinematic cycle A -> B -> A; a URDF must be a tree\n";
+  // --base A spun forever, --tip A grew memory without bound, the fixed variant crashed.
+  for (const std::string& args : {"--urdf " + kCycle + " --base A", "--urdf " + kCycle + " --tip A",
+                                  "--urdf " + kFixedCycle + " --base A"}) {
+    const Result r = run_bounded("model " + args + " --q 0");
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    const std::string file = args.substr(7, args.find(' ', 7) - 7);
+    EXPECT_EQ(r.err, "ctracc model: " + file + expected) << args;
+  }
+}
+
+TEST(ModelCommand, MalformedNumberIsRefusedNotZeroed) {
+  std::ifstream in(CTRACC_SOURCE_DIR "/config/urdf/puma560.urdf");
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::string puma = text.str();
+  puma.replace(puma.find("ixx=\"0.13\""), 10, "ixx=\"abc\"");
+  const std::string path = write_file("puma_abc.urdf", puma);
+  const Result r = run_bounded("model --urdf " + path + " --q 0,0,0,0,0,0");
+  std::remove(path.c_str());
+  EXPECT_EQ(r.status, 2);  // was 0, with link 2's inertia silently zero
+  EXPECT_EQ(r.err, "ctracc model: " + path +
+                       ": link 'link2' <inertial> <inertia> ixx: 'abc' is not a finite number\n");
+}
+
+TEST(ModelCommand, UrdfThatIsADirectoryOrEmptyIsNamedInPlainWords) {
+  const std::string dir = temp_path("dir");
+  ASSERT_EQ(::mkdir(dir.c_str(), 0755), 0);
+  const Result r = run_bounded("model --urdf " + dir + " --q 0");
+  ::rmdir(dir.c_str());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc model: " + dir + ": is a directory\n");
+  const std::string empty = write_file("empty.urdf", "");
+  const Result e = run_bounded("model --urdf " + empty + " --q 0");
+  std::remove(empty.c_str());
+  EXPECT_EQ(e.status, 2);
+  EXPECT_EQ(e.err, "ctracc model: " + empty + ": is empty\n");
+}
+
+// The daemon reads the URDF through the same loader: its configuration check (and a reload)
+// hung on this file with robot.base_link: A.
+TEST(ModelCommand, DaemonConfigCheckRefusesAKinematicCycle) {
+  const std::string ctraccd = CTRACC_BINARY_DIR "/src/app/ctraccd";
+  ASSERT_EQ(::access(ctraccd.c_str(), X_OK), 0) << ctraccd << " is not built";
+  const std::string config =
+      write_file("cycle.yaml", "robot:\n  urdf: " + kCycle + "\n  base_link: A\n");
+  const Result r = ctracc::test::run_command("timeout 60 " + ctraccd + " --check-config " + config);
+  std::remove(config.c_str());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(kCycle +
+                       ": joint 'b_to_a': closes the kinematic cycle A -> B -> A; a URDF must be a "
+                       "tree"),
+            std::string::npos)
+      << r.err;
 }
 
 TEST(ModelCommand, MissingRequiredOptionIsStatus2) {
