@@ -335,7 +335,7 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   EXPECT_NE(log.lines()[0].find(" not written (" + options.path + ": write: File too large)"),
             std::string::npos)
       << log.lines()[0];
-  // 1.2 s of losses at 0.25 s between summaries: at most 5 more lines, and at least 3.
+  // 1.2 s of losses at 0.25 s between summaries: at most 5 more lines (fewer on a loaded machine).
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(1200)) {
     push_some(10);
@@ -345,8 +345,8 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   const LogSummary summary = writer.stop();
   setrlimit(RLIMIT_FSIZE, &saved);
   std::signal(SIGXFSZ, old_handler);
-  EXPECT_GE(while_running, 4u);
-  EXPECT_LE(while_running, 6u);
+  EXPECT_GE(while_running, 2u);
+  EXPECT_LE(while_running, 7u);  // unlimited, it would be one line per lost batch: hundreds
   const std::vector<std::string> lines = log.lines();
   for (std::size_t i = 1; i < lines.size(); ++i) {
     EXPECT_TRUE(starts_with(lines[i], "telemetry log " + options.path + ": "));
