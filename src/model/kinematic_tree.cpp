@@ -74,9 +74,10 @@ class TreeBuilder {
     if (tree_.parent_joint[child] != kNoIndex) {
       // urdfdom keeps only the last parent of such a link, silently opening the loop.
       fail(fmt::format(
-          "link '{}' is the child of two joints, '{}' and '{}': a closed loop, which a serial "
-          "chain cannot represent",
-          joint.child_link, doc_.joints[tree_.parent_joint[child]].name, joint.name));
+          "link {} is the child of two joints, {} and {}: a closed loop, which a serial chain "
+          "cannot represent",
+          name(joint.child_link), name(doc_.joints[tree_.parent_joint[child]].name),
+          name(joint.name)));
     }
     tree_.parent_joint[child] = j;
     tree_.joint_parent[j] = parent;
@@ -128,10 +129,10 @@ class TreeBuilder {
     constexpr std::size_t kShown = 8;
     std::string path;
     for (std::size_t k = 0; k < cycle.size() && k < kShown; ++k) {
-      path += doc_.links[cycle[k]].name + " -> ";
+      path += shortened_for_message(doc_.links[cycle[k]].name) + " -> ";
     }
     if (cycle.size() > kShown) path += fmt::format("... ({} links) -> ", cycle.size());
-    path += doc_.links[cycle.front()].name;
+    path += shortened_for_message(doc_.links[cycle.front()].name);
     const std::size_t closing = tree_.parent_joint[cycle.front()];
     fail(fmt::format("joint {}: closes the kinematic cycle {}; a URDF must be a tree",
                      name(doc_.joints[closing].name), path));

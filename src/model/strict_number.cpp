@@ -72,8 +72,12 @@ std::string parse_finite_numbers(std::string_view text, std::span<double> values
 }
 
 std::string quoted_for_message(std::string_view text) {
+  return "'" + shortened_for_message(text) + "'";
+}
+
+std::string shortened_for_message(std::string_view text) {
   constexpr std::size_t kShown = 40;
-  std::string out = "'";
+  std::string out;
   std::size_t shown = 0;
   for (char c : text) {
     // Cut only before the first byte of a UTF-8 sequence, never inside one.
@@ -97,7 +101,6 @@ std::string quoted_for_message(std::string_view text) {
     }
     ++shown;
   }
-  out += '\'';
   return out;
 }
 

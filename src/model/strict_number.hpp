@@ -23,8 +23,12 @@ std::string parse_finite_number(std::string_view text, double& value);
 /// "'0 0' has 2 numbers, 3 expected" or "'1 nan 0': 'nan' is not a finite number".
 std::string parse_finite_numbers(std::string_view text, std::span<double> values);
 
-/// `text` in single quotes for a message, shortened to about 40 characters and with tabs and
-/// line breaks shown as \t, \n and \r (an attribute may be megabytes long or span lines).
+/// `text` for a message: shortened to about 40 characters ("..." after them, never inside a
+/// UTF-8 sequence) and with tabs and line breaks shown as \t, \n and \r (an attribute may be
+/// megabytes long or span lines).
+std::string shortened_for_message(std::string_view text);
+
+/// shortened_for_message(text) in single quotes: 'abc'.
 std::string quoted_for_message(std::string_view text);
 
 }  // namespace ctracc::model::detail

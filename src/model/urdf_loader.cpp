@@ -20,6 +20,7 @@
 
 #include "kinematic_tree.hpp"
 #include "rigid_body_merge.hpp"
+#include "strict_number.hpp"
 #include "urdf_document.hpp"
 #include "urdf_text_file.hpp"
 #include "xml_text_check.hpp"
@@ -197,7 +198,7 @@ class ChainBuilder {
       const UrdfJoint& joint = doc_.joints[j];
       const Eigen::Isometry3d origin = to_isometry(joint.origin);
       if (!is_finite(origin))
-        fail(fmt::format("joint '{}' <origin>: not a finite pose", joint.name));
+        fail(fmt::format("joint {} <origin>: not a finite pose", q(joint.name)));
       if (is_moving(joint.type)) {
         if (!chain.joints.empty()) chain.joints.back().body = body.result();
         body = detail::RigidBodyAccumulator{};
@@ -207,9 +208,9 @@ class ChainBuilder {
         link_in_body = link_in_body * origin;
       } else {
         fail(
-            fmt::format("joint '{}': type {} cannot be part of a serial chain of revolute, "
+            fmt::format("joint {}: type {} cannot be part of a serial chain of revolute, "
                         "continuous and prismatic joints",
-                        joint.name, to_string(joint.type)));
+                        q(joint.name), to_string(joint.type)));
       }
       if (chain.joints.empty()) continue;  // still on the static base: inertia irrelevant
       add_inertial(body, link, link_in_body);
@@ -223,9 +224,9 @@ class ChainBuilder {
     }
     if (chain.joints.empty()) {
       fail(
-          fmt::format("no revolute, continuous or prismatic joint between base link '{}' and tip "
-                      "link '{}'",
-                      base_name_, chain.tip_link));
+          fmt::format("no revolute, continuous or prismatic joint between base link {} and tip "
+                      "link {}",
+                      q(base_name_), q(chain.tip_link)));
     }
     chain.joints.back().body = body.result();
     chain.tip_placement = link_in_body;
@@ -239,6 +240,9 @@ class ChainBuilder {
   }
 
   const std::string& link_name(std::size_t link) const { return doc_.links[link].name; }
+
+  // A name in a message: quoted, and shortened (a name may be megabytes long).
+  static std::string q(const std::string& name) { return detail::quoted_for_message(name); }
 
   std::size_t child_link(std::size_t joint) const { return tree_.joint_child[joint]; }
 
@@ -254,10 +258,10 @@ class ChainBuilder {
           names += fmt::format(", ... ({} links)", tree_.link_index.size());
           break;
         }
-        names += (names.empty() ? "" : ", ") + link;
+        names += (names.empty() ? "" : ", ") + detail::shortened_for_message(link);
         ++listed;
       }
-      fail(fmt::format("no link named '{}' (links: {})", name, names));
+      fail(fmt::format("no link named {} (links: {})", q(name), names));
     }
     return it->second;
   }
@@ -275,10 +279,10 @@ class ChainBuilder {
       }
       if (moving_branches.size() > 1) {
         fail(
-            fmt::format("the tip link is ambiguous: below link '{}' the tree branches into joints "
-                        "'{}' and '{}'; name the tip link explicitly",
-                        link_name(link), doc_.joints[moving_branches[0]].name,
-                        doc_.joints[moving_branches[1]].name));
+            fmt::format("the tip link is ambiguous: below link {} the tree branches into joints "
+                        "{} and {}; name the tip link explicitly",
+                        q(link_name(link)), q(doc_.joints[moving_branches[0]].name),
+                        q(doc_.joints[moving_branches[1]].name)));
       }
       if (moving_branches.empty()) break;
       link = child_link(moving_branches.front());
@@ -295,8 +299,8 @@ class ChainBuilder {
       link = tree_.parent_link(link);
     }
     if (link != base) {
-      fail(fmt::format("tip link '{}' is not below base link '{}'", link_name(tip),
-                       link_name(base)));
+      fail(fmt::format("tip link {} is not below base link {}", q(link_name(tip)),
+                       q(link_name(base))));
     }
     reversed.push_back(base);
     return {reversed.rbegin(), reversed.rend()};
@@ -313,7 +317,7 @@ class ChainBuilder {
     const Eigen::Vector3d& axis = urdf_joint.axis;
     // stableNorm: xyz="1e300 0 0" is a direction even though its squared norm overflows.
     if (!axis.allFinite() || !(axis.stableNorm() >= 1e-12)) {
-      fail(fmt::format("joint '{}' <axis>: xyz=\"{} {} {}\" is not a direction", joint.name,
+      fail(fmt::format("joint {} <axis>: xyz=\"{} {} {}\" is not a direction", q(joint.name),
                        axis.x(), axis.y(), axis.z()));
     }
     joint.axis = std::isfinite(axis.squaredNorm())
@@ -322,14 +326,14 @@ class ChainBuilder {
     if (urdf_joint.limit) {
       const detail::UrdfLimit& l = *urdf_joint.limit;
       if (l.effort < 0.0 || l.velocity < 0.0) {
-        fail(fmt::format("joint '{}' <limit>: effort {} and velocity {} must not be negative",
-                         joint.name, l.effort, l.velocity));
+        fail(fmt::format("joint {} <limit>: effort {} and velocity {} must not be negative",
+                         q(joint.name), l.effort, l.velocity));
       }
       joint.limits.effort = l.effort;
       joint.limits.velocity = l.velocity;
       if (joint.type != JointType::kContinuous) {
         if (l.lower > l.upper) {
-          fail(fmt::format("joint '{}' <limit>: lower {} is above upper {}", joint.name, l.lower,
+          fail(fmt::format("joint {} <limit>: lower {} is above upper {}", q(joint.name), l.lower,
                            l.upper));
         }
         joint.limits.has_position_limits = true;
@@ -344,7 +348,7 @@ class ChainBuilder {
                     const Eigen::Isometry3d& link_in_body) const {
     const auto& inertial = doc_.links[link].inertial;
     if (!inertial) return;  // a massless frame
-    const std::string where = fmt::format("link '{}' <inertial>", link_name(link));
+    const std::string where = fmt::format("link {} <inertial>", q(link_name(link)));
     if (!(inertial->mass > 0.0)) {
       fail(fmt::format("{}: mass {} is not positive", where, inertial->mass));
     }
@@ -373,10 +377,10 @@ class ChainBuilder {
       const UrdfJoint& joint = doc_.joints[pending.joint];
       if (joint.type != UrdfJointType::kFixed) {
         fail(
-            fmt::format("joint '{}' ({}) branches off the chain at link '{}': a serial chain from "
-                        "'{}' to '{}' cannot carry it",
-                        joint.name, to_string(joint.type),
-                        link_name(tree_.joint_parent[pending.joint]), base_name_, tip));
+            fmt::format("joint {} ({}) branches off the chain at link {}: a serial chain from "
+                        "{} to {} cannot carry it",
+                        q(joint.name), to_string(joint.type),
+                        q(link_name(tree_.joint_parent[pending.joint])), q(base_name_), q(tip)));
       }
       const Eigen::Isometry3d link_in_body = pending.parent_in_body * to_isometry(joint.origin);
       const std::size_t child = child_link(pending.joint);
@@ -393,17 +397,17 @@ class ChainBuilder {
   void check_finite(const Chain& chain) const {
     for (const Joint& joint : chain.joints) {
       if (!is_finite(joint.placement)) {
-        fail(fmt::format("joint '{}': its pose overflows (origins too large)", joint.name));
+        fail(fmt::format("joint {}: its pose overflows (origins too large)", q(joint.name)));
       }
       if (!is_finite(joint.body)) {
         fail(
-            fmt::format("joint '{}': the inertia of the body it moves overflows (masses, "
+            fmt::format("joint {}: the inertia of the body it moves overflows (masses, "
                         "inertias or offsets too large)",
-                        joint.name));
+                        q(joint.name)));
       }
     }
     if (!is_finite(chain.tip_placement)) {
-      fail(fmt::format("link '{}': its pose overflows (origins too large)", chain.tip_link));
+      fail(fmt::format("link {}: its pose overflows (origins too large)", q(chain.tip_link)));
     }
   }
 

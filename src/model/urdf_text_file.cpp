@@ -44,7 +44,7 @@ const char* kind_of(mode_t mode) {
 }
 
 [[noreturn]] void fail_size(const std::string& path, unsigned long long bytes) {
-  fail(path, fmt::format("is {} bytes, more than the {} bytes (64 MiB) a URDF may have", bytes,
+  fail(path, fmt::format("is {} bytes, more than the {} bytes (16 MiB) a URDF may have", bytes,
                          kMaxUrdfBytes));
 }
 
@@ -78,7 +78,7 @@ std::string read_urdf_text(const std::string& path) {
     text.append(buffer.data(), static_cast<std::size_t>(n));
     if (text.size() > kMaxUrdfBytes) {
       fail(path,
-           fmt::format("is more than {} bytes (64 MiB), the most a URDF may have", kMaxUrdfBytes));
+           fmt::format("is more than {} bytes (16 MiB), the most a URDF may have", kMaxUrdfBytes));
     }
   }
   return text;

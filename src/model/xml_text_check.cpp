@@ -48,7 +48,7 @@ class XmlTextChecker {
 
   void run() {
     if (text_.size() > kMaxUrdfBytes) {
-      fail(fmt::format("is {} bytes, more than the {} bytes (64 MiB) a URDF may have", text_.size(),
+      fail(fmt::format("is {} bytes, more than the {} bytes (16 MiB) a URDF may have", text_.size(),
                        kMaxUrdfBytes));
     }
     if (text_.empty()) fail("is empty");
@@ -176,15 +176,17 @@ class XmlTextChecker {
     std::size_t offset;
   };
 
-  std::string tag(std::string_view name) const {
-    const std::string quoted = quoted_for_message(name);
-    return "<" + quoted.substr(1, quoted.size() - 2) + ">";
-  }
+  static std::string tag(std::string_view name) { return "<" + shortened_for_message(name) + ">"; }
+
+  struct Counts {
+    std::size_t elements = 0;
+    std::size_t attributes = 0;
+  };
 
   void check_markup() const {
     std::vector<OpenElement> open;
     open.reserve(kMaxXmlDepth + 1);
-    std::size_t elements = 0;
+    Counts counts;
     const std::size_t n = text_.size();
     std::size_t i = 0;
     for (;;) {
@@ -227,7 +229,7 @@ class XmlTextChecker {
         open.pop_back();
         i = gt + 1;
       } else if (i + 1 < n && is_name_start(static_cast<unsigned char>(text_[i + 1]))) {
-        i = start_tag(i, open, elements);
+        i = start_tag(i, open, counts);
       } else {
         fail_at(i, "'<' is not followed by an element name, '/', '!' or '?'");
       }
@@ -238,8 +240,7 @@ class XmlTextChecker {
   }
 
   // Returns the offset after the tag's '>'.
-  std::size_t start_tag(std::size_t begin, std::vector<OpenElement>& open,
-                        std::size_t& elements) const {
+  std::size_t start_tag(std::size_t begin, std::vector<OpenElement>& open, Counts& counts) const {
     const std::size_t n = text_.size();
     std::size_t k = begin + 1;
     while (k < n && is_name_char(static_cast<unsigned char>(text_[k]))) ++k;
@@ -268,11 +269,14 @@ class XmlTextChecker {
           fail_at(begin, fmt::format("element {} has more than {} attributes", tag(name),
                                      kMaxXmlAttributes));
         }
+        if (++counts.attributes > kMaxXmlAttributesTotal) {
+          fail_at(begin, fmt::format("more than {} XML attributes", kMaxXmlAttributesTotal));
+        }
       } else if (c == '>') {
         break;
       }
     }
-    if (++elements > kMaxXmlElements) {
+    if (++counts.elements > kMaxXmlElements) {
       fail_at(begin, fmt::format("more than {} XML elements", kMaxXmlElements));
     }
     const bool empty_element = text_[k - 1] == '/';

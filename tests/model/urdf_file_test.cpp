@@ -109,10 +109,10 @@ TEST_F(UrdfFile, TooLargeFile) {
   const std::string path = file("huge.urdf", "");
   const int fd = ::open(path.c_str(), O_WRONLY);
   ASSERT_GE(fd, 0);
-  ASSERT_EQ(::ftruncate(fd, 64 * 1024 * 1024 + 1), 0);
+  ASSERT_EQ(::ftruncate(fd, 16 * 1024 * 1024 + 1), 0);
   ::close(fd);
   EXPECT_EQ(error_of(path),
-            path + ": is 67108865 bytes, more than the 67108864 bytes (64 MiB) a URDF may have");
+            path + ": is 16777217 bytes, more than the 16777216 bytes (16 MiB) a URDF may have");
 }
 
 TEST_F(UrdfFile, MissingFile) {

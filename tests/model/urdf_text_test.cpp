@@ -180,13 +180,20 @@ TEST(UrdfText, CharactersMustBeXmlText) {
 }
 
 TEST(UrdfText, SizeAndCountLimits) {
-  const std::string too_big(std::size_t{64} * 1024 * 1024 + 1, ' ');
+  const std::string too_big(std::size_t{16} * 1024 * 1024 + 1, ' ');
   EXPECT_EQ(error_of(too_big),
-            "x.urdf: is 67108865 bytes, more than the 67108864 bytes (64 MiB) a URDF may have");
+            "x.urdf: is 16777217 bytes, more than the 16777216 bytes (16 MiB) a URDF may have");
   std::string attributes = "<robot name=\"r\"><link";
-  for (int i = 0; i < 65; ++i) attributes += " a" + std::to_string(i) + "=\"\"";
+  for (int i = 0; i < 33; ++i) attributes += " a" + std::to_string(i) + "=\"\"";
   EXPECT_EQ(error_of(attributes + "/></robot>"),
-            "x.urdf: line 1: element <link> has more than 64 attributes");
+            "x.urdf: line 1: element <link> has more than 32 attributes");
+  std::string many = "<robot name=\"r\">";
+  for (int i = 0; i < 20000; ++i) {
+    many += "<a";
+    for (int k = 0; k < 26; ++k) many += " a" + std::to_string(k) + "=\"\"";
+    many += "/>";
+  }
+  EXPECT_EQ(error_of(many + "</robot>"), "x.urdf: line 1: more than 500000 XML attributes");
   std::string elements = "<robot name=\"r\">";
   for (int i = 0; i < 200000; ++i) elements += "<a/>";
   EXPECT_EQ(error_of(elements + "</robot>"), "x.urdf: line 1: more than 200000 XML elements");

@@ -130,6 +130,15 @@ TEST(UrdfTree, LinkWithTwoParents) {
       "serial chain cannot represent");
 }
 
+TEST(UrdfTree, LongNamesAreShortenedInMessages) {
+  const std::string huge(100000, 'n');
+  EXPECT_EQ(error_of(robot(link("base") + link(huge) + joint("j1", "revolute", "base", huge) +
+                           joint("j2", "revolute", "base", huge))),
+            "tree.urdf: link '" + std::string(40, 'n') +
+                "...' is the child of two joints, 'j1' and 'j2': a closed loop, which a serial "
+                "chain cannot represent");
+}
+
 TEST(UrdfTree, TwoRoots) {
   EXPECT_EQ(error_of(robot(link("base") + link("A") + link("island") +
                            joint("j1", "revolute", "base", "A"))),
