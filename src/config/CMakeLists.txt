@@ -1,8 +1,18 @@
-# YAML is parsed here only (DESIGN.md: no YAML::Node beyond config/).
+# YAML is parsed here only (docs/ARCHITECTURE.md: no YAML::Node beyond config/).
 ctracc_module(config
-  SOURCES config_error.cpp yaml_reader.cpp config_loader.cpp
+  SOURCES
+    config_error.cpp
+    config_loader.cpp
+    controller_section.cpp
+    hal_section.cpp
+    safety_section.cpp
+    trajectory_section.cpp
+    value_text.cpp
+    yaml_document.cpp
+    yaml_reader.cpp
+    yaml_text_limits.cpp
   PUBLIC_DEPS ctracc::control ctracc::model ctracc::safety ctracc::sim ctracc::traj
-  PRIVATE_DEPS yaml-cpp fmt::fmt)
+  PRIVATE_DEPS ctracc::telemetry yaml-cpp fmt::fmt)
 # hal.socketcan / hal.plantd (the drives on the CAN bus and their emulation).
 target_sources(ctracc_config PRIVATE socketcan_section.cpp)
 target_link_libraries(ctracc_config PUBLIC ctracc::hal)

@@ -89,8 +89,7 @@ std::vector<ds::PdoConfig> read_pdo_list(YamlMap& layout, const std::string& key
   return out;
 }
 
-// `pdo`: full | compact | minimal, or a mapping {rpdos: [...], tpdos: [...]}.
-ds::PdoLayout read_pdo_layout(YamlMap& c, const ds::PdoLayout& fallback) {
+ds::PdoLayout read_pdo_layout_as_written(YamlMap& c, const ds::PdoLayout& fallback) {
   const YAML::Node n = c.node("pdo");
   if (!n.IsDefined() || n.IsNull()) return fallback;
   if (n.IsScalar()) {
@@ -105,6 +104,29 @@ ds::PdoLayout read_pdo_layout(YamlMap& c, const ds::PdoLayout& fallback) {
   l.tpdos = read_pdo_list(layout, "tpdos", true);
   layout.finish();
   return l;
+}
+
+std::string pdo_list_text(const std::vector<ds::PdoConfig>& list) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    s += fmt::format("{}{{number: {}, cob_id: {}, entries: [", k == 0 ? "" : ", ", list[k].number,
+                     list[k].cob_id);
+    for (std::size_t e = 0; e < list[k].entries.size(); ++e) {
+      s += fmt::format("{}{{object: {}, offset: {}}}", e == 0 ? "" : ", ",
+                       ds::object_info(list[k].entries[e].object).name, list[k].entries[e].offset);
+    }
+    s += "]}";
+  }
+  return s + "]";
+}
+
+// `pdo`: full | compact | minimal, or a mapping {rpdos: [...], tpdos: [...]}. The effective
+// layout is recorded as the custom form, whichever way it was written.
+ds::PdoLayout read_pdo_layout(YamlMap& c, const ds::PdoLayout& fallback) {
+  ds::PdoLayout layout = read_pdo_layout_as_written(c, fallback);
+  c.record("pdo", fmt::format("{{rpdos: {}, tpdos: {}}}", pdo_list_text(layout.rpdos),
+                              pdo_list_text(layout.tpdos)));
+  return layout;
 }
 
 hal::protocol::JointUnits read_units(YamlMap u, const hal::protocol::JointUnits& fb) {
@@ -151,6 +173,45 @@ mit::Ranges read_ranges(YamlMap r, const mit::Ranges& fb) {
   pair("kp_min", "kp_max", g.kp_min, g.kp_max);
   pair("kd_min", "kd_max", g.kd_min, g.kd_max);
   pair("t_min_Nm", "t_max_Nm", g.t_min_Nm, g.t_max_Nm);
+  // What the daemon itself sends (SocketCanBus::write and its stop frames): position 0,
+  // velocity 0, kp 0, kd 0 and a torque of either sign, 0 in every stop frame. Each must be
+  // inside its range, or the encoder clamps it to something else: a kp_min above 0 would be a
+  // spring, a torque range without 0 a torque in the zero-torque frame. kp and kd are sent as
+  // code 0, which decodes to exactly 0 only when the range starts at 0.
+  const auto contains_zero = [&](const char* lo_key, const char* hi_key, double lo, double hi,
+                                 const char* what) {
+    if (lo > 0.0) {
+      r.fail(lo_key, fmt::format("{:g} is above 0: the range must contain the {} 0 the daemon "
+                                 "sends",
+                                 lo, what));
+    }
+    if (hi < 0.0) {
+      r.fail(hi_key, fmt::format("{:g} is below 0: the range must contain the {} 0 the daemon "
+                                 "sends",
+                                 hi, what));
+    }
+  };
+  contains_zero("p_min_rad", "p_max_rad", g.p_min_rad, g.p_max_rad, "position");
+  contains_zero("v_min_rad_s", "v_max_rad_s", g.v_min_rad_s, g.v_max_rad_s, "velocity");
+  const auto starts_at_zero = [&](const char* key, double lo, const char* what) {
+    if (lo != 0.0) {
+      r.fail(key, fmt::format("{:g}: must be 0; the daemon commands torque only, sending {} 0, "
+                              "which is exact (code 0) only when the range starts at 0",
+                              lo, what));
+    }
+  };
+  starts_at_zero("kp_min", g.kp_min, "kp");
+  starts_at_zero("kd_min", g.kd_min, "kd");
+  if (!(g.t_min_Nm < 0.0)) {
+    r.fail("t_min_Nm", fmt::format("{:g} N m: must be below 0 (the controller commands torques of "
+                                   "both signs, and 0 in every stop frame)",
+                                   g.t_min_Nm));
+  }
+  if (!(g.t_max_Nm > 0.0)) {
+    r.fail("t_max_Nm", fmt::format("{:g} N m: must be above 0 (the controller commands torques of "
+                                   "both signs, and 0 in every stop frame)",
+                                   g.t_max_Nm));
+  }
   r.finish();
   return g;
 }
@@ -219,6 +280,13 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
       o.interfaces.push_back(io);
     }
   }
+  std::string interfaces = "[";
+  for (const hal::SocketCanInterfaceOptions& io : o.interfaces) {
+    interfaces += fmt::format("{}{{name: {}, bitrate_bps: {:.17g}, fd: {}}}",
+                              interfaces.size() == 1 ? "" : ", ", io.name, io.bitrate_bps,
+                              io.fd_frames ? "true" : "false");
+  }
+  m.record("interfaces", interfaces + "]");
   o.max_bus_utilization = m.number_in("max_bus_utilization", o.max_bus_utilization, 0.0, 1.0, true);
   o.host_node_id = static_cast<std::uint8_t>(m.integer_in("host_node_id", o.host_node_id, 1, 127));
   o.host_heartbeat_period_s =
@@ -245,7 +313,8 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
     hal::SocketCanJointOptions fb = defaults;
     fb.node_id = static_cast<std::uint8_t>(k + 1);  // default: the joint's number
     const YAML::Node entry = joints.IsDefined() && joints.IsSequence() ? joints[k] : YAML::Node();
-    YamlMap j(entry, m.file(), m.key_path(fmt::format("joints[{}]", k)));
+    // Read for every joint, present or not: its effective values are recorded either way.
+    YamlMap j(entry, m.file(), m.key_path(fmt::format("joints[{}]", k)), m.values());
     hal::SocketCanJointOptions jo = read_joint(j, fb, false);
     if (!o.interfaces.empty() &&
         std::none_of(o.interfaces.begin(), o.interfaces.end(),
@@ -304,48 +373,46 @@ sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {
     if (!e.has("joint")) e.fail("joint", "required key is missing");
     return static_cast<int>(e.integer_in("joint", 1, 1, static_cast<long>(n)) - 1);
   };
-  if (f.has("drop_replies")) {
-    YamlMap e = f.map("drop_replies");
-    x.drop_fraction = e.number_in("fraction", 0.0, 0.0, 1.0);
-    x.drop_after_s = e.number_in("after_s", 0.0, 0.0, 1e9);
-    e.finish();
-  } else {
-    f.node("drop_replies");
-  }
-  if (f.has("delay_replies")) {
-    YamlMap e = f.map("delay_replies");
-    if (!e.has("delay_s")) e.fail("delay_s", "required key is missing");
-    x.delay_s = e.number_in("delay_s", 0.0, 0.0, 10.0);
-    x.delay_after_s = e.number_in("after_s", 0.0, 0.0, 1e9);
-    e.finish();
-  } else {
-    f.node("delay_replies");
-  }
+  // Each fault is a mapping read whether present or not (its effective values are recorded
+  // either way); the keys that select a joint or a time are required only when it is present.
+  YamlMap drop = f.map("drop_replies");
+  x.drop_fraction = drop.number_in("fraction", 0.0, 0.0, 1.0);
+  x.drop_after_s = drop.number_in("after_s", 0.0, 0.0, 1e9);
+  drop.finish();
+  YamlMap delay = f.map("delay_replies");
+  if (f.has("delay_replies") && !delay.has("delay_s"))
+    delay.fail("delay_s", "required key is missing");
+  x.delay_s = delay.number_in("delay_s", 0.0, 0.0, 10.0);
+  x.delay_after_s = delay.number_in("after_s", 0.0, 0.0, 1e9);
+  delay.finish();
+  YamlMap silence = f.map("silence");
   if (f.has("silence")) {
-    YamlMap e = f.map("silence");
-    x.silent_joint = joint(e);
-    x.silent_after_s = e.number_in("after_s", 0.0, 0.0, 1e9);
-    e.finish();
+    x.silent_joint = joint(silence);
   } else {
-    f.node("silence");
+    silence.node("joint");
+    silence.record("joint", "");
   }
+  x.silent_after_s = silence.number_in("after_s", 0.0, 0.0, 1e9);
+  silence.finish();
+  YamlMap fault = f.map("drive_fault");
   if (f.has("drive_fault")) {
-    YamlMap e = f.map("drive_fault");
-    x.fault_joint = joint(e);
-    x.fault_after_s = e.number_in("after_s", 0.0, 0.0, 1e9);
-    x.fault_code = static_cast<std::uint16_t>(e.integer_in("code", x.fault_code, 1, 0xFFFF));
-    e.finish();
+    x.fault_joint = joint(fault);
   } else {
-    f.node("drive_fault");
+    fault.node("joint");
+    fault.record("joint", "");
   }
+  x.fault_after_s = fault.number_in("after_s", 0.0, 0.0, 1e9);
+  x.fault_code = static_cast<std::uint16_t>(fault.integer_in("code", x.fault_code, 1, 0xFFFF));
+  fault.finish();
+  YamlMap stop = f.map("stop");
   if (f.has("stop")) {
-    YamlMap e = f.map("stop");
-    if (!e.has("after_s")) e.fail("after_s", "required key is missing");
-    x.stop_after_s = e.number_in("after_s", 0.0, 0.0, 1e9);
-    e.finish();
+    if (!stop.has("after_s")) stop.fail("after_s", "required key is missing");
+    x.stop_after_s = stop.number_in("after_s", 0.0, 0.0, 1e9);
   } else {
-    f.node("stop");
+    stop.node("after_s");
+    stop.record("after_s", "inf");
   }
+  stop.finish();
   f.finish();
   m.finish();
   return s;

@@ -3,8 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+
+#include "value_text.hpp"
 
 namespace ctracc::config::detail {
 namespace {
@@ -14,10 +19,103 @@ std::string line_of(const YAML::Node& n) {
   return mark.line >= 0 ? fmt::format(" (line {})", mark.line + 1) : std::string();
 }
 
+// A scalar for a message: quoted, at most 40 characters.
+std::string quoted(const std::string& s) {
+  return "'" + (s.size() > 40 ? s.substr(0, 37) + "..." : s) + "'";
+}
+
+std::string got(const YAML::Node& n) {
+  return n.IsScalar() ? quoted(n.Scalar()) : std::string("a list or mapping");
+}
+
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
+
+// YAML 1.2 core schema float: [-+]? ( \. [0-9]+ | [0-9]+ ( \. [0-9]* )? ) ( [eE] [-+]? [0-9]+ )?
+bool decimal_syntax(const std::string& s) {
+  std::size_t i = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+  std::size_t digits = 0;
+  while (i < s.size() && is_digit(s[i])) ++i, ++digits;
+  if (i < s.size() && s[i] == '.') {
+    ++i;
+    while (i < s.size() && is_digit(s[i])) ++i, ++digits;
+  }
+  if (digits == 0) return false;
+  if (i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    std::size_t exponent = 0;
+    while (i < s.size() && is_digit(s[i])) ++i, ++exponent;
+    if (exponent == 0) return false;
+  }
+  return i == s.size();
+}
+
+bool yaml_special_float(const std::string& s) {
+  std::string t = s;
+  if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.erase(0, 1);
+  for (const char* name : {".inf", ".Inf", ".INF", ".nan", ".NaN", ".NAN"}) {
+    if (t == name) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
-YamlMap::YamlMap(YAML::Node node, std::string file, std::string path)
-    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
+std::string parse_yaml_number(const YAML::Node& n, double& value) {
+  if (!n.IsScalar()) return "expected a number, got " + got(n);
+  const std::string& s = n.Scalar();
+  if (yaml_special_float(s)) return "the value must be finite";
+  if (!decimal_syntax(s)) return "expected a number, got " + quoted(s);
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (errno == ERANGE) {
+    if (std::isinf(v)) return quoted(s) + " is beyond the range of a double (1.8e308)";
+    // Underflow: a subnormal result is still the nearest double (accepted); one that became 0
+    // from a non-zero text is not what was written.
+    if (v == 0.0) return quoted(s) + " is below the smallest double (4.9e-324); write 0 for 0";
+  }
+  value = v;
+  return {};
+}
+
+std::string parse_yaml_integer(const YAML::Node& n, long& value) {
+  if (!n.IsScalar()) return "expected an integer, got " + got(n);
+  const std::string& s = n.Scalar();
+  std::size_t i = 0;
+  const bool negative = !s.empty() && s[0] == '-';
+  if (!s.empty() && (s[0] == '+' || s[0] == '-')) i = 1;
+  int base = 10;
+  if (s.compare(i, 2, "0x") == 0 || s.compare(i, 2, "0X") == 0) {
+    base = 16;
+    i += 2;
+  } else if (s.compare(i, 2, "0o") == 0) {
+    base = 8;
+    i += 2;
+  } else if (s.size() > i + 1 && s[i] == '0' && is_digit(s[i + 1])) {
+    return fmt::format(
+        "{}: a leading zero is ambiguous (octal in YAML 1.1); write the decimal "
+        "number without it, or 0o... for octal",
+        quoted(s));
+  }
+  if (i == s.size()) return "expected an integer, got " + quoted(s);
+  unsigned long long magnitude = 0;
+  const auto [ptr, ec] = std::from_chars(s.data() + i, s.data() + s.size(), magnitude, base);
+  if (ptr != s.data() + s.size() || (ec != std::errc{} && ec != std::errc::result_out_of_range))
+    return "expected an integer, got " + quoted(s);
+  constexpr unsigned long long kMax =
+      static_cast<unsigned long long>(std::numeric_limits<long>::max());
+  if (ec == std::errc::result_out_of_range || magnitude > kMax + (negative ? 1 : 0))
+    return quoted(s) + " is beyond the range of a 64-bit integer";
+  value = negative ? static_cast<long>(0ull - magnitude) : static_cast<long>(magnitude);
+  return {};
+}
+
+YamlMap::YamlMap(YAML::Node node, std::string file, std::string path, ValueMap* values)
+    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), values_(values) {
   if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap()) {
     throw ConfigError(file_, path_, "expected a mapping of keys" + line_of(node_));
   }
@@ -36,9 +134,13 @@ bool YamlMap::has(const std::string& key) const {
   return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull();
 }
 
+void YamlMap::record(const std::string& key, const std::string& text) const {
+  if (values_ != nullptr) (*values_)[key_path(key)] = text;
+}
+
 YamlMap YamlMap::map(const std::string& key) {
   read_.push_back(key);
-  return YamlMap(has(key) ? node_[key] : YAML::Node(), file_, key_path(key));
+  return YamlMap(has(key) ? node_[key] : YAML::Node(), file_, key_path(key), values_);
 }
 
 YAML::Node YamlMap::node(const std::string& key) {
@@ -46,20 +148,25 @@ YAML::Node YamlMap::node(const std::string& key) {
   return has(key) ? node_[key] : YAML::Node();
 }
 
-double YamlMap::to_number(const YAML::Node& n, const std::string& key) const {
+double YamlMap::number_of(const YAML::Node& n, const std::string& key) const {
   double value = 0.0;
-  if (!n.IsScalar() || !YAML::convert<double>::decode(n, value)) {
-    fail(key,
-         fmt::format("expected a number, got {}",
-                     n.IsScalar() ? "'" + n.Scalar() + "'" : std::string("a list or mapping")));
-  }
-  if (!std::isfinite(value)) fail(key, "the value must be finite");
+  const std::string reason = parse_yaml_number(n, value);
+  if (!reason.empty()) fail(key, reason);
+  return value;
+}
+
+long YamlMap::integer_of(const YAML::Node& n, const std::string& key) const {
+  long value = 0;
+  const std::string reason = parse_yaml_integer(n, value);
+  if (!reason.empty()) fail(key, reason);
   return value;
 }
 
 double YamlMap::number(const std::string& key, double fallback) {
   read_.push_back(key);
-  return has(key) ? to_number(node_[key], key) : fallback;
+  const double value = has(key) ? number_of(node_[key], key) : fallback;
+  record(key, number_text(value));
+  return value;
 }
 
 double YamlMap::number(const std::string& key) {
@@ -79,36 +186,37 @@ double YamlMap::number_in(const std::string& key, double fallback, double lo, do
 
 long YamlMap::integer_in(const std::string& key, long fallback, long lo, long hi) {
   read_.push_back(key);
-  if (!has(key)) return fallback;
-  long value = 0;
-  const YAML::Node n = node_[key];
-  if (!n.IsScalar() || !YAML::convert<long>::decode(n, value)) {
-    fail(key, fmt::format("expected an integer, got '{}'",
-                          n.IsScalar() ? n.Scalar() : "a list or mapping"));
-  }
+  const long value = has(key) ? integer_of(node_[key], key) : fallback;
   if (value < lo || value > hi)
     fail(key, fmt::format("{} is out of range [{}, {}]", value, lo, hi));
+  record(key, fmt::format("{}", value));
   return value;
 }
 
 bool YamlMap::boolean(const std::string& key, bool fallback) {
   read_.push_back(key);
-  if (!has(key)) return fallback;
-  bool value = false;
-  const YAML::Node n = node_[key];
-  if (!n.IsScalar() || !YAML::convert<bool>::decode(n, value)) {
-    fail(key, fmt::format("expected true or false, got '{}'",
-                          n.IsScalar() ? n.Scalar() : "a list or mapping"));
+  bool value = fallback;
+  if (has(key)) {
+    const YAML::Node n = node_[key];
+    if (!n.IsScalar() || !YAML::convert<bool>::decode(n, value))
+      fail(key, "expected true or false, got " + got(n));
   }
+  record(key, value ? "true" : "false");
   return value;
 }
 
 std::string YamlMap::string(const std::string& key, const std::string& fallback) {
   read_.push_back(key);
-  if (!has(key)) return fallback;
-  const YAML::Node n = node_[key];
-  if (!n.IsScalar()) fail(key, "expected a string");
-  return n.Scalar();
+  std::string value = fallback;
+  if (has(key)) {
+    const YAML::Node n = node_[key];
+    if (!n.IsScalar()) fail(key, "expected a string");
+    value = n.Scalar();
+    // A "\0" escape would cut a path or name short where the C library sees it.
+    if (value.find('\0') != std::string::npos) fail(key, "contains a NUL character");
+  }
+  record(key, value);
+  return value;
 }
 
 std::string YamlMap::string(const std::string& key) {
@@ -124,67 +232,86 @@ std::string YamlMap::choice(const std::string& key, const std::string& fallback,
   }
   std::string list;
   for (const char* c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
-  fail(key, fmt::format("'{}' is not one of: {}", value, list));
+  fail(key, fmt::format("{} is not one of: {}", quoted(value), list));
 }
 
 std::vector<std::string> YamlMap::strings(const std::string& key) {
   read_.push_back(key);
   std::vector<std::string> out;
-  if (!has(key)) return out;
-  const YAML::Node n = node_[key];
-  if (!n.IsSequence()) fail(key, "expected a list of strings");
-  for (const auto& item : n) {
-    if (!item.IsScalar()) fail(key, "expected a list of strings");
-    out.push_back(item.Scalar());
+  if (has(key)) {
+    const YAML::Node n = node_[key];
+    if (!n.IsSequence()) fail(key, "expected a list of strings");
+    for (const auto& item : n) {
+      if (!item.IsScalar()) fail(key, "expected a list of strings");
+      if (item.Scalar().find('\0') != std::string::npos) fail(key, "contains a NUL character");
+      out.push_back(item.Scalar());
+    }
   }
+  record(key, strings_text(out));
   return out;
 }
 
 std::string YamlMap::path_value(const std::string& key, const std::string& fallback) {
-  const std::string value = string(key, fallback);
-  if (value.empty()) return value;
-  const std::filesystem::path p(value);
-  if (p.is_absolute()) return value;
-  return (std::filesystem::path(file_).parent_path() / p).lexically_normal().string();
+  std::string value = string(key, fallback);
+  if (!value.empty() && !std::filesystem::path(value).is_absolute()) {
+    value = (std::filesystem::path(file_).parent_path() / value).lexically_normal().string();
+  }
+  record(key, value);
+  return value;
 }
 
 Eigen::VectorXd YamlMap::vector(const std::string& key, Eigen::Index size,
                                 const Eigen::VectorXd& fallback) {
   read_.push_back(key);
-  if (!has(key)) return fallback;
-  const YAML::Node n = node_[key];
-  if (n.IsScalar()) return Eigen::VectorXd::Constant(size, to_number(n, key));
-  if (!n.IsSequence()) fail(key, "expected a number or a list of numbers");
-  if (static_cast<Eigen::Index>(n.size()) != size) {
-    fail(key, fmt::format("expected {} values (one per joint), got {}", size, n.size()));
+  Eigen::VectorXd v = fallback;
+  if (has(key)) {
+    const YAML::Node n = node_[key];
+    if (n.IsScalar()) {
+      v = Eigen::VectorXd::Constant(size, number_of(n, key));
+    } else {
+      if (!n.IsSequence()) fail(key, "expected a number or a list of numbers");
+      if (static_cast<Eigen::Index>(n.size()) != size) {
+        fail(key, fmt::format("expected {} values (one per joint), got {}", size, n.size()));
+      }
+      v.resize(size);
+      for (Eigen::Index i = 0; i < size; ++i) v[i] = number_of(n[static_cast<std::size_t>(i)], key);
+    }
   }
-  Eigen::VectorXd v(size);
-  for (Eigen::Index i = 0; i < size; ++i) v[i] = to_number(n[static_cast<std::size_t>(i)], key);
+  record(key, vector_text(v));
   return v;
 }
 
 Eigen::MatrixXd YamlMap::matrix(const std::string& key, Eigen::Index size,
                                 const Eigen::MatrixXd& fallback) {
   read_.push_back(key);
-  if (!has(key)) return fallback;
-  const YAML::Node n = node_[key];
-  if (n.IsScalar()) return to_number(n, key) * Eigen::MatrixXd::Identity(size, size);
-  if (!n.IsSequence()) fail(key, "expected a number, a list (the diagonal) or a list of rows");
-  const bool rows = n.size() > 0 && n[0].IsSequence();
-  if (static_cast<Eigen::Index>(n.size()) != size) {
-    fail(key, fmt::format("expected a {0}x{0} matrix: {0} {1}, got {2}", size,
-                          rows ? "rows" : "diagonal entries", n.size()));
-  }
-  if (!rows) return vector(key, size, fallback).asDiagonal();
-  Eigen::MatrixXd m(size, size);
-  for (Eigen::Index i = 0; i < size; ++i) {
-    const YAML::Node row = n[static_cast<std::size_t>(i)];
-    if (!row.IsSequence() || static_cast<Eigen::Index>(row.size()) != size) {
-      fail(key, fmt::format("row {} must have {} numbers", i + 1, size));
+  Eigen::MatrixXd m = fallback;
+  if (has(key)) {
+    const YAML::Node n = node_[key];
+    if (n.IsScalar()) {
+      m = number_of(n, key) * Eigen::MatrixXd::Identity(size, size);
+    } else {
+      if (!n.IsSequence()) fail(key, "expected a number, a list (the diagonal) or a list of rows");
+      const bool rows = n.size() > 0 && n[0].IsSequence();
+      if (static_cast<Eigen::Index>(n.size()) != size) {
+        fail(key, fmt::format("expected a {0}x{0} matrix: {0} {1}, got {2}", size,
+                              rows ? "rows" : "diagonal entries", n.size()));
+      }
+      m = Eigen::MatrixXd::Zero(size, size);
+      for (Eigen::Index i = 0; i < size; ++i) {
+        const YAML::Node row = n[static_cast<std::size_t>(i)];
+        if (!rows) {
+          m(i, i) = number_of(row, key);
+          continue;
+        }
+        if (!row.IsSequence() || static_cast<Eigen::Index>(row.size()) != size) {
+          fail(key, fmt::format("row {} must have {} numbers", i + 1, size));
+        }
+        for (Eigen::Index j = 0; j < size; ++j)
+          m(i, j) = number_of(row[static_cast<std::size_t>(j)], key);
+      }
     }
-    for (Eigen::Index j = 0; j < size; ++j)
-      m(i, j) = to_number(row[static_cast<std::size_t>(j)], key);
   }
+  record(key, matrix_text(m));
   return m;
 }
 
@@ -195,21 +322,6 @@ void YamlMap::finish() const {
     if (std::find(read_.begin(), read_.end(), key) == read_.end()) {
       throw ConfigError(file_, key_path(key), "unknown key" + line_of(item.first));
     }
-  }
-}
-
-YAML::Node load_yaml_file(const std::string& file) {
-  try {
-    YAML::Node root = YAML::LoadFile(file);
-    if (!root.IsDefined() || root.IsNull()) return YAML::Node(YAML::NodeType::Map);
-    if (!root.IsMap()) throw ConfigError(file, "", "the document must be a mapping of sections");
-    return root;
-  } catch (const YAML::BadFile&) {
-    throw ConfigError(file, "", "cannot read the file");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(file, "",
-                      fmt::format("YAML syntax error at line {}, column {}: {}", e.mark.line + 1,
-                                  e.mark.column + 1, e.msg));
   }
 }
 

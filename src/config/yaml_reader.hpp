@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <initializer_list>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,22 +16,31 @@
 
 namespace ctracc::config::detail {
 
+/// Key path -> canonical text of the effective value (Config::values).
+using ValueMap = std::map<std::string, std::string>;
+
 /// A mapping (or any node) of the document with its position in it. Reading a key marks it as
-/// known; `finish()` refuses the keys nobody read (unknown keys are errors, not ignored).
+/// known; `finish()` refuses the keys nobody read (unknown keys are errors, not ignored). With a
+/// ValueMap, every typed read records the key's effective value (present or defaulted) there.
 class YamlMap {
  public:
-  YamlMap(YAML::Node node, std::string file, std::string path);
+  YamlMap(YAML::Node node, std::string file, std::string path, ValueMap* values = nullptr);
 
   const std::string& file() const { return file_; }
   const std::string& path() const { return path_; }
+  ValueMap* values() const { return values_; }
   std::string key_path(const std::string& key) const;
   [[noreturn]] void fail(const std::string& key, const std::string& reason) const;
 
   bool has(const std::string& key) const;
-  /// A nested mapping; an absent key gives an empty mapping (all defaults).
+  /// A nested mapping (recording into the same ValueMap); an absent key gives an empty mapping
+  /// (all defaults).
   YamlMap map(const std::string& key);
-  /// The raw node of a key (absent: a null node).
+  /// The raw node of a key (absent: a null node). Records nothing: the caller records the
+  /// effective value (record()).
   YAML::Node node(const std::string& key);
+  /// Records `text` as the effective value of `key` (when this map records values).
+  void record(const std::string& key, const std::string& text) const;
 
   double number(const std::string& key, double fallback);
   double number(const std::string& key);  ///< required
@@ -54,6 +64,11 @@ class YamlMap {
   Eigen::MatrixXd matrix(const std::string& key, Eigen::Index size,
                          const Eigen::MatrixXd& fallback);
 
+  /// A finite number, for an element `n` of the raw node of `key` (errors name `key`).
+  double number_of(const YAML::Node& n, const std::string& key) const;
+  /// An integer (decimal, 0x hex or 0o octal), for an element of the raw node of `key`.
+  long integer_of(const YAML::Node& n, const std::string& key) const;
+
   /// The node itself (to keep its text, e.g. for comparing sections on reload).
   const YAML::Node& raw() const { return node_; }
 
@@ -61,15 +76,22 @@ class YamlMap {
   void finish() const;
 
  private:
-  double to_number(const YAML::Node& n, const std::string& key) const;
-
   YAML::Node node_;
   std::string file_;
   std::string path_;
+  ValueMap* values_ = nullptr;
   std::vector<std::string> read_;
 };
 
-/// Parses a file into its root mapping; YAML syntax errors become ConfigError with the line.
-YAML::Node load_yaml_file(const std::string& file);
+/// Reads a scalar as a finite decimal number. Returns the reason it is not one (empty on
+/// success): "expected a number, got 'x'", "the value must be finite" (.inf, .nan), "'1e400' is
+/// beyond the range of a double", "'1e-400' is below the smallest double (4.9e-324)".
+/// Subnormal values (1e-310) are numbers and are returned as they are.
+std::string parse_yaml_number(const YAML::Node& n, double& value);
+
+/// Reads a scalar as an integer: [+-] decimal (no leading zero), 0x hex or 0o octal. Returns
+/// the reason it is not one (empty on success); "010" is refused as ambiguous (octal in YAML
+/// 1.1, and in yaml-cpp's own conversion).
+std::string parse_yaml_integer(const YAML::Node& n, long& value);
 
 }  // namespace ctracc::config::detail

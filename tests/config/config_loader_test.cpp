@@ -128,11 +128,11 @@ TEST(Config, InadmissibleRiccatiSetting) {
 }
 
 TEST(Config, MissingFileAndSyntaxError) {
-  EXPECT_EQ(error_of("/nonexistent/ctracc.yaml"),
-            "/nonexistent/ctracc.yaml: (top level): no such file");
+  EXPECT_EQ(error_of("/nonexistent/ctracc.yaml"), "/nonexistent/ctracc.yaml: no such file");
   PaperVariant v("loop:\n  rate_hz: 1000", "loop:\n  rate_hz: [1000");
   const std::string msg = error_of(v.path());
-  EXPECT_NE(msg.find(": (top level): YAML syntax error at line"), std::string::npos) << msg;
+  EXPECT_EQ(msg,
+            v.path() + ": YAML syntax error at line 15, column 3: end of sequence flow not found");
 }
 
 struct BadCase {

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -95,12 +96,21 @@ struct RunConfig {
   double daemon_duration_s = 0.0;
 };
 
+/// Memory the loop-to-writer telemetry ring may take (it is locked by mlockall with the rest of
+/// the daemon): ring_capacity_records × (1 + 6 n) doubles at most this many bytes.
+inline constexpr std::size_t kMaxTelemetryRingBytes = std::size_t{64} << 20;
+/// Memory of the guard's post-mortem buffers (a ring and its frozen copy, locked too):
+/// 2 × postmortem_ticks × (1 + 5 n) doubles at most this many bytes.
+inline constexpr std::size_t kMaxPostmortemBytes = std::size_t{16} << 20;
+
 /// `telemetry`: the CSV log of the daemon.
 struct TelemetryConfig {
   std::string log_path;  ///< empty = no log
   std::size_t decimation = 1;
-  std::size_t ring_capacity_records = 8192;  ///< power of two
+  std::size_t ring_capacity_records = 8192;  ///< power of two, within kMaxTelemetryRingBytes
   bool fsync_on_stop = true;
+  /// How many previous runs' logs are kept next to the current one (0 … 100).
+  std::size_t keep_logs = 5;
 };
 
 /// `control_socket`: where ctraccctl reaches the daemon.
@@ -123,13 +133,24 @@ struct Config {
   ControlSocketConfig control_socket;
   std::string state_dir = "/var/lib/ctracc";  ///< Θ is saved here on stop
   RunConfig run;
+  /// Every leaf key the loader read, present in the file or defaulted, with the canonical text
+  /// of its effective value: numbers as {:.17g}, vectors [a, b], matrices [[a, b], [c, d]],
+  /// strings verbatim, paths resolved, booleans true/false, lists of mappings as one entry in
+  /// flow style. Keys are the paths of error messages ("controller.kp", "hal.sim.urdf");
+  /// "robot.urdf.content", "hal.sim.urdf.content" and (type csv) "trajectory.csv_file.content"
+  /// hold the 64-bit FNV-1a (hex) of those files. Two loads have equal maps exactly when their
+  /// effective configurations are equal (a reload compares them key by key).
+  std::map<std::string, std::string> values;
 
   std::size_t dof() const { return nominal.dof(); }
 };
 
-/// Loads and validates a configuration file: unknown keys, wrong types, values out of range,
-/// matrices of the wrong size, unreadable URDFs — all refused with ConfigError
-/// ("FILE: key.path: reason"). Does not solve the Riccati equation (see validate_controller).
+/// Loads and validates a configuration file: unknown or duplicate keys, wrong types, values out
+/// of range, matrices of the wrong size, unreadable URDFs, and everything ctraccd would refuse
+/// when it starts with it (hal.sim's plant, the trajectory with its CSV file and approach
+/// limits, the guard, the control socket path, hal.socketcan as SocketCanBus checks it) — all
+/// refused with ConfigError ("FILE: key.path: reason"; docs/CONFIG.md). Does not build the
+/// controller (see validate_controller).
 Config load_config_file(const std::string& path);
 
 /// Builds the controller once to check what only construction can (the Riccati equation (12)

@@ -6,7 +6,8 @@
 namespace ctracc::config {
 
 /// A configuration that cannot be used. The message has the form
-/// "FILE: key.path: reason" (DESIGN.md "Errors"); the daemon exits with status 2 on it.
+/// "FILE: key.path: reason", or "FILE: reason" for the file itself (docs/CONFIG.md); the daemon
+/// exits with status 2 on it.
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(const std::string& file, const std::string& key_path, const std::string& reason);

@@ -1,0 +1,101 @@
+// `safety` -> safety::GuardOptions (defaults from the URDF's <limit>), checked by building the
+// guard as ctraccd does.
+
+#include <fmt/format.h>
+
+#include <limits>
+
+#include "ctracc/model/dynamics.hpp"
+#include "ctracc/safety/guard.hpp"
+#include "sections.hpp"
+
+namespace ctracc::config::detail {
+
+SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz) {
+  const std::size_t n = chain.dof();
+  const auto index = static_cast<Eigen::Index>(n);
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  SafetyConfig s;
+  safety::GuardOptions& g = s.guard;
+  Eigen::VectorXd effort(index), lower(index), upper(index), velocity(index);
+  for (std::size_t j = 0; j < n; ++j) {
+    const model::JointLimits& l = chain.joints[j].limits;
+    const auto i = static_cast<Eigen::Index>(j);
+    effort[i] = l.effort;
+    lower[i] = l.has_position_limits ? l.lower : -kInf;
+    upper[i] = l.has_position_limits ? l.upper : kInf;
+    velocity[i] = l.velocity > 0.0 ? l.velocity : kInf;
+  }
+  g.effort_limit_Nm = m.vector("effort_limit_Nm", index, effort);
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!(g.effort_limit_Nm[static_cast<Eigen::Index>(j)] > 0.0)) {
+      m.fail("effort_limit_Nm", fmt::format("joint {} ({}) has no positive effort limit: give one "
+                                            "here or in the URDF's <limit effort>",
+                                            j + 1, chain.joints[j].name));
+    }
+  }
+  g.position_lower_rad = m.vector("position_lower_rad", index, lower);
+  g.position_upper_rad = m.vector("position_upper_rad", index, upper);
+  for (Eigen::Index i = 0; i < index; ++i) {
+    if (g.position_lower_rad[i] > g.position_upper_rad[i])
+      m.fail("position_lower_rad", fmt::format("joint {}: lower above upper", i + 1));
+  }
+  g.velocity_limit_rad_s = m.vector("velocity_limit_rad_s", index, velocity);
+  g.tracking_error_limit_rad =
+      m.vector("tracking_error_limit_rad", index, Eigen::VectorXd::Constant(index, 0.5));
+  for (Eigen::Index i = 0; i < index; ++i) {
+    if (!(g.velocity_limit_rad_s[i] > 0.0))
+      m.fail("velocity_limit_rad_s", "every limit must be positive");
+    if (!(g.tracking_error_limit_rad[i] > 0.0))
+      m.fail("tracking_error_limit_rad", "every limit must be positive");
+  }
+  g.stale_feedback_ticks =
+      static_cast<int>(m.integer_in("stale_feedback_ticks", g.stale_feedback_ticks, 1, 100000));
+  g.overrun_streak_limit =
+      static_cast<int>(m.integer_in("overrun_streak_limit", g.overrun_streak_limit, 1, 100000));
+  g.bus_error_streak_limit =
+      static_cast<int>(m.integer_in("bus_error_streak_limit", g.bus_error_streak_limit, 1, 100000));
+  const std::string reaction = m.choice("reaction", "damping", {"damping", "zero_torque"});
+  g.reaction =
+      reaction == "damping" ? safety::FaultReaction::kDamping : safety::FaultReaction::kZeroTorque;
+  g.damping_Nms = m.vector("damping_Nms", index, Eigen::VectorXd::Constant(index, 5.0));
+  // The damping reaction τ = −d q̇, held over a period dt, is itself a discrete loop on the
+  // joint's inertia D_jj: it is stable only for d < 2 D_jj / dt (checked at q = 0, with the
+  // nominal model).
+  model::Dynamics dynamics(chain);
+  Eigen::MatrixXd D(index, index);
+  dynamics.mass_matrix(Eigen::VectorXd::Zero(index), D);
+  for (Eigen::Index i = 0; i < index; ++i) {
+    if (g.damping_Nms[i] < 0.0) m.fail("damping_Nms", "must not be negative");
+    const double stable_below = 2.0 * D(i, i) * rate_hz;
+    if (g.damping_Nms[i] >= stable_below) {
+      m.fail("damping_Nms",
+             fmt::format(
+                 "joint {}: {:g} N m s/rad would make the damping reaction unstable at {:g} Hz "
+                 "(it needs d < 2 D_jj / dt = {:.3g} for D_jj = {:.3g} kg m^2)",
+                 i + 1, g.damping_Nms[i], rate_hz, stable_below, D(i, i)));
+    }
+  }
+  const long ticks = m.integer_in("postmortem_ticks", 500, 1, 100000);
+  // The guard holds the last ticks in a ring and a frozen copy, each (1 + 5 n) doubles a tick.
+  const std::size_t bytes_per_tick =
+      2 * (1 + safety::Guard::kPostmortemPerJoint * n) * sizeof(double);
+  if (static_cast<std::size_t>(ticks) > kMaxPostmortemBytes / bytes_per_tick) {
+    m.fail("postmortem_ticks",
+           fmt::format("{} ticks of {} joints need {} bytes, more than the {} MiB the post-mortem "
+                       "buffers may lock in memory (at most {} ticks)",
+                       ticks, n, static_cast<std::size_t>(ticks) * bytes_per_tick,
+                       kMaxPostmortemBytes >> 20, kMaxPostmortemBytes / bytes_per_tick));
+  }
+  g.postmortem_ticks = static_cast<std::size_t>(ticks);
+  g.period_s = 1.0 / rate_hz;
+  m.finish();
+  try {
+    const safety::Guard probe(n, g);
+  } catch (const std::exception& e) {
+    throw ConfigError(m.file(), m.path(), e.what());
+  }
+  return s;
+}
+
+}  // namespace ctracc::config::detail
