@@ -48,9 +48,8 @@ TEST_F(StartChecks, CsvTrajectoryIsParsedAsTheDaemonParsesIt) {
   EXPECT_EQ(error(csv_yaml(dir_.path())),
             "trajectory.csv_file: " + dir_.path() + ": is a directory, not a file (line 8)");
   const std::string empty = dir_.write("empty.csv", "");
-  EXPECT_EQ(error(csv_yaml(empty)),
-            "trajectory.csv_file: " + empty +
-                ": 0 data row(s), a trajectory needs at least 2 (line 8)");
+  EXPECT_EQ(error(csv_yaml(empty)), "trajectory.csv_file: " + empty +
+                                        ": 0 data row(s), a trajectory needs at least 2 (line 8)");
   const std::string nan = dir_.write("nan.csv", "t,q1,q2\n0,0,0\n1,nan,0\n");
   EXPECT_EQ(error(csv_yaml(nan)),
             "trajectory.csv_file: " + nan +
@@ -60,11 +59,13 @@ TEST_F(StartChecks, CsvTrajectoryIsParsedAsTheDaemonParsesIt) {
             "trajectory.csv_file: " + backwards +
                 ":3: t = 0.5 is not after t = 1 on line 2 (time must increase strictly) (line 8)");
   const std::string three = dir_.write("three.csv", "0,0,0,0\n1,0,0,0\n");
-  EXPECT_EQ(error(csv_yaml(three)), "trajectory.csv_file: " + three +
-                                        ":1: 3 joint position column(s), the robot has 2 joints (line 8)");
+  EXPECT_EQ(error(csv_yaml(three)),
+            "trajectory.csv_file: " + three +
+                ":1: 3 joint position column(s), the robot has 2 joints (line 8)");
   const std::string big = dir_.write("big.csv", std::string((16 << 20) + 1, '#'));
-  EXPECT_EQ(error(csv_yaml(big)), "trajectory.csv_file: " + big +
-                                      ": is larger than 16777216 bytes (the limit for this file) (line 8)");
+  EXPECT_EQ(error(csv_yaml(big)),
+            "trajectory.csv_file: " + big +
+                ": is larger than 16777216 bytes (the limit for this file) (line 8)");
   // A good one loads, with the same spline the daemon builds from the file.
   const std::string good = dir_.write("good.csv", "t,q1,q2\n0,0,0\n1,0.1,-0.1\n2,0.2,-0.2\n");
   const Config c = load_config_file(dir_.write("good.yaml", csv_yaml(good)));
