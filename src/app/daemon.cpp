@@ -11,6 +11,7 @@
 
 #include "ctracc/app/json_eigen.hpp"
 #include "ctracc/app/reference_factory.hpp"
+#include "ctracc/app/reload_plan.hpp"
 #include "ctracc/app/simulated_robot.hpp"
 #include "ctracc/app/theta_store.hpp"
 #include "ctracc/config/config_error.hpp"
@@ -37,7 +38,7 @@ class Daemon::LogSink final : public RecordSink {
 
 namespace {
 
-std::unique_ptr<hal::JointBus> make_bus(const config::Config& c) {
+std::unique_ptr<hal::JointBus> make_bus(const config::Config& c, bool free_running_clock) {
   if (c.hal.type == config::HalType::kSocketCan) {
     // The drives of hal.socketcan (validated by the config module, bus load included); the
     // sockets open in start().
@@ -61,7 +62,9 @@ std::unique_ptr<hal::JointBus> make_bus(const config::Config& c) {
   plant.reset(q0, Eigen::VectorXd::Zero(n));
   sim::SimulatedJointBusOptions options;
   options.period_s = 1.0 / c.loop.rate_hz;
-  options.time_source = sim::TimeSource::kMonotonic;
+  // A free-running loop's clock is simulated: the feedback stamps follow the plant's time.
+  options.time_source =
+      free_running_clock ? sim::TimeSource::kPlantTime : sim::TimeSource::kMonotonic;
   options.feedback_stops_after_s = c.hal.sim.feedback_stops_after_s;
   return std::make_unique<sim::SimulatedJointBus>(std::move(plant), options);
 }
@@ -86,15 +89,48 @@ nlohmann::json error_reply(const std::string& message) {
   return {{"ok", false}, {"error", message}};
 }
 
+std::string fault_text(const safety::FaultRecord& f) {
+  if (f.cause == safety::FaultCause::kNone) return "none";
+  const std::string where = f.joint >= 0 ? fmt::format("joint {}, ", f.joint + 1) : std::string();
+  return fmt::format("{} ({}value {:.6g}, limit {:.6g}, t = {:.3f} s)", safety::to_string(f.cause),
+                     where, f.value, f.limit, f.time_s);
+}
+
+nlohmann::json vector_json(const Eigen::VectorXd& v) {
+  // Infinite limits ("none") are null in JSON, which has no infinity.
+  nlohmann::json out = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    out.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json());
+  return out;
+}
+
+nlohmann::json limits_json(const safety::GuardOptions& g) {
+  return {{"effort_limit_Nm", vector_json(g.effort_limit_Nm)},
+          {"position_lower_rad", vector_json(g.position_lower_rad)},
+          {"position_upper_rad", vector_json(g.position_upper_rad)},
+          {"velocity_limit_rad_s", vector_json(g.velocity_limit_rad_s)},
+          {"tracking_error_limit_rad", vector_json(g.tracking_error_limit_rad)},
+          {"stale_feedback_ticks", g.stale_feedback_ticks},
+          {"reaction", safety::to_string(g.reaction)}};
+}
+
 }  // namespace
 
 config::Config load_daemon_config(const DaemonOptions& options) {
   config::Config c = config::load_config_file(options.config_path);
-  if (options.duration_s) c.run.daemon_duration_s = *options.duration_s;
-  if (options.enable_on_start) c.run.enable_on_start = *options.enable_on_start;
-  if (options.log_path) c.telemetry.log_path = *options.log_path;
-  if (options.socket_path) c.control_socket.path = *options.socket_path;
-  if (options.state_dir) c.state_dir = *options.state_dir;
+  // An override is the key's effective value: a reload compares it, not the file's.
+  if (options.duration_s) {
+    c.run.daemon_duration_s = *options.duration_s;
+    c.values["run.daemon_duration_s"] = fmt::format("{:.17g}", *options.duration_s);
+  }
+  if (options.enable_on_start) {
+    c.run.enable_on_start = *options.enable_on_start;
+    c.values["run.enable_on_start"] = *options.enable_on_start ? "true" : "false";
+  }
+  if (options.log_path) c.values["telemetry.log_path"] = c.telemetry.log_path = *options.log_path;
+  if (options.socket_path)
+    c.values["control_socket.path"] = c.control_socket.path = *options.socket_path;
+  if (options.state_dir) c.values["state_dir"] = c.state_dir = *options.state_dir;
   return c;
 }
 
@@ -102,8 +138,12 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
     : config_(std::move(config)),
       options_(std::move(options)),
       snapshot_(config_.dof()),
-      period_s_(1.0 / config_.loop.rate_hz),
-      daemon_duration_s_(config_.run.daemon_duration_s) {
+      period_s_(1.0 / config_.loop.rate_hz) {
+  if (options_.free_running_clock && config_.hal.type != config::HalType::kSim)
+    throw config::ConfigError(config_.file, "hal.type", "a free-running clock needs the sim HAL");
+  // Before Θ is read: a second daemon on this state directory stops here (StateDirLockError,
+  // naming the holder's PID), before it touches the drives or the files of the first.
+  state_lock_ = std::make_unique<StateDirLock>(config_.state_dir);
   try {
     controller_ = std::make_unique<control::Ctracc>(config_.nominal, config_.controller);
   } catch (const std::exception& e) {
@@ -121,14 +161,19 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
     }
     spdlog::info("{}", theta_note_);
   }
-  guard_ = std::make_unique<safety::Guard>(config_.dof(), config_.safety.guard);
-  bus_ = make_bus(config_);
+  try {
+    guard_ = std::make_unique<safety::Guard>(config_.dof(), config_.safety.guard);
+  } catch (const safety::SafetyOptionsError& e) {
+    throw config::ConfigError(config_.file, "safety", e.what());
+  }
+  bus_ = make_bus(config_, options_.free_running_clock);
   if (!config_.telemetry.log_path.empty()) {
     telemetry::LogWriterOptions o;
     o.path = config_.telemetry.log_path;
     o.decimation = config_.telemetry.decimation;
     o.ring_capacity_records = config_.telemetry.ring_capacity_records;
     o.fsync_on_stop = config_.telemetry.fsync_on_stop;
+    o.keep_previous = config_.telemetry.keep_logs;
     log_ = std::make_unique<telemetry::LogWriter>(o, config_.dof());
   }
   sink_ = std::make_unique<LogSink>(log_.get());
@@ -152,13 +197,19 @@ void Daemon::start() {
   hold.position = state.q;
   reference_ = std::make_unique<traj::HoldReference>(hold);
   cycle_ = std::make_unique<ControlCycle>(*bus_, *reference_, *controller_, *guard_, sink_.get());
+  DaemonLoopOptions loop_options;
+  loop_options.period_s = period_s_;
+  loop_options.stop_ramp_s = config_.loop.stop_ramp_s;
+  loop_options.daemon_duration_s = config_.run.daemon_duration_s;
+  loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
   if (config_.run.enable_on_start) {
     auto motion = std::make_unique<traj::ApproachThenTrack>(
         make_trajectory(config_.trajectory, config_.dof(), state.q), state.q,
         config_.trajectory.approach);
-    pending_reference_.store(motion.get());
-    reference_ = std::move(motion);  // the hold reference is replaced before the loop runs
-    cycle_->set_reference(*reference_);
+    LoopChanges changes;
+    changes.motion = motion.get();
+    loop_->apply_before_start(changes);  // the loop thread does not run yet
+    reference_ = std::move(motion);      // the hold reference is no longer sampled
   }
   if (log_) log_->start();
 
@@ -180,117 +231,44 @@ void Daemon::loop_body() noexcept {
   rt::PeriodicTimerOptions timer_options;
   timer_options.rate_hz = config_.loop.rate_hz;
   rt::PeriodicTimer timer(timer_options);
-  timer.start();
-  // The feedback read at start-up may be older than the staleness limit by the time the loop
-  // runs (drive start-up, thread creation): ages count from the loop's first deadline.
-  cycle_->guard().set_staleness_origin(timer.first_deadline_ns());
-
-  DaemonState state = DaemonState::kDisabled;
-  const traj::ApproachThenTrack* motion = nullptr;
-  double motion_start_s = 0.0;
-  double ramp_start_s = 0.0;
-  bool exit_after_ramp = false;
-  bool exit_now = false;
-  const double ramp_s = config_.loop.stop_ramp_s;
-
-  for (std::uint64_t tick = 0; !exit_now; ++tick) {
-    const rt::TickTiming timing = timer.wait();
-    const double loop_t =
-        static_cast<double>(timing.deadline_ns - timer.first_deadline_ns()) * 1e-9;
-
-    // Hand-overs prepared off the loop: swapped at this tick boundary.
-    if (control::Ctracc* c = pending_controller_.exchange(nullptr)) {
-      if (adopt_theta_on_swap_.load()) c->adopt_adaptation(cycle_->controller());  // Θ carries over
-      cycle_->set_controller(*c);
-      handovers_done_.fetch_add(1);
+  if (options_.free_running_clock) {
+    // Deadlines (k + 1) P on a simulated clock, never slept to.
+    const std::int64_t period_ns = timer.period_ns();
+    loop_->begin(period_ns);
+    rt::TickTiming timing;
+    do {
+      timing.deadline_ns = static_cast<std::int64_t>(timing.index + 1) * period_ns;
+      timing.wake_ns = timing.deadline_ns;
+      ++timing.index;
+    } while (loop_->tick(timing));
+  } else {
+    timer.start();
+    loop_->begin(timer.first_deadline_ns());
+    while (loop_->tick(timer.wait())) {
     }
-    if (safety::Guard* g = pending_guard_.exchange(nullptr)) {
-      g->set_staleness_origin(timing.wake_ns);
-      cycle_->set_guard(*g);
-      handovers_done_.fetch_add(1);
-    }
-    if (traj::Reference* r = pending_reference_.exchange(nullptr)) {
-      motion = static_cast<const traj::ApproachThenTrack*>(r);
-      cycle_->set_reference(*r);
-      motion_start_s = loop_t;
-      state = DaemonState::kApproach;
-      handovers_done_.fetch_add(1);
-    }
-    const std::uint32_t commands = commands_.exchange(0);
-    if (commands & kEstop) cycle_->guard().emergency_stop(tick, loop_t);
-    if ((commands & kReset) && state == DaemonState::kFaulted) {
-      // Drives that fault by themselves (CiA 402) are brought back too; the guard latches
-      // again if one does not come back.
-      bus_->request_fault_reset();
-      cycle_->guard().reset();
-      cycle_->guard().set_staleness_origin(timing.wake_ns);
-      state = DaemonState::kDisabled;
-    }
-    const bool moving = state == DaemonState::kApproach || state == DaemonState::kTracking;
-    if ((commands & kDisable) && moving) {
-      state = DaemonState::kStopping;
-      ramp_start_s = loop_t;
-      exit_after_ramp = false;
-    }
-    if (commands & kStop) {
-      if (moving || state == DaemonState::kStopping) {
-        if (state != DaemonState::kStopping) ramp_start_s = loop_t;
-        state = DaemonState::kStopping;
-        exit_after_ramp = true;
-      } else {
-        exit_now = true;  // disabled or faulted: nothing to ramp
-      }
-    }
-
-    double scale = 0.0;
-    if (state == DaemonState::kApproach || state == DaemonState::kTracking) scale = 1.0;
-    if (state == DaemonState::kStopping) {
-      scale = ramp_s > 0.0 ? std::max(0.0, 1.0 - (loop_t - ramp_start_s) / ramp_s) : 0.0;
-    }
-
-    CycleCommand command;
-    command.reference_time_s = loop_t - motion_start_s;
-    command.log_time_s = loop_t;
-    command.dt_s = period_s_ * static_cast<double>(1 + timing.missed_periods);
-    command.now_ns = timing.wake_ns;
-    command.tick = tick;
-    command.overrun = timing.missed_periods > 0;
-    command.torque_scale = scale;
-    const CycleResult result = cycle_->run(command);
-
-    if (!result.guard_ok) state = DaemonState::kFaulted;
-    if (state == DaemonState::kApproach && motion != nullptr &&
-        motion->tracking(command.reference_time_s)) {
-      state = DaemonState::kTracking;
-    }
-    if (state == DaemonState::kTracking && daemon_duration_s_ > 0.0 && motion != nullptr &&
-        motion->tracking_time_s(command.reference_time_s) >= daemon_duration_s_) {
-      state = DaemonState::kStopping;
-      ramp_start_s = loop_t;
-      exit_after_ramp = true;
-    }
-    if (state == DaemonState::kStopping && scale <= 0.0 && loop_t > ramp_start_s) {
-      if (exit_after_ramp) {
-        exit_now = true;
-      } else {
-        state = DaemonState::kDisabled;
-      }
-    }
-    if (state == DaemonState::kFaulted && (commands & kStop)) exit_now = true;
-
-    const std::int64_t done_ns = rt::monotonic_now_ns();
-    stats_.record_tick(timing.wake_latency_ns, done_ns - timing.wake_ns, timing.missed_periods,
-                       timing.overrun_streak);
-    const control::Ctracc& c = cycle_->controller();
-    snapshot_.publish(exit_now ? DaemonState::kStopped : state, tick, loop_t, cycle_->state().q,
-                      cycle_->state().dq, cycle_->qd(), cycle_->tau_applied(), c.rho(),
-                      cycle_->guard().faulted() ? cycle_->guard().fault() : safety::FaultRecord{});
   }
   loop_running_.store(false);
 }
 
 void Daemon::request_stop() noexcept {
-  commands_.fetch_or(kStop);
+  if (loop_) loop_->post(kCommandStop);
+}
+
+void Daemon::request_stop_now() noexcept {
+  if (loop_) loop_->post(kCommandStopNow);
+}
+
+double Daemon::stop_bound_s() const noexcept {
+  return 2.0 * config_.loop.stop_ramp_s + 1.0;
+}
+
+bool Daemon::wait_for_loop_end(double timeout_s) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (loop_running_.load()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return true;
 }
 
 std::string Daemon::stop() {
@@ -303,6 +281,13 @@ std::string Daemon::stop() {
     return summary_;
   }
   request_stop();
+  // The loop ends within stop_bound_s() of loop time: the ramp, or the fault reaction's bound.
+  // Past it (wall time: the loop may have been starved), the loop is told to end now.
+  if (!wait_for_loop_end(stop_bound_s())) {
+    spdlog::warn("ctraccd: the stop took longer than {:.1f} s: ending the loop now",
+                 stop_bound_s());
+    request_stop_now();
+  }
   thread_.join();
   bus_->stop();
   std::string theta_line = "no adaptive parameters";
@@ -321,8 +306,9 @@ std::string Daemon::stop() {
   if (log_) {
     const telemetry::LogSummary s = log_->stop();
     log_line =
-        fmt::format("telemetry log {}: {} rows written, {} dropped{}", config_.telemetry.log_path,
-                    s.counters.written, s.counters.dropped, s.ok ? "" : " (" + s.error + ")");
+        fmt::format("telemetry log {}: {} rows written, {} lost ({} dropped, {} not written){}",
+                    config_.telemetry.log_path, s.counters.written, s.counters.lost,
+                    s.counters.dropped, s.counters.write_failed, s.ok ? "" : " (" + s.error + ")");
   }
   const rt::LoopStatisticsSnapshot st = stats_.snapshot();
   const LoopView v = snapshot_.read();
@@ -343,28 +329,17 @@ std::string Daemon::stop() {
       static_cast<double>(st.compute_time.p99_ns) / 1e3,
       static_cast<double>(st.compute_time.p999_ns) / 1e3,
       static_cast<double>(st.compute_time.max_ns) / 1e3, st.overrun_ticks, st.missed_periods,
-      v.fault.cause == safety::FaultCause::kNone
-          ? std::string("none")
-          : fmt::format("{} (joint {}, value {:.6g}, limit {:.6g}, t = {:.3f} s)",
-                        safety::to_string(v.fault.cause), v.fault.joint + 1, v.fault.value,
-                        v.fault.limit, v.fault.time_s),
-      log_line, theta_line);
+      fault_text(guard_->faulted() ? guard_->fault() : v.fault), log_line, theta_line);
   return summary_;
 }
 
-template <class T>
-bool Daemon::hand_over(std::atomic<T*>& slot, T* pointer) {
-  slot.store(pointer);
-  // The loop takes it at its next tick; give it a generous 50 periods.
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(50 * period_s_ + 0.05);
-  while (slot.load() != nullptr) {
-    if (!loop_running_.load() || std::chrono::steady_clock::now() > deadline) {
-      return slot.exchange(nullptr) == nullptr;  // taken at the last moment, or not at all
-    }
-    std::this_thread::sleep_for(std::chrono::microseconds(200));
-  }
-  return true;
+bool Daemon::hand_over(LoopChanges& changes) {
+  // The loop takes it at its next tick; give it a generous 50 periods (and 50 ms).
+  const auto timeout = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(50 * period_s_ + 0.05));
+  return loop_->hand_over().offer_and_wait(&changes, timeout, [this] {
+    return loop_running_.load();
+  }) == rt::HandOverResult::kApplied;
 }
 
 nlohmann::json Daemon::enable() {
@@ -382,19 +357,26 @@ nlohmann::json Daemon::enable() {
     return error_reply(std::string("cannot plan the approach: ") + e.what());
   }
   const double approach_s = motion->approach_duration_s();
-  if (!hand_over<traj::Reference>(pending_reference_, motion.get()))
-    return error_reply("the loop did not take the new reference");
+  LoopChanges changes;
+  changes.motion = motion.get();
+  if (!hand_over(changes)) return error_reply("the loop did not take the new motion");
+  if (!changes.motion_started) {
+    // The state changed between the check above and the tick (a fault latched, a stop began).
+    return error_reply(fmt::format("cannot enable while {}", to_string(changes.state_after)));
+  }
   reference_ = std::move(motion);  // the previous one is no longer sampled
   return {{"ok", true}, {"state", "approach"}, {"approach_s", approach_s}};
 }
 
-nlohmann::json Daemon::command(Command c, const char* name) {
+nlohmann::json Daemon::command(LoopCommand c, const char* name) {
   if (!loop_running_.load()) return error_reply("the loop is not running");
-  commands_.fetch_or(c);
-  // Wait until the loop has consumed it, so that the reply shows its effect.
+  loop_->post(c);
+  // Wait until the loop has consumed it and published a tick after it, so that the reply shows
+  // its effect.
   const auto deadline =
       std::chrono::steady_clock::now() + std::chrono::duration<double>(50 * period_s_ + 0.05);
-  while ((commands_.load() & c) != 0 && std::chrono::steady_clock::now() < deadline) {
+  while ((loop_->pending_commands() & c) != 0 && loop_running_.load() &&
+         std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
   const std::uint64_t seen = snapshot_.tick();
@@ -408,52 +390,79 @@ nlohmann::json Daemon::command(Command c, const char* name) {
 nlohmann::json Daemon::reload() noexcept {
   std::lock_guard<std::mutex> lock(control_mutex_);
   try {
-    config::Config next = load_daemon_config(options_);
-    // What a running loop cannot change: the robot, the bus, the loop itself.
-    if (next.robot.urdf != config_.robot.urdf ||
-        next.nominal.joint_names() != config_.nominal.joint_names()) {
-      return error_reply(next.file + ": robot: changed; a new robot needs a restart");
-    }
-    if (next.loop.rate_hz != config_.loop.rate_hz)
-      return error_reply(next.file + ": loop.rate_hz: changed; needs a restart");
-    if (next.hal.source_text != config_.hal.source_text) {
-      return error_reply(next.file + ": hal: changed; needs a restart");
-    }
-    std::unique_ptr<control::Ctracc> controller;
+    const auto refuse = [this](const std::string& message) {
+      ++reloads_refused_;
+      spdlog::warn("reload refused, the running configuration stays: {}", message);
+      return error_reply(message);
+    };
+    if (!loop_running_.load() || snapshot_.read().exit_pending)
+      return refuse("the daemon is stopping");
+    config::Config next;
     try {
-      controller =
-          std::make_unique<control::Ctracc>(next.nominal, next.controller);  // Riccati (12) here
+      next = load_daemon_config(options_);
     } catch (const std::exception& e) {
-      spdlog::warn("reload rejected, the running configuration stays: {}: controller: {}",
-                   next.file, e.what());
-      return error_reply(fmt::format("{}: controller: {}", next.file, e.what()));
+      return refuse(e.what());
     }
-    auto guard = std::make_unique<safety::Guard>(next.dof(), next.safety.guard);
-    const LoopView v = snapshot_.read();
-    if (v.state == DaemonState::kFaulted)
-      return error_reply("reload refused while faulted: reset first");
-    // The same rule bases (same fingerprint): the learned Θ is kept, taken over at the swap.
+    const ReloadPlan plan = plan_reload(config_.values, next.values);
+    if (!plan.refused.empty()) {
+      nlohmann::json reply = refuse(plan.refusal(next.file));
+      reply["refused"] = plan.refused;
+      return reply;
+    }
+    // Everything is built before anything is handed over: a refusal here changes nothing.
+    std::unique_ptr<control::Ctracc> controller;
+    if (plan.controller_changed) {
+      try {
+        controller = std::make_unique<control::Ctracc>(next.nominal, next.controller);
+      } catch (const std::exception& e) {
+        return refuse(fmt::format("{}: controller: {}", next.file, e.what()));
+      }
+    }
+    std::unique_ptr<safety::GuardLimits> limits;
+    if (plan.limits_changed) {
+      try {
+        limits = std::make_unique<safety::GuardLimits>(next.dof(), next.safety.guard);
+      } catch (const std::exception& e) {
+        return refuse(fmt::format("{}: safety: {}", next.file, e.what()));
+      }
+    }
+    // The same rule bases (same fingerprint): the learned Θ is kept, copied over at the swap.
     const bool keep_theta =
-        controller->rule_base_count() > 0 &&
+        controller && controller->rule_base_count() > 0 &&
         controller_fingerprint(*controller) == controller_fingerprint(*controller_);
-    adopt_theta_on_swap_.store(keep_theta);
-    if (!hand_over(pending_controller_, controller.get()))
-      return error_reply("the loop did not take the new controller");
-    controller_ = std::move(controller);
-    if (!hand_over(pending_guard_, guard.get()))
-      return error_reply("the loop did not take the new safety limits");
-    guard_ = std::move(guard);
-    const std::string file = next.file;
+    if (controller || limits) {
+      LoopChanges changes;
+      changes.controller = controller.get();
+      changes.adopt_theta = keep_theta;
+      changes.limits = limits.get();
+      if (!hand_over(changes)) return refuse("the loop did not take the new configuration in time");
+      // Acknowledged: the loop no longer uses what these replace, which is released here.
+      if (controller) controller_ = std::move(controller);
+      if (limits) limits_ = std::move(limits);
+    }
     config_.controller = next.controller;
     config_.safety = next.safety;
-    config_.trajectory = next.trajectory;  // used from the next enable on
-    spdlog::info("reloaded {}: new controller and safety limits in use", file);
+    config_.trajectory = next.trajectory;
+    config_.values = next.values;
+    ++reloads_applied_;
+    const char* theta = !plan.controller_changed ? "unchanged" : keep_theta ? "kept" : "reset";
+    if (plan.changed()) {
+      std::string keys;
+      for (const auto& k : plan.applied) keys += (keys.empty() ? "" : ", ") + k;
+      for (const auto& k : plan.next_enable) keys += (keys.empty() ? "" : ", ") + k;
+      spdlog::info("reloaded {}: {} (Θ {})", next.file, keys, theta);
+    } else {
+      spdlog::info("reloaded {}: nothing changed", next.file);
+    }
     return {{"ok", true},
             {"command", "reload"},
-            {"config", file},
-            {"theta", keep_theta ? "kept" : "reset"}};
+            {"config", next.file},
+            {"applied", plan.applied},
+            {"next_enable", plan.next_enable},
+            {"theta", theta}};
   } catch (const std::exception& e) {
-    spdlog::warn("reload rejected, the running configuration stays: {}", e.what());
+    ++reloads_refused_;
+    spdlog::warn("reload refused, the running configuration stays: {}", e.what());
     return error_reply(e.what());
   }
 }
@@ -470,23 +479,33 @@ nlohmann::json Daemon::status_json() const {
   nlohmann::json log = nullptr;
   if (log_) {
     const auto lc = log_->counters();
-    log = {{"path", config_.telemetry.log_path}, {"rows", lc.written}, {"dropped", lc.dropped}};
+    // Every record not in the file counts as dropped: the ring was full, or a write failed.
+    log = {{"path", config_.telemetry.log_path},
+           {"rows", lc.written},
+           {"dropped", lc.lost},
+           {"ring_dropped", lc.dropped},
+           {"write_failed", lc.write_failed}};
+    if (const std::string e = log_->error(); !e.empty()) log["error"] = e;
   }
   return {
       {"ok", true},
       {"state", to_string(v.state)},
+      {"stopping", v.exit_pending},
       {"config", config_.file},
       {"uptime_s", static_cast<double>(rt::monotonic_now_ns() - start_time_ns_) * 1e-9},
       {"ticks", st.ticks},
       {"loop_time_s", v.loop_time_s},
       {"rate_hz", config_.loop.rate_hz},
       {"fault", fault_json(v.fault)},
+      {"limits", limits_json(config_.safety.guard)},
+      {"reloads", {{"applied", reloads_applied_}, {"refused", reloads_refused_}}},
       {"latency",
        {{"wake_ns", latency_json(st.wake_latency)}, {"compute_ns", latency_json(st.compute_time)}}},
       {"overruns", st.overrun_ticks},
       {"missed_periods", st.missed_periods},
       {"joints", config_.nominal.joint_names()},
       {"q", json_vector(v.q)},
+      {"dq", json_vector(v.dq)},
       {"qd", json_vector(v.qd)},
       {"tau", json_vector(v.tau)},
       {"rho", json_vector(v.rho)},
@@ -505,7 +524,7 @@ nlohmann::json Daemon::dump_json() const {
   if (v.state != DaemonState::kFaulted && !stopped_.load()) {
     return error_reply(fmt::format("no latched fault to dump (state {})", to_string(v.state)));
   }
-  const safety::Guard& g = cycle_->guard();
+  const safety::Guard& g = *guard_;
   if (g.postmortem_size() == 0) return error_reply("no post-mortem record");
   nlohmann::json columns = {"t"};
   for (std::size_t j = 1; j <= config_.dof(); ++j) {
@@ -529,16 +548,15 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
       return error_reply("a request is a JSON object with a string \"cmd\"");
     }
     const std::string cmd = request["cmd"].get<std::string>();
+    // An estop never waits behind another request (a reload solving its Riccati equation): it
+    // touches only the loop's mailbox and the published snapshot.
+    if (cmd == "estop") return command(kCommandEstop, "estop");
     if (cmd == "reload") return reload();
     std::lock_guard<std::mutex> lock(control_mutex_);
     if (cmd == "status" || cmd == "stats") return status_json();
     if (cmd == "enable") return enable();
-    if (cmd == "disable") return command(kDisable, "disable");
-    if (cmd == "estop") return command(kEstop, "estop");
-    if (cmd == "reset") {
-      nlohmann::json reply = command(kReset, "reset");
-      return reply;
-    }
+    if (cmd == "disable") return command(kCommandDisable, "disable");
+    if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
     return error_reply(fmt::format(
         "unknown command '{}' (status, stats, enable, disable, estop, reset, reload, dump)", cmd));

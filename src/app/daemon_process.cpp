@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -70,6 +71,9 @@ int run_daemon_process(const DaemonOptions& options) {
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // A telemetry log or client that is a pipe whose reader has gone must be an error return
+  // (EPIPE, counted), not the end of a daemon holding an arm.
+  signal(SIGPIPE, SIG_IGN);
   const int signal_fd = signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK);
   if (signal_fd < 0) {
     std::cerr << "ctraccd: signalfd: " << std::strerror(errno) << '\n';
@@ -118,27 +122,60 @@ int run_daemon_process(const DaemonOptions& options) {
                  config.loop.rate_hz, config.file, socket_options.path,
                  config.run.enable_on_start ? "tracking" : "disabled until enabled");
 
-    bool stop = false;
-    while (!stop) {
+    // SIGTERM/SIGINT: the first starts the stop (the ramp, or the fault reaction for at most
+    // stop_ramp_s), during which the socket keeps serving status and estop; a second one, or the
+    // stop's bound passing, ends the loop at once. The loop's exit is what ends this loop.
+    bool stopping = false;
+    auto stop_deadline = std::chrono::steady_clock::time_point::max();
+    bool stop_now_sent = false;
+    const auto stop_now = [&](const char* why) {
+      if (stop_now_sent) return;
+      spdlog::warn("ctraccd: {}: ending the loop now", why);
+      daemon.request_stop_now();
+      stop_now_sent = true;
+      stop_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    };
+    while (daemon.loop_running()) {
       pollfd p{signal_fd, POLLIN, 0};
-      const int ready = poll(&p, 1, 100);
+      const int ready = poll(&p, 1, 20);
       if (ready > 0) {
         signalfd_siginfo info{};
         while (read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+          const char* name = info.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT";
           if (info.ssi_signo == SIGHUP) {
+            if (stopping) {
+              spdlog::warn("SIGHUP: reload refused: the daemon is stopping");
+              continue;
+            }
             notifier.reloading("SIGHUP");
             const nlohmann::json reply = daemon.reload();
             notifier.ready();
             if (!reply.value("ok", false))
-              spdlog::warn("SIGHUP: reload rejected: {}", reply.value("error", ""));
+              spdlog::warn("SIGHUP: reload refused: {}", reply.value("error", ""));
+          } else if (!stopping) {
+            spdlog::info("ctraccd: {}: stopping (a second one ends the loop at once)", name);
+            notifier.stopping("ramping the torque to zero");
+            daemon.request_stop();
+            stopping = true;
+            stop_deadline = std::chrono::steady_clock::now() +
+                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(daemon.stop_bound_s()));
           } else {
-            spdlog::info("ctraccd: {}: stopping", info.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT");
-            stop = true;
+            stop_now(fmt::format("second {}", name).c_str());
           }
         }
       }
-      if (!daemon.loop_running()) stop = true;  // the configured duration ended it
       const auto now = std::chrono::steady_clock::now();
+      if (now > stop_deadline) {
+        if (!stop_now_sent) {
+          stop_now("the stop took longer than its bound");
+        } else {
+          // The loop ignored a stop-now for 2 s: it is hung (it never blocks by design). The
+          // drives' own watchdogs (heartbeat consumers) stop them once the process is gone.
+          spdlog::critical("ctraccd: the loop thread does not end; exiting without it");
+          std::_Exit(kExitRuntime);
+        }
+      }
       if (ping && now >= next_ping) {
         const std::uint64_t ticks = daemon.published_ticks();
         if (ticks != ticks_at_last_ping && daemon.loop_running()) notifier.watchdog();
@@ -154,7 +191,7 @@ int run_daemon_process(const DaemonOptions& options) {
         next_status = now + std::chrono::seconds(1);
       }
     }
-    notifier.stopping("ramping the torque to zero");
+    if (!stopping) notifier.stopping("the configured duration has ended");
     server.stop();
     std::cout << daemon.stop() << '\n' << "  " << memory_line() << '\n';
   } catch (const config::ConfigError& e) {

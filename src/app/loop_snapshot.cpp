@@ -2,31 +2,13 @@
 
 namespace ctracc::app {
 
-const char* to_string(DaemonState state) noexcept {
-  switch (state) {
-    case DaemonState::kDisabled:
-      return "disabled";
-    case DaemonState::kApproach:
-      return "approach";
-    case DaemonState::kTracking:
-      return "tracking";
-    case DaemonState::kFaulted:
-      return "faulted";
-    case DaemonState::kStopping:
-      return "stopping";
-    case DaemonState::kStopped:
-      return "stopped";
-  }
-  return "unknown";
-}
-
 LoopSnapshot::LoopSnapshot(std::size_t dof)
     : n_(dof), values_(std::make_unique<std::atomic<double>[]>(kVectors * dof)) {
   for (std::size_t i = 0; i < kVectors * n_; ++i) values_[i].store(0.0, std::memory_order_relaxed);
 }
 
-void LoopSnapshot::publish(DaemonState state, std::uint64_t tick, double loop_time_s,
-                           const Eigen::Ref<const Eigen::VectorXd>& q,
+void LoopSnapshot::publish(DaemonState state, bool exit_pending, std::uint64_t tick,
+                           double loop_time_s, const Eigen::Ref<const Eigen::VectorXd>& q,
                            const Eigen::Ref<const Eigen::VectorXd>& dq,
                            const Eigen::Ref<const Eigen::VectorXd>& qd,
                            const Eigen::Ref<const Eigen::VectorXd>& tau,
@@ -36,6 +18,7 @@ void LoopSnapshot::publish(DaemonState state, std::uint64_t tick, double loop_ti
   sequence_.store(s + 1, std::memory_order_relaxed);
   std::atomic_thread_fence(std::memory_order_release);  // the odd sequence before the stores
   state_.store(static_cast<std::uint8_t>(state), std::memory_order_relaxed);
+  exit_pending_.store(exit_pending, std::memory_order_relaxed);
   loop_time_s_.store(loop_time_s, std::memory_order_relaxed);
   fault_cause_.store(static_cast<std::uint8_t>(fault.cause), std::memory_order_relaxed);
   fault_joint_.store(fault.joint, std::memory_order_relaxed);
@@ -64,6 +47,7 @@ LoopView LoopSnapshot::read() const {
     const std::uint64_t before = sequence_.load(std::memory_order_acquire);
     if (before & 1U) continue;
     view.state = static_cast<DaemonState>(state_.load(std::memory_order_relaxed));
+    view.exit_pending = exit_pending_.load(std::memory_order_relaxed);
     view.tick = tick_.load(std::memory_order_relaxed);
     view.loop_time_s = loop_time_s_.load(std::memory_order_relaxed);
     view.fault.cause =

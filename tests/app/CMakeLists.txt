@@ -7,3 +7,6 @@ add_dependencies(test_app_analysis_commands ctracc)
 ctracc_add_test(test_app_control_cycle SOURCES control_cycle_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_simulated_robot SOURCES simulated_robot_test.cpp LIBS ctracc::app
                 LABELS unit)
+ctracc_add_test(test_app_daemon_state_machine SOURCES daemon_state_machine_test.cpp
+                LIBS ctracc::app LABELS unit)
+ctracc_add_test(test_app_reload_plan SOURCES reload_plan_test.cpp LIBS ctracc::app LABELS unit)

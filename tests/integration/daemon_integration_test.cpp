@@ -37,7 +37,8 @@ TEST(Daemon, StartsDisabledThenEnablesTracksAndStopsOnSigterm) {
   auto reply = d.command("enable");
   ASSERT_TRUE(reply["ok"].get<bool>()) << reply.dump();
   EXPECT_GT(reply["approach_s"].get<double>(), 0.0);
-  ASSERT_TRUE(d.wait_for_state("tracking", 20)) << d.command("status").dump();
+  ASSERT_TRUE(d.wait_for_state("tracking", 20))
+      << d.command("status").dump() << d.file("stderr.txt");
   // Tracking the paper trajectory: the error stays inside the guard's 0.5 rad.
   std::this_thread::sleep_for(std::chrono::seconds(2));
   status = d.command("status");
@@ -112,8 +113,7 @@ TEST(Daemon, ReloadsAGoodConfigAndRejectsABadOne) {
   d.signal(SIGHUP);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   EXPECT_EQ(d.command("status")["state"], "tracking");
-  EXPECT_NE(d.file("stderr.txt").find("reload rejected"), std::string::npos)
-      << d.file("stderr.txt");
+  EXPECT_NE(d.file("stderr.txt").find("reload refused"), std::string::npos) << d.file("stderr.txt");
 
   d.signal(SIGINT);
   EXPECT_EQ(d.wait_exit(30), 0);

@@ -18,11 +18,12 @@ class DaemonProcess {
  public:
   /// Starts `ctraccd --config CONFIG --socket DIR/ctracc.sock --log DIR/log.csv --state-dir DIR
   /// [extra...]` with stdout/stderr to DIR/stdout.txt and DIR/stderr.txt.
+  /// `state_dir` replaces DIR as the state directory when given.
   DaemonProcess(const std::string& config, const std::string& dir,
-                std::vector<std::string> extra = {})
+                std::vector<std::string> extra = {}, const std::string& state_dir = "")
       : dir_((std::filesystem::create_directories(dir), dir)),
-        process_(arguments(config, dir, std::move(extra)), dir + "/stdout.txt",
-                 dir + "/stderr.txt") {}
+        process_(arguments(config, dir, std::move(extra), state_dir.empty() ? dir : state_dir),
+                 dir + "/stdout.txt", dir + "/stderr.txt") {}
 
   std::string socket_path() const { return dir_ + "/ctracc.sock"; }
   std::string log_path() const { return dir_ + "/log.csv"; }
@@ -63,7 +64,8 @@ class DaemonProcess {
 
  private:
   static std::vector<std::string> arguments(const std::string& config, const std::string& dir,
-                                            std::vector<std::string> extra) {
+                                            std::vector<std::string> extra,
+                                            const std::string& state_dir) {
     std::vector<std::string> args = {CTRACC_BINARY_DIR "/src/app/ctraccd",
                                      "--config",
                                      config,
@@ -72,7 +74,7 @@ class DaemonProcess {
                                      "--log",
                                      dir + "/log.csv",
                                      "--state-dir",
-                                     dir};
+                                     state_dir};
     args.insert(args.end(), extra.begin(), extra.end());
     return args;
   }

@@ -18,6 +18,7 @@ TEST(LoopRealtime, NoAllocationAndNoLockWhileTrackingAndFaulted) {
   options.enable_on_start = true;
   const std::string log = ::testing::TempDir() + "/ctracc_loop_rt.csv";
   options.log_path = log;
+  options.state_dir = ::testing::TempDir() + "/ctracc_loop_rt_state";
   ctracc::app::Daemon daemon(ctracc::app::load_daemon_config(options), options);
   daemon.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // past any first-tick effects

@@ -37,12 +37,6 @@ ctracc_add_test(test_ops_theta_store SOURCES theta_store_test.cpp LIBS ctracc::a
 # One daemon per state directory, with real processes.
 ctracc_add_test(test_ops_state_dir_lock SOURCES state_dir_lock_test.cpp LIBS ctracc::app
                 LABELS unit)
-# state_dir_lock.cpp belongs in ctracc_app (src/app/CMakeLists.txt); until it is listed there the
-# test builds it itself.
-get_target_property(ops_app_sources ctracc_app SOURCES)
-if(NOT "state_dir_lock.cpp" IN_LIST ops_app_sources)
-  target_sources(test_ops_state_dir_lock PRIVATE ${PROJECT_SOURCE_DIR}/src/app/state_dir_lock.cpp)
-endif()
 
 # The numeric command-line options of the binaries.
 ctracc_add_test(test_ops_cli_numbers SOURCES cli_numbers_test.cpp LABELS unit)

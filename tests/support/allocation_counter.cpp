@@ -1,6 +1,7 @@
 #include "allocation_counter.hpp"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
@@ -13,8 +14,14 @@
 #endif
 #endif
 
+#include <dirent.h>
 #include <dlfcn.h>
 #include <pthread.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
 
 namespace {
 std::atomic<std::uint64_t> g_process_locks{0};
@@ -22,9 +29,47 @@ thread_local std::uint64_t t_thread_locks = 0;
 std::atomic<std::uint64_t> g_process_allocations{0};
 thread_local std::uint64_t t_thread_allocations = 0;  // initial-exec TLS in the executable
 
+// Per-thread counters readable from other threads, by kernel thread id: a fixed table (no
+// allocation inside malloc), a slot claimed at a thread's first count.
+struct ThreadSlot {
+  std::atomic<pid_t> tid{0};
+  std::atomic<std::uint64_t> allocations{0};
+  std::atomic<std::uint64_t> locks{0};
+};
+constexpr int kThreadSlots = 512;
+ThreadSlot g_slots[kThreadSlots];
+std::atomic<int> g_slots_used{0};
+thread_local ThreadSlot* t_slot = nullptr;
+
+ThreadSlot* my_slot() noexcept {
+  if (t_slot == nullptr) {
+    const int i = g_slots_used.fetch_add(1, std::memory_order_relaxed);
+    if (i >= kThreadSlots) return nullptr;  // more threads than slots: not counted per thread
+    g_slots[i].tid.store(static_cast<pid_t>(syscall(SYS_gettid)), std::memory_order_release);
+    t_slot = &g_slots[i];
+  }
+  return t_slot;
+}
+
 inline void count_one() noexcept {
   ++t_thread_allocations;
   g_process_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (ThreadSlot* s = my_slot()) s->allocations.fetch_add(1, std::memory_order_relaxed);
+}
+
+inline void count_lock() noexcept {
+  ++t_thread_locks;
+  g_process_locks.fetch_add(1, std::memory_order_relaxed);
+  if (ThreadSlot* s = my_slot()) s->locks.fetch_add(1, std::memory_order_relaxed);
+}
+
+const ThreadSlot* slot_of(pid_t tid) noexcept {
+  const int used = std::min(g_slots_used.load(std::memory_order_acquire), kThreadSlots);
+  // The latest slot of that id (ids are reused after a thread ends).
+  for (int i = used - 1; i >= 0; --i) {
+    if (g_slots[i].tid.load(std::memory_order_acquire) == tid) return &g_slots[i];
+  }
+  return nullptr;
 }
 }  // namespace
 
@@ -76,15 +121,13 @@ extern "C" {
 int pthread_mutex_lock(pthread_mutex_t* m) {
   using Fn = int (*)(pthread_mutex_t*);
   static Fn next = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
-  ++t_thread_locks;
-  g_process_locks.fetch_add(1, std::memory_order_relaxed);
+  count_lock();
   return next(m);
 }
 int pthread_mutex_trylock(pthread_mutex_t* m) {
   using Fn = int (*)(pthread_mutex_t*);
   static Fn next = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_mutex_trylock"));
-  ++t_thread_locks;
-  g_process_locks.fetch_add(1, std::memory_order_relaxed);
+  count_lock();
   return next(m);
 }
 }
@@ -104,6 +147,30 @@ std::uint64_t thread_allocation_count() noexcept {
 
 std::uint64_t process_allocation_count() noexcept {
   return g_process_allocations.load(std::memory_order_relaxed);
+}
+
+std::uint64_t allocations_of_thread(pid_t tid) noexcept {
+  const ThreadSlot* s = slot_of(tid);
+  return s != nullptr ? s->allocations.load(std::memory_order_relaxed) : 0;
+}
+
+std::uint64_t locks_of_thread(pid_t tid) noexcept {
+  const ThreadSlot* s = slot_of(tid);
+  return s != nullptr ? s->locks.load(std::memory_order_relaxed) : 0;
+}
+
+pid_t find_thread(const std::string& name) {
+  DIR* dir = opendir("/proc/self/task");
+  if (dir == nullptr) return 0;
+  pid_t found = 0;
+  while (const dirent* e = readdir(dir)) {
+    if (e->d_name[0] == '.') continue;
+    std::ifstream comm(std::string("/proc/self/task/") + e->d_name + "/comm");
+    std::string line;
+    if (std::getline(comm, line) && line == name) found = static_cast<pid_t>(std::stol(e->d_name));
+  }
+  closedir(dir);
+  return found;
 }
 
 bool allocation_counting_available() noexcept {

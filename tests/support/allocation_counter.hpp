@@ -4,7 +4,10 @@
 // Non-sanitized builds interpose malloc/calloc/realloc/memalign; ASan builds use the sanitizer's
 // allocation hooks (interposing malloc there would bypass ASan's own allocator).
 
+#include <sys/types.h>
+
 #include <cstdint>
+#include <string>
 
 namespace ctracc::test {
 
@@ -13,6 +16,14 @@ std::uint64_t thread_allocation_count() noexcept;
 
 /// Allocations made by all threads since the process started.
 std::uint64_t process_allocation_count() noexcept;
+
+/// Allocations and mutex acquisitions made so far by the thread with kernel id `tid` (0 if it
+/// made none), readable from any thread: to prove that another thread (the daemon's loop)
+/// allocates nothing while the test thread does what it likes.
+std::uint64_t allocations_of_thread(pid_t tid) noexcept;
+std::uint64_t locks_of_thread(pid_t tid) noexcept;
+/// The kernel id of this process's thread named `name` (/proc/self/task/*/comm), 0 if none.
+pid_t find_thread(const std::string& name);
 
 /// True when the counter is live in this build (always, unless a third allocator is in use).
 bool allocation_counting_available() noexcept;

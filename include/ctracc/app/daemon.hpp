@@ -1,7 +1,7 @@
 #pragma once
-// ctraccd: configuration, the loop thread and its state machine, telemetry, reload and stop.
-// Everything that allocates happens here, off the loop thread; the loop thread runs
-// ControlCycle::run() at a fixed rate and talks to the rest only through atomics.
+// ctraccd: configuration, the loop thread, telemetry, reload and stop. Everything that allocates
+// happens here, off the loop thread; the loop thread runs DaemonLoop::tick() at a fixed rate and
+// talks to the rest only through the hand-over slot, the command mailbox and the snapshots.
 
 #include <atomic>
 #include <cstdint>
@@ -13,7 +13,9 @@
 
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/control_handler.hpp"
+#include "ctracc/app/daemon_loop.hpp"
 #include "ctracc/app/loop_snapshot.hpp"
+#include "ctracc/app/state_dir_lock.hpp"
 #include "ctracc/config/config.hpp"
 #include "ctracc/control/ctracc.hpp"
 #include "ctracc/hal/joint_bus.hpp"
@@ -32,6 +34,10 @@ struct DaemonOptions {
   std::optional<std::string> log_path;  ///< overrides telemetry.log_path
   std::optional<std::string> socket_path;
   std::optional<std::string> state_dir;
+  /// Tests only, sim HAL only: the loop does not sleep; tick k's deadline is (k + 1) periods on
+  /// a simulated clock that the plant's feedback stamps follow, so a test runs 10^6 ticks of the
+  /// real loop in seconds.
+  bool free_running_clock = false;
 };
 
 /// Loads the configuration with the command-line overrides applied (throws ConfigError).
@@ -48,17 +54,24 @@ class Daemon final : public ControlHandler {
 
   /// Starts the drives and the loop thread (not rt). Throws hal::HalError and the like.
   void start();
-  /// Stops by ramping the torque to zero, joins the loop, stops the drives, flushes the log and
-  /// saves Θ. Idempotent. Returns a one-paragraph summary.
+  /// Stops (request_stop(), then request_stop_now() once stop_bound_s() has passed), joins the
+  /// loop, stops the drives, flushes the log and saves Θ. Idempotent. Returns a one-paragraph
+  /// summary.
   std::string stop();
   /// True while the loop thread runs (it ends by itself after run.daemon_duration_s).
   bool loop_running() const noexcept { return loop_running_.load(); }
-  /// Asks the loop to ramp down and exit (async-signal-safe: an atomic store).
+  /// Asks the loop to ramp down (or to let the fault reaction run for at most stop_ramp_s) and
+  /// exit. Async-signal-safe: an atomic or.
   void request_stop() noexcept;
+  /// Asks the loop to exit at its next tick (zero torque, then the drives are stopped).
+  void request_stop_now() noexcept;
+  /// Loop time a stop may take before request_stop_now() is due: the ramp, then a fault that
+  /// latched during it and its bounded reaction, plus a margin of 1 s.
+  double stop_bound_s() const noexcept;
 
-  /// Re-reads the configuration file; prepares the new controller and guard off the loop and
-  /// swaps them in at a tick boundary. On an invalid file the running configuration stays and
-  /// the reason is returned.
+  /// Re-reads the configuration file. Every changed key is applied at the next tick
+  /// (controller, safety) or at the next enable (trajectory), or the reload is refused with the
+  /// key paths that need a restart; nothing is half-applied.
   nlohmann::json reload() noexcept;
 
   nlohmann::json handle(const nlohmann::json& request) noexcept override;
@@ -74,44 +87,44 @@ class Daemon final : public ControlHandler {
   nlohmann::json dump_json() const;
 
  private:
-  enum Command : std::uint32_t { kDisable = 1, kEstop = 2, kReset = 4, kStop = 8 };
-
   void loop_body() noexcept;
   nlohmann::json enable();
-  nlohmann::json command(Command c, const char* name);
-  /// Publishes `pointer` for the loop to take at its next tick and waits until it did.
-  template <class T>
-  bool hand_over(std::atomic<T*>& slot, T* pointer);
+  nlohmann::json command(LoopCommand c, const char* name);
+  /// Offers `changes` to the loop and waits until it has applied them (true) or withdraws them.
+  bool hand_over(LoopChanges& changes);
+  /// Waits until the loop has ended, at most `timeout_s` of wall time.
+  bool wait_for_loop_end(double timeout_s) const;
 
   class LogSink;
 
   config::Config config_;
   DaemonOptions options_;
   mutable std::mutex control_mutex_;  // serialises control requests (never taken by the loop)
+  // One daemon per state directory, for the daemon's whole life (released last).
+  std::unique_ptr<StateDirLock> state_lock_;
 
   std::unique_ptr<hal::JointBus> bus_;
+  // What the loop uses; replaced only after the loop has acknowledged the replacement.
   std::unique_ptr<control::Ctracc> controller_;
+  std::unique_ptr<safety::GuardLimits> limits_;  // null: the guard's own (the start's) limits
+  std::unique_ptr<traj::Reference> reference_;   // hold, or approach + track
+  // Safety state: one guard for the daemon's life (a reload swaps only its limits).
   std::unique_ptr<safety::Guard> guard_;
-  std::unique_ptr<traj::Reference> reference_;  // what the loop samples (hold, or approach+track)
   std::unique_ptr<telemetry::LogWriter> log_;
   std::unique_ptr<LogSink> sink_;
   std::unique_ptr<ControlCycle> cycle_;
   rt::LoopStatistics stats_;
   LoopSnapshot snapshot_;
+  std::unique_ptr<DaemonLoop> loop_;
   rt::RtThread thread_;
 
   std::atomic<bool> loop_running_{false};
   std::atomic<bool> started_{false};
   std::atomic<bool> stopped_{false};
-  std::atomic<std::uint32_t> commands_{0};
-  std::atomic<control::Ctracc*> pending_controller_{nullptr};
-  std::atomic<safety::Guard*> pending_guard_{nullptr};
-  std::atomic<traj::Reference*> pending_reference_{nullptr};
-  std::atomic<std::uint64_t> handovers_done_{0};
-  std::atomic<bool> adopt_theta_on_swap_{false};
   double period_s_;
-  double daemon_duration_s_;
   std::int64_t start_time_ns_ = 0;
+  std::uint64_t reloads_applied_ = 0;
+  std::uint64_t reloads_refused_ = 0;
   std::string summary_;
   std::string theta_note_;
 };

@@ -10,23 +10,15 @@
 #include <cstdint>
 #include <memory>
 
+#include "ctracc/app/daemon_state_machine.hpp"
 #include "ctracc/safety/fault.hpp"
 
 namespace ctracc::app {
 
-enum class DaemonState : std::uint8_t {
-  kDisabled,
-  kApproach,
-  kTracking,
-  kFaulted,
-  kStopping,
-  kStopped
-};
-const char* to_string(DaemonState state) noexcept;
-
 /// A plain copy of the published values.
 struct LoopView {
   DaemonState state = DaemonState::kDisabled;
+  bool exit_pending = false;  ///< a stop is under way (the ramp, or the bounded fault reaction)
   std::uint64_t tick = 0;
   double loop_time_s = 0.0;
   Eigen::VectorXd q, dq, qd, tau, rho;
@@ -38,7 +30,7 @@ class LoopSnapshot {
   explicit LoopSnapshot(std::size_t dof);
 
   /// rt-safe (one writer: the loop thread).
-  void publish(DaemonState state, std::uint64_t tick, double loop_time_s,
+  void publish(DaemonState state, bool exit_pending, std::uint64_t tick, double loop_time_s,
                const Eigen::Ref<const Eigen::VectorXd>& q,
                const Eigen::Ref<const Eigen::VectorXd>& dq,
                const Eigen::Ref<const Eigen::VectorXd>& qd,
@@ -57,6 +49,7 @@ class LoopSnapshot {
   std::size_t n_;
   std::atomic<std::uint64_t> sequence_{0};
   std::atomic<std::uint8_t> state_{0};
+  std::atomic<bool> exit_pending_{false};
   std::atomic<std::uint64_t> tick_{0};
   std::atomic<double> loop_time_s_{0.0};
   std::atomic<std::uint8_t> fault_cause_{0};

@@ -1,0 +1,300 @@
+// ctraccd's core under the conditions that used to hurt: a fault during the stop ramp, a second
+// SIGTERM, reload storms against a tracking arm, reloads racing a fault and hiding stale
+// feedback, half-applied and silently ignored reloads. Each runs the daemon as a process, as an
+// operator does, on the sim HAL.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+
+#include "daemon_process.hpp"
+#include "daemon_yaml.hpp"
+
+namespace {
+
+using ctracc::test::DaemonProcess;
+using ctracc::test::DaemonYaml;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir =
+      ::testing::TempDir() + "/ctraccd_safety_" + name + "_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+TEST(DaemonSafety, AFaultDuringTheStopRampStillEndsTheProcess) {
+  // The ramp takes 2 s; with the torque halved the tracking error passes 0.1 rad and latches a
+  // fault mid-ramp. The stop must still end: the fault reaction for at most one ramp length.
+  const std::string dir = temp_dir("fault_in_ramp");
+  DaemonYaml y;
+  y.stop_ramp_s = 2.0;
+  y.tracking_error_limit_rad = 0.1;
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
+  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t0 = Clock::now();
+  d.signal(SIGTERM);
+  // While it stops, the socket still answers, and says so.
+  const json status = d.wait_for([](const json& s) { return s.value("stopping", false); }, 2);
+  EXPECT_TRUE(status.value("stopping", false)) << status.dump();
+  const int code = d.wait_exit(30);
+  const double took_s = seconds_since(t0);
+  EXPECT_EQ(code, 0) << d.file("stderr.txt");
+  // Bounded: ramp (2 s) + reaction (2 s) + process exit; well under the 5 s stop bound + slack.
+  EXPECT_LT(took_s, 8.0);
+  const std::string out = d.file("stdout.txt");
+  EXPECT_NE(out.find("fault: tracking error limit (joint "), std::string::npos) << out;
+  EXPECT_NE(out.find("Θ saved to "), std::string::npos) << out;
+}
+
+TEST(DaemonSafety, StaleFeedbackDuringTheStopRampStillEndsTheProcess) {
+  // The plant advances one period per tick (its time is ticks x 1 ms, behind the loop's clock
+  // when the machine makes the loop miss periods): feedback stops after 3000 ticks, inside a
+  // 10 s ramp that starts between tick 1000 and 2900.
+  const std::string dir = temp_dir("stale_in_ramp");
+  DaemonYaml y;
+  y.stop_ramp_s = 10.0;
+  y.feedback_stops_after_s = "3.0";
+  y.tracking_error_limit_rad = 3.0;  // so that the ramp's growing error does not latch first
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
+  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+  const json before = d.wait_for([](const json& s) { return s.value("ticks", 0) >= 1000; }, 30);
+  ASSERT_LT(before.value("ticks", 9999), 2900) << "too late to stop before tick 3000";
+  const auto t0 = Clock::now();
+  d.signal(SIGTERM);
+  const json faulted =
+      d.wait_for([](const json& s) { return s.value("state", "") == "faulted"; }, 20);
+  ASSERT_EQ(faulted.value("state", ""), "faulted") << faulted.dump();
+  EXPECT_EQ(faulted["fault"]["cause"], "stale feedback");
+  EXPECT_TRUE(faulted["stopping"].get<bool>());  // the stop goes on through the fault
+  EXPECT_EQ(d.wait_exit(40), 0) << d.file("stderr.txt");
+  // The ramp, cut short by the fault, and one ramp length (10 s) of the reaction at most.
+  EXPECT_LT(seconds_since(t0), 2 * 10.0 + 3.0);
+  EXPECT_NE(d.file("stdout.txt").find("fault: stale feedback"), std::string::npos)
+      << d.file("stdout.txt");
+}
+
+TEST(DaemonSafety, ASecondSigtermEndsTheStopAtOnce) {
+  const std::string dir = temp_dir("second_sigterm");
+  DaemonYaml y;
+  y.stop_ramp_s = 30.0;
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
+  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+  d.signal(SIGTERM);
+  ASSERT_TRUE(d.wait_for_state("stopping", 5)) << d.command("status").dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(d.command("status")["state"], "stopping");  // a 30 s ramp is still under way
+  const auto t0 = Clock::now();
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
+  EXPECT_LT(seconds_since(t0), 3.0);
+  EXPECT_NE(d.file("stderr.txt").find("second SIGTERM: ending the loop now"), std::string::npos)
+      << d.file("stderr.txt");
+  EXPECT_NE(d.file("stdout.txt").find("Θ saved to "), std::string::npos);
+}
+
+TEST(DaemonSafety, SigintAfterSigtermEndsAtOnceToo) {
+  const std::string dir = temp_dir("sigint_after");
+  DaemonYaml y;
+  y.stop_ramp_s = 30.0;
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
+  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+  d.signal(SIGTERM);
+  ASSERT_TRUE(d.wait_for_state("stopping", 5));
+  d.signal(SIGINT);
+  EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
+}
+
+TEST(DaemonSafety, ReloadStormAgainstATrackingArm) {
+  // Each reload changes the controller (same rule bases: Θ is carried over at the swap) and the
+  // limits. Under ASan this used to read the freed old controller after some hundreds.
+  const std::string dir = temp_dir("reload_storm");
+  const std::string config = dir + "/ctracc.yaml";
+  DaemonYaml a, b;
+  b.kv = 390;
+  b.tracking_error_limit_rad = 0.45;
+  ctracc::test::write_daemon_yaml(config, a);
+  DaemonProcess d(config, dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+  int applied = 0;
+  for (int k = 0; k < 600; ++k) {
+    ctracc::test::write_daemon_yaml(config, k % 2 ? a : b);
+    const json reply = d.command("reload");
+    ASSERT_TRUE(reply.value("ok", false)) << k << ": " << reply.dump() << d.file("stderr.txt");
+    EXPECT_EQ(reply["theta"], "kept");
+    EXPECT_EQ(reply["applied"], json({"controller.kv", "safety.tracking_error_limit_rad"}));
+    ++applied;
+  }
+  const json status = d.command("status");
+  EXPECT_EQ(status["state"], "tracking") << status.dump();
+  EXPECT_EQ(status["reloads"]["applied"], applied);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");
+}
+
+TEST(DaemonSafety, AReloadRacingAFaultKeepsTheLatch) {
+  // The velocity limit latches once the arm moves; reloads keep arriving around that moment.
+  const std::string dir = temp_dir("reload_vs_fault");
+  const std::string config = dir + "/ctracc.yaml";
+  DaemonYaml a, b;
+  a.velocity_limit_rad_s = "0.5";
+  b = a;
+  b.kv = 390;
+  ctracc::test::write_daemon_yaml(config, a);
+  DaemonProcess d(config, dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for([](const json& s) { return s.contains("state"); }, 30).is_object());
+  bool faulted = false;
+  for (int k = 0; k < 400 && !faulted; ++k) {
+    ctracc::test::write_daemon_yaml(config, k % 2 ? a : b);
+    d.command("reload");
+    const json s = d.command("status");
+    if (s.value("state", "") == "faulted") {
+      faulted = true;
+      ASSERT_FALSE(s["fault"].is_null()) << s.dump();
+      EXPECT_EQ(s["fault"]["cause"], "velocity limit");
+    }
+  }
+  ASSERT_TRUE(faulted);
+  // More reloads while faulted: the latch, its post-mortem and its reaction stay.
+  for (int k = 0; k < 50; ++k) {
+    ctracc::test::write_daemon_yaml(config, k % 2 ? a : b);
+    EXPECT_TRUE(d.command("reload").value("ok", false));
+    const json s = d.command("status");
+    ASSERT_EQ(s["state"], "faulted") << s.dump();
+    ASSERT_FALSE(s["fault"].is_null()) << s.dump();
+    // The damping reaction τ = −5 q̇ (within the effort limits), not zero torque, in the
+    // same published tick.
+    for (int j = 0; j < 2; ++j) {
+      const double dq = s["dq"][j].get<double>();
+      const double limit = j == 0 ? 250.0 : 150.0;  // the URDF's effort limits
+      EXPECT_DOUBLE_EQ(s["tau"][j].get<double>(), std::clamp(-5.0 * dq, -limit, limit));
+    }
+  }
+  const json dump = d.command("dump");
+  ASSERT_TRUE(dump.value("ok", false)) << dump.dump();
+  EXPECT_EQ(dump["fault"]["cause"], "velocity limit");
+  const auto& last = dump["rows"].back();
+  for (int j = 0; j < 2; ++j) {
+    const double dq = last[2 + 5 * j].get<double>();
+    const double limit = j == 0 ? 250.0 : 150.0;
+    EXPECT_DOUBLE_EQ(last[5 + 5 * j].get<double>(), std::clamp(-5.0 * dq, -limit, limit));
+  }
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");
+}
+
+TEST(DaemonSafety, FrequentReloadsDoNotHideStaleFeedback) {
+  // Feedback stops at 2 s; 200 ticks (0.2 s) later the guard must latch, whatever reloads do.
+  const std::string dir = temp_dir("reload_vs_stale");
+  const std::string config = dir + "/ctracc.yaml";
+  DaemonYaml a;
+  a.feedback_stops_after_s = "2.0";
+  a.stale_feedback_ticks = 200;
+  DaemonYaml b = a;
+  b.kv = 390;
+  b.tracking_error_limit_rad = 0.45;
+  ctracc::test::write_daemon_yaml(config, a);
+  DaemonProcess d(config, dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for([](const json& s) { return s.contains("state"); }, 30).is_object());
+  json s;
+  for (int k = 0; k < 200; ++k) {
+    ctracc::test::write_daemon_yaml(config, k % 2 ? a : b);
+    d.command("reload");
+    s = d.command("status");
+    if (s.value("state", "") == "faulted") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(s.value("state", ""), "faulted") << s.dump();
+  EXPECT_EQ(s["fault"]["cause"], "stale feedback");
+  // The plant stops answering at its 2.0 s, i.e. after 2000 ticks (one period per tick); the
+  // fault latches once 200 periods of wall time have passed since, that is within 200 ticks
+  // (fewer when the loop misses periods), not later: reloads do not restart the count.
+  EXPECT_GE(s["fault"]["tick"].get<int>(), 2000) << s.dump();
+  EXPECT_LE(s["fault"]["tick"].get<int>(), 2000 + 200 + 5) << s.dump();
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0);
+}
+
+TEST(DaemonSafety, AReloadIsAllOrNothingAndSaysWhatChanged) {
+  const std::string dir = temp_dir("reload_keys");
+  const std::string config = dir + "/ctracc.yaml";
+  DaemonYaml a;
+  ctracc::test::write_daemon_yaml(config, a);
+  DaemonProcess d(config, dir);
+  ASSERT_TRUE(d.wait_for_state("disabled", 30)) << d.file("stderr.txt");
+
+  // Nothing changed.
+  json reply = d.command("reload");
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["applied"], json::array());
+  EXPECT_EQ(reply["theta"], "unchanged");
+
+  // A live key together with keys that need a restart: refused, naming them; nothing applied.
+  DaemonYaml b = a;
+  b.kp = 30000;
+  b.gravity_m_s2 = "[0, 0, -9.7]";
+  b.stop_ramp_s = 1.0;
+  b.telemetry_decimation = 2;
+  b.extra_loop = "  fifo_priority: 10\n";
+  ctracc::test::write_daemon_yaml(config, b);
+  reply = d.command("reload");
+  ASSERT_FALSE(reply.value("ok", true)) << reply.dump();
+  EXPECT_EQ(reply["refused"], json({"loop.fifo_priority", "loop.stop_ramp_s", "robot.gravity_m_s2",
+                                    "telemetry.decimation"}))
+      << reply.dump();
+  EXPECT_EQ(reply["error"], config +
+                                ": loop.fifo_priority, loop.stop_ramp_s, robot.gravity_m_s2, "
+                                "telemetry.decimation: changed; needs a restart (nothing applied)");
+  // The running configuration is still `a`: reloading `a` changes nothing.
+  ctracc::test::write_daemon_yaml(config, a);
+  reply = d.command("reload");
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["applied"], json::array()) << reply.dump();
+
+  // Live keys only: applied, listed; the limits in force show in status.
+  DaemonYaml c = a;
+  c.kp = 30000;
+  c.velocity_limit_rad_s = "[3, 4]";
+  ctracc::test::write_daemon_yaml(config, c);
+  reply = d.command("reload");
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["applied"], json({"controller.kp", "safety.velocity_limit_rad_s"}));
+  EXPECT_EQ(reply["theta"], "kept");
+  const json s = d.command("status");
+  EXPECT_EQ(s["limits"]["velocity_limit_rad_s"], json({3.0, 4.0})) << s.dump();
+  EXPECT_EQ(s["reloads"]["applied"], 3);
+  EXPECT_EQ(s["reloads"]["refused"], 1);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0);
+}
+
+TEST(DaemonSafety, ASecondDaemonOnTheSameStateDirectoryExits1NamingTheFirst) {
+  const std::string dir = temp_dir("state_lock");
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", DaemonYaml{});
+  DaemonProcess first(dir + "/ctracc.yaml", dir);
+  ASSERT_TRUE(first.wait_for_state("disabled", 30)) << first.file("stderr.txt");
+  // Its own socket and log, the same state directory.
+  DaemonProcess second(dir + "/ctracc.yaml", dir + "/second", {}, dir);
+  EXPECT_EQ(second.wait_exit(30), 1);
+  EXPECT_NE(second.file("stderr.txt")
+                .find(dir + ": held by another ctraccd (pid " + std::to_string(first.pid()) + ")"),
+            std::string::npos)
+      << second.file("stderr.txt");
+  EXPECT_EQ(first.command("status")["state"], "disabled");  // the first runs on, untouched
+  first.signal(SIGTERM);
+  EXPECT_EQ(first.wait_exit(30), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));
+}
+
+}  // namespace

@@ -1,0 +1,70 @@
+#pragma once
+// The integration tests' daemon configuration (the paper scenario of
+// tests/fixtures/config/daemon_sim.yaml on the sim HAL), with the keys the tests vary, written
+// as a file with absolute URDF paths. Written atomically (temporary file, rename), so that a
+// reload never reads half a file.
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+namespace ctracc::test {
+
+struct DaemonYaml {
+  double stop_ramp_s = 0.2;
+  double kp = 40000;
+  double kv = 400;
+  std::string gravity_m_s2;  ///< empty: the default
+  double tracking_error_limit_rad = 0.5;
+  std::string velocity_limit_rad_s;  ///< empty: the URDF's
+  int stale_feedback_ticks = 20;
+  std::string feedback_stops_after_s;  ///< empty: never
+  int telemetry_decimation = 1;
+  std::string extra_loop;  ///< more `loop:` lines, e.g. "  fifo_priority: 10\n"
+};
+
+inline std::string daemon_yaml_text(const DaemonYaml& y) {
+  const std::string urdf = CTRACC_SOURCE_DIR "/config/urdf/";
+  std::string t;
+  t += "robot:\n  urdf: " + urdf + "two_link_paper_nominal.urdf\n  joints: [joint1, joint2]\n";
+  if (!y.gravity_m_s2.empty()) t += "  gravity_m_s2: " + y.gravity_m_s2 + "\n";
+  t += "loop:\n  rate_hz: 1000\n  stop_ramp_s: " + std::to_string(y.stop_ramp_s) +
+       "\n  lock_memory: false\n" + y.extra_loop;
+  t += "controller:\n  case: ctracc\n  kp: " + std::to_string(y.kp) +
+       "\n  kv: " + std::to_string(y.kv) +
+       "\n  hinf: {xi: 0.3, q: 3000, r_inv: 20}\n"
+       "  fuzzy: {structure: single, kappa: 10, lambda_per_s: 0.03, gain: 20, theta_max: 1000}\n";
+  t += "trajectory:\n  type: sinusoids\n  period_s: 6.283185307179586\n"
+       "  approach: {max_velocity_rad_s: 2.0, max_acceleration_rad_s2: 4.0}\n";
+  t += "hal:\n  type: sim\n  sim:\n    urdf: " + urdf +
+       "two_link_paper.urdf\n"
+       "    friction: {coulomb_Nm: 80, viscous_Nms: 10, sign: smooth, smooth_velocity_rad_s: "
+       "0.05}\n"
+       "    disturbance:\n"
+       "      - {joint: 1, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 0}\n"
+       "      - {joint: 2, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 1.5707963267948966}\n"
+       "    substeps: 10\n";
+  if (!y.feedback_stops_after_s.empty())
+    t += "    feedback_stops_after_s: " + y.feedback_stops_after_s + "\n";
+  t += "safety:\n  tracking_error_limit_rad: " + std::to_string(y.tracking_error_limit_rad) +
+       "\n  stale_feedback_ticks: " + std::to_string(y.stale_feedback_ticks) +
+       "\n  reaction: damping\n  damping_Nms: 5\n";
+  if (!y.velocity_limit_rad_s.empty())
+    t += "  velocity_limit_rad_s: " + y.velocity_limit_rad_s + "\n";
+  t += "telemetry:\n  decimation: " + std::to_string(y.telemetry_decimation) + "\n";
+  return t;
+}
+
+inline void write_daemon_yaml(const std::string& path, const DaemonYaml& y) {
+  const std::string tmp = path + ".tmp" + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp);
+    out << daemon_yaml_text(y);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace ctracc::test
