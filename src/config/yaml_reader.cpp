@@ -252,8 +252,10 @@ std::vector<std::string> YamlMap::strings(const std::string& key) {
 }
 
 std::string YamlMap::path_value(const std::string& key, const std::string& fallback) {
+  const bool given = has(key);
   std::string value = string(key, fallback);
-  if (!value.empty() && !std::filesystem::path(value).is_absolute()) {
+  // The fallback is taken as it is (hal.sim.urdf's is robot.urdf, already resolved).
+  if (given && !value.empty() && !std::filesystem::path(value).is_absolute()) {
     value = (std::filesystem::path(file_).parent_path() / value).lexically_normal().string();
   }
   record(key, value);

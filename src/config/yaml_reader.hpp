@@ -55,7 +55,8 @@ class YamlMap {
   std::string choice(const std::string& key, const std::string& fallback,
                      std::initializer_list<const char*> choices);
   std::vector<std::string> strings(const std::string& key);
-  /// A path; relative paths are resolved against the directory of the YAML file.
+  /// A path; a relative path in the file is resolved against the directory of the YAML file
+  /// (the fallback is returned as it is).
   std::string path_value(const std::string& key, const std::string& fallback);
   /// A vector of `size` finite numbers: a scalar (broadcast) or a list.
   Eigen::VectorXd vector(const std::string& key, Eigen::Index size,

@@ -37,6 +37,17 @@ TEST_F(StartChecks, SimUrdfIsLoadedAsTheSimHalLoadsIt) {
                                     "missing.urdf: cannot read: No such file or directory");
 }
 
+// hal.sim.urdf defaults to robot.urdf as resolved, also for a configuration named by a
+// relative path (it was resolved a second time, against the file's directory).
+TEST(SimUrdf, DefaultIsRobotUrdfAsResolved) {
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  std::filesystem::current_path(kSourceDir);
+  const Config c = load_config_file("tests/fixtures/config/minimal_two_link.yaml");
+  std::filesystem::current_path(cwd);
+  EXPECT_EQ(c.robot.urdf, "config/urdf/two_link_paper_nominal.urdf");
+  EXPECT_EQ(c.hal.sim.urdf, c.robot.urdf);
+}
+
 TEST_F(StartChecks, CsvTrajectoryIsParsedAsTheDaemonParsesIt) {
   const auto csv_yaml = [](const std::string& csv) {
     return two_link_yaml("trajectory:\n  type: csv\n  csv_file: " + csv + "\n");
