@@ -84,11 +84,13 @@ int run_riccati_command(const RiccatiCommandArgs& args, std::ostream& out, std::
 int run_sim_command(const SimCommandArgs& args, std::ostream& out, std::ostream& err) {
   config::Config cfg;
   control::ControlCase control_case;
+  // Everything a bad configuration or option can make fail is checked here (status 2) before
+  // the run (status 1 for what fails during it).
   try {
     cfg = config::load_config_file(args.config);
+    config::validate_controller(cfg);
     control_case = parse_case(args.control_case);
-    if (args.duration_s && !(*args.duration_s > 0.0))
-      throw std::invalid_argument("--duration: must be positive");
+    check_offline_run(cfg, args.duration_s);
   } catch (const std::exception& e) {
     err << "ctracc sim: " << e.what() << '\n';
     return 2;
@@ -116,6 +118,8 @@ int run_compare_command(const CompareCommandArgs& args, std::ostream& out, std::
   config::Config cfg;
   try {
     cfg = config::load_config_file(args.config);
+    config::validate_controller(cfg);
+    check_offline_run(cfg, args.duration_s);
   } catch (const std::exception& e) {
     err << "ctracc compare: " << e.what() << '\n';
     return 2;

@@ -9,9 +9,12 @@
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/reference_factory.hpp"
 #include "ctracc/app/simulated_robot.hpp"
+#include "ctracc/app/vector_parsing.hpp"
+#include "ctracc/config/config_error.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/safety/guard.hpp"
 #include "ctracc/sim/simulated_joint_bus.hpp"
+#include "ctracc/telemetry/tick_record_layout.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
 
 namespace ctracc::app {
@@ -30,37 +33,99 @@ class MemorySink final : public RecordSink {
   telemetry::TelemetryLog& log_;
 };
 
-}  // namespace
+// The reference of a run, its approach (from hal.sim.initial_position_rad) and its length.
+struct Schedule {
+  std::unique_ptr<traj::Reference> trajectory;
+  std::unique_ptr<traj::ApproachThenTrack> approach;
+  Eigen::VectorXd q0;
+  double period_s = 0.0;
+  double approach_s = 0.0;
+  std::size_t total_ticks = 0;
+};
 
-OfflineRunResult run_offline(const config::Config& config, control::ControlCase control_case,
-                             std::optional<double> duration_s) {
+// Every refusal names what to change: the option (--duration) or the configuration's key.
+Schedule make_schedule(const config::Config& config, std::optional<double> duration_s) {
   if (config.hal.type != config::HalType::kSim) {
-    throw std::runtime_error(config.file + ": hal.type: an offline run needs the sim HAL");
+    throw config::ConfigError(config.file, "hal.type", "an offline run needs the sim HAL");
+  }
+  const auto refuse = [&](const std::string& reason) -> void {
+    if (duration_s) throw UsageError("--duration: " + reason);
+    throw config::ConfigError(config.file, "run.duration_s", reason);
+  };
+  const double duration = duration_s.value_or(config.run.duration_s);
+  if (!std::isfinite(duration) || !(duration > 0.0)) {
+    refuse(fmt::format("{} is not a positive, finite number of seconds", duration));
   }
   const std::size_t n = config.dof();
   const auto size = static_cast<Eigen::Index>(n);
-  const double duration = duration_s.value_or(config.run.duration_s);
   const double dt = 1.0 / config.loop.rate_hz;
-  const auto ticks = static_cast<std::size_t>(std::llround(duration / dt));
-
-  std::unique_ptr<traj::Reference> trajectory =
-      make_trajectory(config.trajectory, n, Eigen::VectorXd::Zero(size));
-  Eigen::VectorXd qd0(size), dqd0(size), ddqd0(size);
-  trajectory->sample(0.0, qd0, dqd0, ddqd0);
-  const double period = metrics_period_s(config.trajectory, *trajectory);
-
+  Schedule s;
+  try {
+    s.trajectory = make_trajectory(config.trajectory, n, Eigen::VectorXd::Zero(size));
+  } catch (const std::exception& e) {
+    throw config::ConfigError(config.file, "trajectory", e.what());
+  }
+  try {
+    s.period_s = metrics_period_s(config.trajectory, *s.trajectory);
+  } catch (const std::exception& e) {
+    throw config::ConfigError(config.file, "trajectory.period_s", e.what());
+  }
   // The paper starts at q(0) = qd(0), q̇(0) = 0; a configured initial position gets the
   // daemon's approach move first, and telemetry then runs on the trajectory's own time.
-  const Eigen::VectorXd q0 = simulated_start_position(config);
-  std::unique_ptr<traj::ApproachThenTrack> approach;
+  s.q0 = simulated_start_position(config);
   if (config.hal.sim.initial_position.size() > 0) {
-    approach = std::make_unique<traj::ApproachThenTrack>(std::move(trajectory), q0,
-                                                         config.trajectory.approach);
+    try {
+      s.approach = std::make_unique<traj::ApproachThenTrack>(std::move(s.trajectory), s.q0,
+                                                             config.trajectory.approach);
+    } catch (const std::exception& e) {
+      throw config::ConfigError(config.file, "hal.sim.initial_position_rad", e.what());
+    }
+    s.approach_s = s.approach->approach_duration_s();
   }
-  const traj::Reference& reference =
-      approach ? static_cast<const traj::Reference&>(*approach) : *trajectory;
-  const double approach_s = approach ? approach->approach_duration_s() : 0.0;
-  const auto total_ticks = ticks + static_cast<std::size_t>(std::ceil(approach_s / dt));
+  // The whole log is held in memory: (1 + 6 n) doubles per tick.
+  const double ticks = std::round(duration / dt) + std::ceil(s.approach_s / dt);
+  const double record_bytes =
+      static_cast<double>(telemetry::TickRecordLayout(n).width() * sizeof(double));
+  if (ticks * record_bytes > static_cast<double>(kMaxOfflineLogBytes)) {
+    refuse(
+        fmt::format("{:g} s at {:g} Hz is {:g} ticks, whose telemetry ({:.0f} MiB) would not "
+                    "fit the {} MiB an offline run may hold in memory (at most {:.0f} s)",
+                    duration, config.loop.rate_hz, ticks, ticks * record_bytes / 1048576.0,
+                    kMaxOfflineLogBytes >> 20,
+                    static_cast<double>(kMaxOfflineLogBytes) / record_bytes * dt - s.approach_s));
+  }
+  s.total_ticks = static_cast<std::size_t>(ticks);
+  // Eq. (24) is evaluated over the last period of the log (telemetry::compute_tracking_metrics):
+  // the log must span it. Its samples are at k dt − approach_s, k = 0 … total_ticks − 1.
+  const double span = static_cast<double>(s.total_ticks > 0 ? s.total_ticks - 1 : 0) * dt;
+  if (span < s.period_s - 1e-9 * std::max(1.0, span)) {
+    refuse(
+        fmt::format("{:g} s is shorter than one trajectory period ({:.6g} s; the log spans "
+                    "{:.6g} s), over which eq. (24) is evaluated",
+                    duration, s.period_s, span));
+  }
+  return s;
+}
+
+}  // namespace
+
+void check_offline_run(const config::Config& config, std::optional<double> duration_s) {
+  static_cast<void>(make_schedule(config, duration_s));
+}
+
+OfflineRunResult run_offline(const config::Config& config, control::ControlCase control_case,
+                             std::optional<double> duration_s) {
+  const std::size_t n = config.dof();
+  const auto size = static_cast<Eigen::Index>(n);
+  const double dt = 1.0 / config.loop.rate_hz;
+  Schedule schedule = make_schedule(config, duration_s);
+  const traj::Reference& reference = schedule.approach
+                                         ? static_cast<const traj::Reference&>(*schedule.approach)
+                                         : *schedule.trajectory;
+  const double approach_s = schedule.approach_s;
+  const std::size_t total_ticks = schedule.total_ticks;
+  const double period = schedule.period_s;
+  const Eigen::VectorXd& q0 = schedule.q0;
 
   sim::Plant plant(load_simulated_robot(config), config.hal.sim.plant);
   plant.reset(q0, Eigen::VectorXd::Zero(size));

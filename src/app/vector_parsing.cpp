@@ -26,8 +26,18 @@ std::vector<double> parse_vector(const std::string& text, const std::string& opt
     char* end = nullptr;
     errno = 0;
     const double value = std::strtod(token.c_str(), &end);
-    if (end != token.c_str() + token.size() || errno == ERANGE || !std::isfinite(value)) {
+    if (end != token.c_str() + token.size() || (errno != ERANGE && !std::isfinite(value))) {
       throw UsageError(fmt::format("{}: \"{}\" is not a finite number", option, token));
+    }
+    // strtod reports ERANGE for overflow (±HUGE_VAL), for underflow to 0, and (glibc) for a
+    // subnormal result, which is the nearest double and is kept.
+    if (errno == ERANGE && std::isinf(value)) {
+      throw UsageError(
+          fmt::format("{}: \"{}\" is beyond the range of a double (1.8e308)", option, token));
+    }
+    if (errno == ERANGE && value == 0.0) {
+      throw UsageError(fmt::format(
+          "{}: \"{}\" is below the smallest double (4.9e-324); write 0 for 0", option, token));
     }
     values.push_back(value);
     if (comma == std::string::npos) break;

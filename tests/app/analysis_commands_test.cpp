@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <utility>
+#include <vector>
 
 #include "run_command.hpp"
 
@@ -82,11 +85,121 @@ TEST(SimCommand, BadInput) {
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "ctracc sim: --case: 'pid' is not one of ct, ct_af, ctracc\n");
   r = run_ctracc("sim --config " + kPaper + " --duration 3");
-  EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("shorter than one trajectory period"), std::string::npos) << r.err;
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "ctracc sim: --duration: 3 s is shorter than one trajectory period (6.28319 s; the log "
+            "spans 2.999 s), over which eq. (24) is evaluated\n");
   r = run_ctracc("sim --config /nonexistent.yaml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err, "ctracc sim: /nonexistent.yaml: (top level): no such file\n");
+  EXPECT_EQ(r.err, "ctracc sim: /nonexistent.yaml: no such file\n");
+}
+
+// The paper file with replacements, written next to it (its URDF paths stay valid).
+class PaperVariant {
+ public:
+  explicit PaperVariant(const std::vector<std::pair<std::string, std::string>>& replacements)
+      : path_(CTRACC_SOURCE_DIR "/config/paper/.test_variant_app_" + std::to_string(::getpid()) +
+              "_" + std::to_string(counter_++) + ".yaml") {
+    std::ifstream in(kPaper);
+    std::stringstream s;
+    s << in.rdbuf();
+    std::string text = s.str();
+    for (const auto& [from, to] : replacements) {
+      const auto at = text.find(from);
+      EXPECT_NE(at, std::string::npos) << from;
+      if (at != std::string::npos) text.replace(at, from.size(), to);
+    }
+    std::ofstream(path_) << text;
+  }
+  ~PaperVariant() { std::filesystem::remove(path_); }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  static inline int counter_ = 0;
+};
+
+// A configuration the daemon would refuse is a bad input for the offline tools too (status 2,
+// one line), whether the loader, the controller or the run's own checks find it.
+TEST(SimCommand, BadConfigurationIsStatus2) {
+  {
+    // Was a crash: the fuzzy basis of this sigma was left unevaluated, then dereferenced.
+    PaperVariant v(
+        {std::pair<std::string, std::string>("sigma: 0.2124}   # NB", "sigma: 1.0e-320}   # NB")});
+    const auto r = run_ctracc("sim --config " + v.path() + " --duration 6.5");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err, "ctracc sim: " + v.path() +
+                         ": controller.fuzzy.position_labels.sigma: 9.99989e-321 is subnormal "
+                         "(1/sigma overflows); every sigma must be a normal positive number "
+                         "(line 27)\n");
+  }
+  {
+    // Found only when the controller is built (Riccati (12)): was status 1 from the run.
+    const auto r = run_ctracc("sim --config " CTRACC_SOURCE_DIR
+                              "/tests/fixtures/config/bad_riccati.yaml --duration 6.5");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err.rfind("ctracc sim: " CTRACC_SOURCE_DIR
+                          "/tests/fixtures/config/bad_riccati.yaml: controller: ",
+                          0),
+              0u)
+        << r.err;
+  }
+  {
+    // The CSV trajectory is read as the daemon reads it: was status 1 from the run.
+    PaperVariant v(
+        {{"type: sinusoids ", "type: csv\n  csv_file: missing.csv\n "},
+         {"  sinusoids:\n    - terms: [{omega_rad_s: 1, cos: 0.5}, {omega_rad_s: 3, sin: "
+          "0.2}]\n    - terms: [{omega_rad_s: 2, sin: -0.2}, {omega_rad_s: 1, cos: "
+          "-0.5}]\n",
+          ""}});
+    const auto r = run_ctracc("sim --config " + v.path());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find(": trajectory.csv_file: " CTRACC_SOURCE_DIR
+                         "/config/paper/missing.csv: no such file"),
+              std::string::npos)
+        << r.err;
+  }
+}
+
+TEST(SimCommand, DurationIsBounded) {
+  // Was "vector::reserve" (inf) and an attempt at terabytes (1e9 s) in the run, status 1.
+  auto r = run_ctracc("sim --config " + kPaper + " --duration inf");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc sim: --duration: inf is not a positive, finite number of seconds\n");
+  r = run_ctracc("sim --config " + kPaper + " --duration 1e9");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "ctracc sim: --duration: 1e+09 s at 1000 Hz is 1e+12 ticks, whose telemetry (99182129 "
+            "MiB) would not fit the 256 MiB an offline run may hold in memory (at most 2581 s)\n");
+  r = run_ctracc("compare --config " + kPaper + " --duration -1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc compare: --duration: -1 is not a positive, finite number of seconds\n");
+  // From the configuration: named by its key.
+  PaperVariant v({std::pair<std::string, std::string>("duration_s: 20 ", "duration_s: 1e8 ")});
+  r = run_ctracc("sim --config " + v.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find(v.path() + ": run.duration_s: 1e+08 s at 1000 Hz is 1e+11 ticks"),
+            std::string::npos)
+      << r.err;
+}
+
+TEST(ModelCommand, SubnormalJointValuesAreNumbers) {
+  const std::string urdf = CTRACC_SOURCE_DIR "/config/urdf/two_link_paper.urdf";
+  // Was "--q: \"1e-310\" is not a finite number": it is one (subnormal).
+  auto r = run_ctracc("model --urdf " + urdf + " --q 1e-310,0 --json");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["M"].size(), 2u);
+  r = run_ctracc("model --urdf " + urdf + " --q 1e-400,0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "ctracc model: --q: \"1e-400\" is below the smallest double (4.9e-324); write 0 for "
+            "0\n");
+  r = run_ctracc("model --urdf " + urdf + " --q 1e400,0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc model: --q: \"1e400\" is beyond the range of a double (1.8e308)\n");
+  r = run_ctracc("model --urdf " + urdf + " --q nan,0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc model: --q: \"nan\" is not a finite number\n");
 }
 
 TEST(CompareCommand, TableAndPlots) {

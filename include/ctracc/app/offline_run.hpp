@@ -2,6 +2,7 @@
 // `ctracc sim`: one case of a configuration on the simulated plant, faster than real time, with
 // the daemon's own tick (ControlCycle) and its safety guard.
 
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -23,8 +24,19 @@ struct OfflineRunResult {
   Eigen::VectorXd final_theta_norm;  ///< ‖Θ‖ of each rule base at the end
 };
 
-/// Runs the simulation. Not rt (allocates the log). Throws on a configuration that cannot run
-/// (hal.type is not sim, a trajectory shorter than one period, ...).
+/// The telemetry of one run is held in memory: at most this many bytes (duration × rate ×
+/// (1 + 6 n) doubles); `ctracc compare` holds three.
+inline constexpr std::size_t kMaxOfflineLogBytes = std::size_t{256} << 20;
+
+/// Checks that a run can start and produce its metrics, without running it: hal.type sim, a
+/// positive finite duration whose log fits kMaxOfflineLogBytes and spans one trajectory period,
+/// a period for eq. (24), an approach from hal.sim.initial_position_rad. Throws UsageError
+/// ("--duration: ...") when `duration_s` is at fault, config::ConfigError (naming the key, e.g.
+/// run.duration_s, trajectory.period_s) when the configuration is.
+void check_offline_run(const config::Config& config, std::optional<double> duration_s);
+
+/// Runs the simulation. Not rt (allocates the log). Throws what check_offline_run throws, and
+/// on a failure of the run itself.
 OfflineRunResult run_offline(const config::Config& config, control::ControlCase control_case,
                              std::optional<double> duration_s = std::nullopt);
 

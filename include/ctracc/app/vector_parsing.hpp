@@ -7,7 +7,8 @@
 
 namespace ctracc::app {
 
-/// Thrown for a malformed or wrongly sized command-line vector; the message names the option.
+/// Thrown for a malformed command-line value (a vector of the wrong size, a duration out of
+/// range); the message names the option.
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -15,6 +16,9 @@ class UsageError : public std::runtime_error {
 
 /// Parses comma-separated finite numbers (whitespace allowed around them). `option` names the
 /// command-line option in error messages. If `expected_size` is non-zero, the count must match.
+/// A subnormal number (1e-310) is a finite number and is taken as it is; refused are nan, inf,
+/// values beyond the range of a double (1e400) and those below its smallest (1e-400, which
+/// would be read as 0).
 std::vector<double> parse_vector(const std::string& text, const std::string& option,
                                  std::size_t expected_size = 0);
 
