@@ -115,13 +115,8 @@ TelemetryConfig read_telemetry(YamlMap m, std::size_t n) {
 ControlSocketConfig read_control_socket(YamlMap m) {
   ControlSocketConfig s;
   s.path = m.path_value("path", s.path);
-  // ControlSocketServer binds an AF_UNIX socket: the path and its NUL in sockaddr_un::sun_path.
-  constexpr std::size_t kMaxPath = sizeof(sockaddr_un{}.sun_path) - 1;
-  if (s.path.empty()) m.fail("path", "must not be empty");
-  if (s.path.size() > kMaxPath) {
-    m.fail("path", fmt::format("'{}' has {} bytes; a Unix socket path has at most {}", s.path,
-                               s.path.size(), kMaxPath));
-  }
+  if (const std::string problem = control_socket_path_problem(s.path); !problem.empty())
+    m.fail("path", problem);
   const std::string mode = m.string("mode", "0660");
   char* end = nullptr;
   const unsigned long mode_value = std::strtoul(mode.c_str(), &end, 8);
@@ -153,6 +148,17 @@ std::string file_content_hash(const std::string& path) {
 }
 
 }  // namespace detail
+
+std::string control_socket_path_problem(const std::string& path) {
+  // ControlSocketServer binds an AF_UNIX socket: the path and its NUL in sockaddr_un::sun_path.
+  constexpr std::size_t kMaxPath = sizeof(sockaddr_un{}.sun_path) - 1;
+  if (path.empty()) return "must not be empty";
+  if (path.size() > kMaxPath) {
+    return fmt::format("'{}' has {} bytes; a Unix socket path has at most {}", path, path.size(),
+                       kMaxPath);
+  }
+  return {};
+}
 
 Config load_config_file(const std::string& path) {
   Config c;

@@ -153,6 +153,11 @@ struct Config {
 /// controller (see validate_controller).
 Config load_config_file(const std::string& path);
 
+/// Why `path` cannot be the control socket's (empty, or longer than the 107 bytes of
+/// sockaddr_un::sun_path without its NUL), or "" when it can. load_config_file applies it to
+/// control_socket.path; a command-line override needs the same check.
+std::string control_socket_path_problem(const std::string& path);
+
 /// Builds the controller once to check what only construction can (the Riccati equation (12)
 /// has a stabilizing solution); throws ConfigError naming `controller`.
 void validate_controller(const Config& config);
