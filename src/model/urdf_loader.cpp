@@ -315,14 +315,16 @@ class ChainBuilder {
                  : urdf_joint.type == UrdfJointType::kContinuous ? JointType::kContinuous
                                                                  : JointType::kRevolute;
     const Eigen::Vector3d& axis = urdf_joint.axis;
-    // stableNorm: xyz="1e300 0 0" is a direction even though its squared norm overflows.
-    if (!axis.allFinite() || !(axis.stableNorm() >= 1e-12)) {
+    // Scaled by the largest component: xyz="1e300 0 0" is a direction although its squared norm
+    // overflows. (Not Eigen's stableNorm, whose blocked kernel takes 34 KB of stack under ASan.)
+    const double scale = axis.cwiseAbs().maxCoeff();
+    const double norm = scale > 0.0 ? scale * (axis / scale).norm() : 0.0;
+    if (!axis.allFinite() || !(norm >= 1e-12)) {
       fail(fmt::format("joint {} <axis>: xyz=\"{} {} {}\" is not a direction", q(joint.name),
                        axis.x(), axis.y(), axis.z()));
     }
-    joint.axis = std::isfinite(axis.squaredNorm())
-                     ? axis.normalized()
-                     : Eigen::Vector3d(axis / axis.cwiseAbs().maxCoeff()).normalized();
+    joint.axis = std::isfinite(axis.squaredNorm()) ? axis.normalized()
+                                                   : Eigen::Vector3d(axis / scale).normalized();
     if (urdf_joint.limit) {
       const detail::UrdfLimit& l = *urdf_joint.limit;
       if (l.effort < 0.0 || l.velocity < 0.0) {
