@@ -395,8 +395,8 @@ nlohmann::json Daemon::reload() noexcept {
       spdlog::warn("reload refused, the running configuration stays: {}", message);
       return error_reply(message);
     };
-    if (!loop_running_.load() || snapshot_.read().exit_pending)
-      return refuse("the daemon is stopping");
+    if (!loop_running_.load()) return refuse("the loop is not running");
+    if (snapshot_.read().exit_pending) return refuse("the daemon is stopping");
     config::Config next;
     try {
       next = load_daemon_config(options_);
