@@ -2,7 +2,7 @@ ctracc_add_test(test_app_model_command SOURCES model_command_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS unit)
 ctracc_add_test(test_app_analysis_commands SOURCES analysis_commands_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS unit TIMEOUT 600)
-add_dependencies(test_app_model_command ctracc)
+add_dependencies(test_app_model_command ctracc ctraccd)
 add_dependencies(test_app_analysis_commands ctracc)
 ctracc_add_test(test_app_control_cycle SOURCES control_cycle_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_simulated_robot SOURCES simulated_robot_test.cpp LIBS ctracc::app
