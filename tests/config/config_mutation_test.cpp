@@ -6,8 +6,6 @@
 // exception, never a crash, and in bounded time. Each load runs on a 64 KiB stack, as a reload
 // of the daemon does on a thread of loop.other_thread_stack_kib.
 
-#include <pthread.h>
-
 #include <chrono>
 #include <cstdlib>
 #include <functional>
@@ -151,37 +149,21 @@ class Mutator {
 
 // What happened to one load: "" for success or a ConfigError naming the file, else why not.
 std::string outcome_on_small_stack(const std::string& path) {
-  struct Job {
-    std::string path;
-    std::string outcome;
-  } job{path, {}};
-  pthread_attr_t attr;
-  pthread_attr_init(&attr);
-  pthread_attr_setstacksize(&attr, 64 * 1024);
-  pthread_t thread;
-  const int created = pthread_create(
-      &thread, &attr,
-      [](void* arg) -> void* {
-        auto* j = static_cast<Job*>(arg);
-        try {
-          const Config c = load_config_file(j->path);
-          validate_controller(c);
-        } catch (const ConfigError& e) {
-          const std::string what = e.what();
-          if (what.rfind(j->path + ": ", 0) != 0)
-            j->outcome = "ConfigError not naming the file: " + what;
-        } catch (const std::exception& e) {
-          j->outcome = std::string("not a ConfigError: ") + e.what();
-        } catch (...) {
-          j->outcome = "an exception that is not a std::exception";
-        }
-        return nullptr;
-      },
-      &job);
-  pthread_attr_destroy(&attr);
-  if (created != 0) return "pthread_create failed";
-  pthread_join(thread, nullptr);
-  return job.outcome;
+  std::string outcome;
+  run_on_stack(kSmallStackBytes, [&] {
+    try {
+      const Config c = load_config_file(path);
+      validate_controller(c);
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      if (what.rfind(path + ": ", 0) != 0) outcome = "ConfigError not naming the file: " + what;
+    } catch (const std::exception& e) {
+      outcome = std::string("not a ConfigError: ") + e.what();
+    } catch (...) {
+      outcome = "an exception that is not a std::exception";
+    }
+  });
+  return outcome;
 }
 
 TEST(ConfigMutations, LoadingNeverThrowsAnythingButAConfigErrorNamingTheFile) {

@@ -3,11 +3,13 @@
 // their relative paths still resolve), scratch directories, and the error a file gets.
 
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -33,6 +35,40 @@ inline std::string read_text(const std::string& path) {
 
 inline void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+// AddressSanitizer surrounds every stack object with red zones (about 3x the stack, its
+// documentation says): the sanitizer build runs the small-stack tests with 4x the stack.
+inline constexpr std::size_t kStackScale = 4;
+#else
+inline constexpr std::size_t kStackScale = 1;
+#endif
+
+/// The stack of the daemon's threads other than the loop at its smallest
+/// (loop.other_thread_stack_kib: 64): reloads run there.
+inline constexpr std::size_t kSmallStackBytes = 64 * 1024;
+
+/// Runs `body` on a new thread with `stack_bytes` (times kStackScale) of stack and waits for it.
+inline void run_on_stack(std::size_t stack_bytes, const std::function<void()>& body) {
+  pthread_attr_t attr;
+  pthread_attr_init(&attr);
+  ASSERT_EQ(pthread_attr_setstacksize(&attr, stack_bytes * kStackScale), 0);
+  pthread_t thread;
+  auto* fn = new std::function<void()>(body);
+  const int created = pthread_create(
+      &thread, &attr,
+      [](void* arg) -> void* {
+        auto* f = static_cast<std::function<void()>*>(arg);
+        (*f)();
+        delete f;
+        return nullptr;
+      },
+      fn);
+  pthread_attr_destroy(&attr);
+  if (created != 0) delete fn;
+  ASSERT_EQ(created, 0);
+  pthread_join(thread, nullptr);
 }
 
 /// load_config_file + validate_controller: "no error", or the ConfigError's message. Any other

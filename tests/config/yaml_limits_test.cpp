@@ -20,31 +20,9 @@ using namespace std::string_literals;
 using detail::kMaxNestingDepth;
 using detail::nesting_depth;
 
-// Runs `body` on a thread with a `stack_bytes` stack, as the daemon runs its reloads on threads
-// of loop.other_thread_stack_kib (64 KiB at least).
-void run_on_stack(std::size_t stack_bytes, const std::function<void()>& body) {
-  pthread_attr_t attr;
-  pthread_attr_init(&attr);
-  ASSERT_EQ(pthread_attr_setstacksize(&attr, stack_bytes), 0);
-  pthread_t thread;
-  auto* fn = new std::function<void()>(body);
-  ASSERT_EQ(pthread_create(
-                &thread, &attr,
-                [](void* arg) -> void* {
-                  auto* f = static_cast<std::function<void()>*>(arg);
-                  (*f)();
-                  delete f;
-                  return nullptr;
-                },
-                fn),
-            0);
-  pthread_join(thread, nullptr);
-  pthread_attr_destroy(&attr);
-}
-
 std::string error_on_small_stack(const std::string& path) {
   std::string result;
-  run_on_stack(64 * 1024, [&] { result = error_of(path); });
+  run_on_stack(kSmallStackBytes, [&] { result = error_of(path); });
   return result;
 }
 
