@@ -9,9 +9,12 @@
 
 namespace ctracc::hal::protocol::detail {
 
-/// CANopen and MIT frames are classic data frames with 11-bit identifiers.
+/// CANopen and MIT frames are classic data frames with 11-bit identifiers. An identifier with
+/// bits above the 11 (no transport makes one, but a CanFrame can hold it) is not one either:
+/// without this check a decoder that takes any identifier (mit::decode_command) accepted it.
 constexpr DecodeStatus check_classic_standard(const can::CanFrame& f) noexcept {
-  if (f.is_extended() || f.is_remote() || f.is_fd() || f.is_error()) {
+  if (f.is_extended() || f.is_remote() || f.is_fd() || f.is_error() ||
+      (f.id & ~can::kStandardIdMask) != 0) {
     return DecodeStatus::kBadFrameFormat;
   }
   return DecodeStatus::kOk;

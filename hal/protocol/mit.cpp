@@ -1,6 +1,7 @@
 #include "ctracc/hal/protocol/mit.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -53,6 +54,15 @@ void validate(const Ranges& r) {
       throw std::invalid_argument(std::string("MIT range ") + name +
                                   ": need finite min < max, got [" + std::to_string(lo) + ", " +
                                   std::to_string(hi) + "]");
+    }
+    // uint_to_float computes u (max - min) / (2^bits - 1) + min with u up to 65535 (the 16-bit
+    // position): that product must stay finite, or codes decode to inf or NaN (0 · inf) although
+    // both ends are finite, e.g. [-1.7e308, 1.7e308].
+    if (!std::isfinite((hi - lo) * 65535.0)) {
+      char text[160];
+      std::snprintf(text, sizeof text,
+                    ": [%g, %g] is too wide (max - min times 65535 is beyond a double)", lo, hi);
+      throw std::invalid_argument(std::string("MIT range ") + name + text);
     }
   };
   check(r.p_min_rad, r.p_max_rad, "position (p_min_rad, p_max_rad)");

@@ -14,3 +14,6 @@ ctracc_add_test(test_joint_units SOURCES joint_units_test.cpp LIBS ctracc::hal L
 ctracc_add_test(test_codec_fuzz SOURCES codec_fuzz_test.cpp LIBS ctracc::hal LABELS unit)
 ctracc_add_test(test_bus_load SOURCES bus_load_test.cpp LIBS ctracc::hal LABELS unit)
 ctracc_add_test(test_socketcan_bus SOURCES socketcan_bus_test.cpp LIBS ctracc::hal LABELS unit)
+# Regressions found by the fuzz/ harnesses (docs/TESTING.md, "Fuzzing").
+ctracc_add_test(test_codec_regression SOURCES codec_regression_test.cpp LIBS ctracc::hal
+                LABELS unit)
