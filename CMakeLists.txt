@@ -11,6 +11,8 @@ endif()
 
 option(CTRACC_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
 option(CTRACC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CTRACC_TSAN "Build with ThreadSanitizer (scripts/build tsan)" OFF)
+option(CTRACC_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang++-14 only; scripts/fuzz)" OFF)
 option(CTRACC_BUILD_TESTS "Build the test suite" ON)
 option(CTRACC_BUILD_BENCH "Build the benchmarks (needs Google Benchmark and KDL)" ON)
 
@@ -47,6 +49,9 @@ if(CTRACC_BUILD_TESTS)
 endif()
 if(CTRACC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CTRACC_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ctracc/examples)

@@ -16,9 +16,46 @@ target_compile_options(ctracc_build_flags INTERFACE
   -Wformat=2 -Wimplicit-fallthrough
   $<$<BOOL:${CTRACC_WERROR}>:-Werror>)
 
+if((CTRACC_SANITIZE AND CTRACC_TSAN) OR (CTRACC_FUZZ AND CTRACC_TSAN))
+  message(FATAL_ERROR "CTRACC_TSAN cannot be combined with CTRACC_SANITIZE or CTRACC_FUZZ "
+                      "(ThreadSanitizer and AddressSanitizer exclude each other)")
+endif()
+
 if(CTRACC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ThreadSanitizer (docs/TESTING.md, "ThreadSanitizer"). gcc's -Wtsan warns that TSan does not
+# model std::atomic_thread_fence; the sequence locks that use fences (rt/loop_statistics,
+# rt/latency_histogram, app/loop_snapshot) keep every shared field in a std::atomic, so TSan
+# sees no plain access there to report and the warning (an error under -Werror) is silenced.
+if(CTRACC_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-tsan)
+  endif()
+  add_link_options(-fsanitize=thread)
+  # The test support's allocation counter (tests/support/allocation_counter.cpp) interposes
+  # malloc unless it is told that a sanitizer allocator is present; under TSan that interposed,
+  # instrumented malloc runs before TSan is initialised and crashes every test at start-up. With
+  # this macro it counts through __sanitizer_install_malloc_and_free_hooks, which libtsan
+  # provides as libasan does.
+  add_compile_definitions(CTRACC_TEST_ASAN=1)
+endif()
+
+# libFuzzer harnesses (fuzz/, docs/TESTING.md "Fuzzing"): every library gets libFuzzer's coverage
+# instrumentation (fuzzer-no-link) with ASan + UBSan; only the harness executables link
+# libFuzzer itself (-fsanitize=fuzzer, in fuzz/CMakeLists.txt). UBSan findings abort, so that
+# libFuzzer records them as crashes.
+if(CTRACC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CTRACC_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++-14), not "
+                        "${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
