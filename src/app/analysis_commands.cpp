@@ -29,11 +29,8 @@ void write_csv(const telemetry::TelemetryLog& log, const std::string& path) {
 
 void print_fault(std::ostream& out, const OfflineRunResult& r) {
   if (r.fault.cause == safety::FaultCause::kNone) return;
-  out << fmt::format(
-      "case {}: safety fault '{}' latched at t = {:.3f} s (joint {}, value {:.6g}, limit {:.6g}); "
-      "the reaction ran from then on\n",
-      control::to_string(r.control_case), safety::to_string(r.fault.cause), r.fault.time_s,
-      r.fault.joint + 1, r.fault.value, r.fault.limit);
+  out << fmt::format("case {}: safety fault latched: {}; the reaction ran from then on\n",
+                     control::to_string(r.control_case), safety::describe(r.fault));
 }
 
 control::ControlCase parse_case(const std::string& name) {
@@ -170,10 +167,14 @@ int run_report_command(const ReportCommandArgs& args, std::ostream& out, std::os
     if (args.period_s && !(*args.period_s > 0.0))
       throw std::invalid_argument("--period: must be positive");
     const telemetry::TelemetryLog log = telemetry::read_telemetry_csv(args.csv);
+    // A cut-short last row (a crash, a full disk) is left out by the reader: say so.
+    for (const std::string& w : log.warnings()) err << "ctracc report: warning: " << w << '\n';
     const double period = args.period_s.value_or(2.0 * std::numbers::pi);
     const telemetry::TrackingMetrics m = telemetry::compute_tracking_metrics(log, {period});
     if (args.json) {
-      out << metrics_json(args.csv, m).dump() << '\n';
+      nlohmann::json doc = metrics_json(args.csv, m);
+      doc["warnings"] = log.warnings();
+      out << doc.dump() << '\n';
     } else {
       out << fmt::format("{}: {} samples, t = {:.3f} to {:.3f} s; Ep, Ev over the last {:.4f} s\n",
                          args.csv, log.size(), log.time_s(0), log.time_s(log.size() - 1), period);

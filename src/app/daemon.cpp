@@ -89,13 +89,6 @@ nlohmann::json error_reply(const std::string& message) {
   return {{"ok", false}, {"error", message}};
 }
 
-std::string fault_text(const safety::FaultRecord& f) {
-  if (f.cause == safety::FaultCause::kNone) return "none";
-  const std::string where = f.joint >= 0 ? fmt::format("joint {}, ", f.joint + 1) : std::string();
-  return fmt::format("{} ({}value {:.6g}, limit {:.6g}, t = {:.3f} s)", safety::to_string(f.cause),
-                     where, f.value, f.limit, f.time_s);
-}
-
 nlohmann::json vector_json(const Eigen::VectorXd& v) {
   // Infinite limits ("none") are null in JSON, which has no infinity.
   nlohmann::json out = nlohmann::json::array();
@@ -128,8 +121,13 @@ config::Config load_daemon_config(const DaemonOptions& options) {
     c.values["run.enable_on_start"] = *options.enable_on_start ? "true" : "false";
   }
   if (options.log_path) c.values["telemetry.log_path"] = c.telemetry.log_path = *options.log_path;
-  if (options.socket_path)
+  if (options.socket_path) {
+    // The same check as the file's key, so that --check-config refuses what start would.
+    if (const std::string problem = config::control_socket_path_problem(*options.socket_path);
+        !problem.empty())
+      throw config::ConfigError("--socket", "", problem);
     c.values["control_socket.path"] = c.control_socket.path = *options.socket_path;
+  }
   if (options.state_dir) c.values["state_dir"] = c.state_dir = *options.state_dir;
   return c;
 }
@@ -329,7 +327,7 @@ std::string Daemon::stop() {
       static_cast<double>(st.compute_time.p99_ns) / 1e3,
       static_cast<double>(st.compute_time.p999_ns) / 1e3,
       static_cast<double>(st.compute_time.max_ns) / 1e3, st.overrun_ticks, st.missed_periods,
-      fault_text(guard_->faulted() ? guard_->fault() : v.fault), log_line, theta_line);
+      safety::describe(guard_->faulted() ? guard_->fault() : v.fault), log_line, theta_line);
   return summary_;
 }
 

@@ -1,5 +1,7 @@
 #include "ctracc/safety/fault.hpp"
 
+#include <fmt/format.h>
+
 namespace ctracc::safety {
 
 const char* to_string(FaultCause cause) noexcept {
@@ -32,6 +34,13 @@ const char* to_string(FaultCause cause) noexcept {
 
 const char* to_string(FaultReaction reaction) noexcept {
   return reaction == FaultReaction::kDamping ? "damping" : "zero_torque";
+}
+
+std::string describe(const FaultRecord& f) {
+  if (f.cause == FaultCause::kNone) return "none";
+  const std::string joint = f.joint >= 0 ? fmt::format("joint {}, ", f.joint + 1) : std::string();
+  return fmt::format("{} ({}value {:.6g}, limit {:.6g}, t = {:.3f} s)", to_string(f.cause), joint,
+                     f.value, f.limit, f.time_s);
 }
 
 }  // namespace ctracc::safety

@@ -232,4 +232,26 @@ TEST(ReportCommand, MalformedCsvNamesTheLine) {
   std::filesystem::remove(csv);
 }
 
+TEST(ReportCommand, ACutShortLastRowIsLeftOutAndSaidSo) {
+  // A daemon that crashed or filled the disk mid-row leaves a last line without its newline.
+  const std::string csv = ::testing::TempDir() + "/ctracc_cut.csv";
+  {
+    std::ofstream f(csv);
+    f << "t,qd1,q1,dqd1,dq1,tau1,rho1\n";
+    for (int k = 0; k < 20; ++k) f << k * 0.001 << ",0.1,0.1,0,0,0,0\n";
+    f << "0.02,0.1,0.";  // cut short
+  }
+  const auto r = run_ctracc("report " + csv + " --period 0.01");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find(": 20 samples"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("ctracc report: warning: " + csv + ":22: the last row is cut short"),
+            std::string::npos)
+      << r.err;
+  const auto j = run_ctracc("report " + csv + " --period 0.01 --json");
+  ASSERT_EQ(j.status, 0) << j.err;
+  const auto doc = nlohmann::json::parse(j.out);
+  ASSERT_EQ(doc["warnings"].size(), 1u);
+  std::filesystem::remove(csv);
+}
+
 }  // namespace

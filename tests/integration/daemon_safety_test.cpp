@@ -8,6 +8,7 @@
 #include <chrono>
 #include <filesystem>
 
+#include "../app/run_command.hpp"
 #include "daemon_process.hpp"
 #include "daemon_yaml.hpp"
 
@@ -295,6 +296,19 @@ TEST(DaemonSafety, ASecondDaemonOnTheSameStateDirectoryExits1NamingTheFirst) {
   first.signal(SIGTERM);
   EXPECT_EQ(first.wait_exit(30), 0);
   EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));
+}
+
+TEST(DaemonSafety, CheckConfigRefusesWhatStartWouldRefuse) {
+  // A --socket path longer than sun_path holds: refused by the check as by the start, status 2.
+  const std::string dir = temp_dir("check_socket");
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", DaemonYaml{});
+  const std::string long_path = dir + "/" + std::string(120, 's') + ".sock";
+  const auto r =
+      ctracc::test::run_command(std::string(CTRACC_BINARY_DIR "/src/app/ctraccd") +
+                                " --check-config " + dir + "/ctracc.yaml --socket " + long_path);
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("--socket: '" + long_path + "' has "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("a Unix socket path has at most 107"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // What a latched fault records: its cause, the joint, the value that crossed the limit.
 
 #include <cstdint>
+#include <string>
 
 namespace ctracc::safety {
 
@@ -39,5 +40,10 @@ struct FaultRecord {
   std::uint64_t tick = 0;  ///< tick index at which it latched
   double time_s = 0.0;     ///< loop time at which it latched
 };
+
+/// One line for people: "tracking error limit (joint 2, value 0.1, limit 0.1, t = 2.034 s)";
+/// the joint is left out for faults that belong to no joint (an estop, a bus error); "none".
+/// Allocates: not for the tick.
+std::string describe(const FaultRecord& fault);
 
 }  // namespace ctracc::safety
