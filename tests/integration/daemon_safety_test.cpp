@@ -4,8 +4,11 @@
 // operator does, on the sim HAL.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 
 #include "../app/run_command.hpp"
@@ -309,6 +312,44 @@ TEST(DaemonSafety, CheckConfigRefusesWhatStartWouldRefuse) {
   EXPECT_EQ(r.status, 2) << r.out << r.err;
   EXPECT_NE(r.err.find("--socket: '" + long_path + "' has "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("a Unix socket path has at most 107"), std::string::npos) << r.err;
+}
+
+TEST(DaemonSafety, ABrokenPipeOnItsOutputDoesNotKillTheDaemon) {
+  // `ctraccd ... 2>&1 | head -1` once head has gone: every later log line writes to a pipe
+  // without a reader. Started with SIGPIPE at its default (whatever this test inherited), the
+  // daemon must run its configured second of tracking and exit 0, not die of SIGPIPE.
+  const std::string dir = temp_dir("broken_pipe");
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", DaemonYaml{});
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::signal(SIGPIPE, SIG_DFL);
+    ::dup2(fds[1], STDOUT_FILENO);
+    ::dup2(fds[1], STDERR_FILENO);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    const std::string config = dir + "/ctracc.yaml", socket = dir + "/ctracc.sock",
+                      log = dir + "/log.csv";
+    ::execl(CTRACC_BINARY_DIR "/src/app/ctraccd", "ctraccd", "--config", config.c_str(), "--socket",
+            socket.c_str(), "--log", log.c_str(), "--state-dir", dir.c_str(), "--enable",
+            "--duration", "1", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(fds[1]);
+  ::close(fds[0]);  // no reader from here on
+  int status = 0;
+  const auto deadline = Clock::now() + std::chrono::seconds(60);
+  pid_t done = 0;
+  while ((done = ::waitpid(pid, &status, WNOHANG)) == 0 && Clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (done == 0) ::kill(pid, SIGKILL), ::waitpid(pid, &status, 0);
+  ASSERT_EQ(done, pid) << "ctraccd did not end";
+  EXPECT_FALSE(WIFSIGNALED(status)) << "killed by signal " << WTERMSIG(status);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));  // it stopped cleanly
 }
 
 }  // namespace
