@@ -1,7 +1,7 @@
 # The executables are thin mains; their logic lives in ctracc_app so that tests reach it.
 ctracc_module(app
   SOURCES vector_parsing.cpp model_command.cpp control_cycle.cpp reference_factory.cpp offline_run.cpp
-          daemon_state_machine.cpp daemon_loop.cpp reload_plan.cpp state_dir_lock.cpp
+          daemon_state_machine.cpp daemon_loop.cpp reload_plan.cpp state_dir_lock.cpp seconds_option.cpp
           metrics_report.cpp analysis_commands.cpp loop_snapshot.cpp daemon.cpp daemon_process.cpp
           control_socket_server.cpp control_client.cpp status_text.cpp systemd_notifier.cpp
           theta_store.cpp simulated_robot.cpp

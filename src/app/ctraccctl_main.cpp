@@ -2,36 +2,11 @@
 // command line is parsed here; everything else is run_ctl_command() in control_client.cpp.
 
 #include <CLI/CLI.hpp>
-#include <charconv>
-#include <cmath>
 #include <iostream>
 #include <string>
-#include <system_error>
 
 #include "ctracc/app/control_client.hpp"
-
-namespace {
-
-// --timeout S: a finite number of seconds > 0. CLI::PositiveNumber takes "nan" (then refused by
-// the client as if the daemon were missing: exit 3) and "inf"; the whole text must be the
-// number.
-std::string check_timeout(const std::string& text) {
-  double value = 0.0;
-  const char* begin = text.data();
-  const char* end = text.data() + text.size();
-  if (begin != end && *begin == '+') ++begin;
-  const auto [ptr, ec] = std::from_chars(begin, end, value);
-  if (begin == end || ptr != end || (ec != std::errc{} && ec != std::errc::result_out_of_range)) {
-    return "'" + text + "' is not a number of seconds";
-  }
-  if (ec == std::errc::result_out_of_range || !std::isfinite(value)) {
-    return "'" + text + "' is not a finite number of seconds";
-  }
-  if (!(value > 0.0)) return "'" + text + "' must be more than 0 s";
-  return {};
-}
-
-}  // namespace
+#include "ctracc/app/seconds_option.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
@@ -42,7 +17,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--timeout", invocation.client.timeout_s, "seconds to wait for a reply")
       ->capture_default_str()
-      ->check(CLI::Validator(check_timeout, "SECONDS"));
+      ->check(CLI::Validator(
+          [](const std::string& t) { return seconds_option_problem(t, SecondsRange::kPositive); },
+          "SECONDS"));
 
   const struct {
     const char* name;

@@ -1,36 +1,11 @@
 // ctraccd: the real-time joint-servo controller daemon. Thin: run_daemon_process does the work.
 
 #include <CLI/CLI.hpp>
-#include <charconv>
-#include <cmath>
 #include <iostream>
 #include <string>
-#include <system_error>
 
 #include "ctracc/app/daemon_process.hpp"
-
-namespace {
-
-// --duration S: a finite number of seconds >= 0, 0 meaning "until stopped" (run.daemon_duration_s,
-// docs/CONFIG.md). CLI11's own conversion takes "nan", "inf", "-1" and "1e400", each of which
-// made the daemon run forever; the whole text must be the number.
-std::string check_duration(const std::string& text) {
-  double value = 0.0;
-  const char* begin = text.data();
-  const char* end = text.data() + text.size();
-  if (begin != end && *begin == '+') ++begin;
-  const auto [ptr, ec] = std::from_chars(begin, end, value);
-  if (begin == end || ptr != end || (ec != std::errc{} && ec != std::errc::result_out_of_range)) {
-    return "'" + text + "' is not a number of seconds";
-  }
-  if (ec == std::errc::result_out_of_range || !std::isfinite(value)) {
-    return "'" + text + "' is not a finite number of seconds";
-  }
-  if (value < 0.0) return "'" + text + "' is negative (0 runs until stopped)";
-  return {};
-}
-
-}  // namespace
+#include "ctracc/app/seconds_option.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
@@ -51,7 +26,11 @@ int main(int argc, char** argv) {
   CLI::Option* duration_opt =
       app.add_option("--duration", duration,
                      "Stop after tracking this long, s (0: run until stopped)")
-          ->check(CLI::Validator(check_duration, "SECONDS"));
+          ->check(CLI::Validator(
+              [](const std::string& t) {
+                return seconds_option_problem(t, SecondsRange::kZeroOrMore);
+              },
+              "SECONDS"));
   CLI::Option* enable_opt = app.add_flag("--enable", enable, "Approach and track at once");
   CLI::Option* log_opt =
       app.add_option("--log", log_path, "Telemetry CSV (overrides telemetry.log_path)");

@@ -87,37 +87,28 @@ TEST(DaemonSafety, StaleFeedbackDuringTheStopRampStillEndsTheProcess) {
       << d.file("stdout.txt");
 }
 
-TEST(DaemonSafety, ASecondSigtermEndsTheStopAtOnce) {
-  const std::string dir = temp_dir("second_sigterm");
-  DaemonYaml y;
-  y.stop_ramp_s = 30.0;
-  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
-  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
-  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
-  d.signal(SIGTERM);
-  ASSERT_TRUE(d.wait_for_state("stopping", 5)) << d.command("status").dump();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_EQ(d.command("status")["state"], "stopping");  // a 30 s ramp is still under way
-  const auto t0 = Clock::now();
-  d.signal(SIGTERM);
-  EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
-  EXPECT_LT(seconds_since(t0), 3.0);
-  EXPECT_NE(d.file("stderr.txt").find("second SIGTERM: ending the loop now"), std::string::npos)
-      << d.file("stderr.txt");
-  EXPECT_NE(d.file("stdout.txt").find("Θ saved to "), std::string::npos);
-}
-
-TEST(DaemonSafety, SigintAfterSigtermEndsAtOnceToo) {
-  const std::string dir = temp_dir("sigint_after");
-  DaemonYaml y;
-  y.stop_ramp_s = 30.0;
-  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
-  DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
-  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
-  d.signal(SIGTERM);
-  ASSERT_TRUE(d.wait_for_state("stopping", 5));
-  d.signal(SIGINT);
-  EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
+TEST(DaemonSafety, ASecondStopSignalEndsTheStopAtOnce) {
+  for (const int second : {SIGTERM, SIGINT}) {
+    const std::string name = second == SIGTERM ? "SIGTERM" : "SIGINT";
+    const std::string dir = temp_dir("second_" + name);
+    DaemonYaml y;
+    y.stop_ramp_s = 30.0;
+    ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
+    DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+    ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+    d.signal(SIGTERM);
+    ASSERT_TRUE(d.wait_for_state("stopping", 5)) << d.command("status").dump();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    EXPECT_EQ(d.command("status")["state"], "stopping");  // a 30 s ramp is still under way
+    const auto t0 = Clock::now();
+    d.signal(second);
+    EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
+    EXPECT_LT(seconds_since(t0), 3.0) << name;
+    EXPECT_NE(d.file("stderr.txt").find("second " + name + ": ending the loop now"),
+              std::string::npos)
+        << d.file("stderr.txt");
+    EXPECT_NE(d.file("stdout.txt").find("Θ saved to "), std::string::npos);
+  }
 }
 
 TEST(DaemonSafety, ReloadStormAgainstATrackingArm) {
