@@ -7,5 +7,6 @@ ctracc_module(traj
     cubic_spline.cpp
     hold_reference.cpp
     quintic_move.cpp
+    rest_quintic.cpp
     sinusoid_reference.cpp
   PUBLIC_DEPS Eigen3::Eigen)

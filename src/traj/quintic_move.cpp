@@ -61,6 +61,12 @@ void quintic_coefficients(double q0, double v0, double a0, double q1, double v1,
   c[5] = (12 * d - 6 * (v1 + v0) * T + (a1 - a0) * T2) / (2 * T3 * T2);
 }
 
+void quintic_state(const double c[6], double t, double& q, double& v, double& a) noexcept {
+  q = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+  v = velocity_at(c, t);
+  a = acceleration_at(c, t);
+}
+
 QuinticPeaks quintic_peaks(const double c[6], double T) noexcept {
   QuinticPeaks peaks;
   auto see = [&](double t) {
@@ -289,11 +295,7 @@ void QuinticMove::sample(double t_s, Eigen::Ref<Eigen::VectorXd> qd,
   }
   for (std::size_t j = 0; j < dof_; ++j) {
     const auto i = static_cast<Eigen::Index>(j);
-    const double* c = &coefficients_[6 * j];
-    const double t = t_s;
-    qd[i] = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
-    dqd[i] = velocity_at(c, t);
-    ddqd[i] = acceleration_at(c, t);
+    quintic_state(&coefficients_[6 * j], t_s, qd[i], dqd[i], ddqd[i]);
   }
 }
 

@@ -6,3 +6,4 @@ ctracc_add_test(test_traj_csv_reference SOURCES csv_reference_test.cpp LIBS ctra
 ctracc_add_test(test_traj_quintic_move SOURCES quintic_move_test.cpp LIBS ctracc::traj LABELS unit)
 ctracc_add_test(test_traj_approach_then_track SOURCES approach_then_track_test.cpp
                 LIBS ctracc::traj LABELS unit)
+ctracc_add_test(test_traj_rest_quintic SOURCES rest_quintic_test.cpp LIBS ctracc::traj LABELS unit)

@@ -77,6 +77,9 @@ class QuinticMove final : public Reference {
 void quintic_coefficients(double q0, double v0, double a0, double q1, double v1, double a1,
                           double T, double c[6]) noexcept;
 
+/// rt-safe: position, velocity and acceleration of the quintic c (powers of t) at t.
+void quintic_state(const double c[6], double t, double& q, double& v, double& a) noexcept;
+
 /// Exact peak |velocity| and |acceleration| of the quintic c over [0, T].
 QuinticPeaks quintic_peaks(const double c[6], double T) noexcept;
 
