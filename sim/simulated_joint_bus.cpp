@@ -49,13 +49,29 @@ hal::BusStatus SimulatedJointBus::read(hal::JointState& state) noexcept {
 
 hal::BusStatus SimulatedJointBus::write(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept {
   if (!started_) return hal::BusStatus::kNotStarted;
-  tau_applied_ = tau;
   frames_sent_.fetch_add(plant_.dof(), std::memory_order_relaxed);
+  if (!powered_) {
+    // Unpowered drives ignore the command. Closed brakes hold the joints where they are (the
+    // plant's time goes on); without brakes the joints move freely under zero torque.
+    tau_applied_.setZero();
+    if (options_.brake) {
+      const double t = plant_.time() + options_.period_s;
+      plant_.reset(plant_.q(), tau_applied_ /* zero: at rest */, t);
+      return hal::BusStatus::kOk;
+    }
+  } else {
+    tau_applied_ = tau;
+  }
   if (!plant_.step(tau_applied_, options_.period_s)) {
     send_errors_.fetch_add(1, std::memory_order_relaxed);
     return hal::BusStatus::kBusError;
   }
   return hal::BusStatus::kOk;
+}
+
+bool SimulatedJointBus::request_power(bool on) noexcept {
+  powered_ = on;
+  return true;
 }
 
 void SimulatedJointBus::stop() noexcept {

@@ -67,11 +67,12 @@ std::string connect_error(const std::string& path, int error, double timeout_s) 
 // One request on a new connection; again, on another, while the daemon answers "retry": true
 // (it closed the connection to make room before reading the request: nothing was executed), up
 // to 5 times within the timeout. An estop must get through while other clients hold the slots.
-nlohmann::json request_with_retry(const ControlClientOptions& options, const std::string& command) {
+nlohmann::json request_with_retry(const ControlClientOptions& options,
+                                  const nlohmann::json& request) {
   const auto deadline = deadline_after(options.timeout_s);
   for (int attempt = 1;; ++attempt) {
     ControlClient client(options);
-    nlohmann::json reply = client.request({{"cmd", command}});
+    nlohmann::json reply = client.request(request);
     const auto retry = reply.find("retry");
     const bool again = !reply["ok"].get<bool>() && retry != reply.end() && retry->is_boolean() &&
                        retry->get<bool>();
@@ -200,7 +201,9 @@ int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ost
     return kCtlExitUsage;
   }
   try {
-    const nlohmann::json reply = request_with_retry(invocation.client, command);
+    nlohmann::json request = invocation.arguments;
+    request["cmd"] = command;
+    const nlohmann::json reply = request_with_retry(invocation.client, request);
     if (invocation.json)
       out << reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
     if (!reply["ok"].get<bool>()) {

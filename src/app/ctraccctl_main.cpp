@@ -7,6 +7,7 @@
 
 #include "ctracc/app/control_client.hpp"
 #include "ctracc/app/seconds_option.hpp"
+#include "ctracc/app/vector_parsing.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
@@ -26,19 +27,40 @@ int main(int argc, char** argv) {
     const char* help;
   } commands[] = {
       {"status", "state, fault, timing statistics, rho per joint, log and bus counters"},
-      {"enable", "approach the trajectory's start and track it"},
-      {"disable", "stop tracking: hold still"},
+      {"enable", "power the drives and hold the arm where it is"},
+      {"move", "move smoothly to --to q1,...,qn and hold there"},
+      {"track", "approach the configured trajectory's start, then track it"},
+      {"hold", "decelerate within the limits and hold where the arm comes to rest"},
+      {"disable", "come to rest, hold, then leave power (safety.disable_action)"},
       {"estop", "emergency stop: latch a fault and apply the fault reaction"},
       {"reset", "clear a latched fault (CiA 402 drives in Fault are reset too)"},
       {"reload", "read the configuration file again and apply it (like SIGHUP)"},
       {"stats", "the statistics of status (--json: the reply object as is)"},
       {"dump", "the post-mortem records of the latched fault, as CSV"},
   };
+  std::string to, max_velocity, max_acceleration;
+  double duration_s = 0.0;
   for (const auto& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     sub->add_flag("--json", invocation.json, "print the daemon's reply as one JSON object");
     if (std::string(c.name) == "dump") {
       sub->add_option("--out", invocation.out_file, "write the CSV to this file (default stdout)");
+    }
+    if (std::string(c.name) == "move") {
+      sub->add_option("--to", to, "target positions, rad (m), one per joint: q1,q2,...")
+          ->required();
+      sub->add_option("--duration", duration_s,
+                      "take this long, s (default: as fast as the limits allow)")
+          ->check(CLI::Validator(
+              [](const std::string& t) {
+                return seconds_option_problem(t, SecondsRange::kPositive);
+              },
+              "SECONDS"));
+      sub->add_option("--max-velocity", max_velocity,
+                      "rad/s (m/s): one value or one per joint, at most motion.max_velocity_rad_s");
+      sub->add_option("--max-acceleration", max_acceleration,
+                      "rad/s^2 (m/s^2): one value or one per joint, at most "
+                      "motion.max_acceleration_rad_s2");
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
@@ -47,6 +69,27 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e, std::cout, std::cerr);
     return code == 0 ? kCtlExitOk : kCtlExitUsage;
+  }
+  if (invocation.command == "move") {
+    // The numbers are checked here (finite, well formed); the daemon checks them against the
+    // robot (one per joint, within the limits).
+    try {
+      invocation.arguments["to"] = parse_vector(to, "--to");
+      if (duration_s > 0.0) invocation.arguments["duration_s"] = duration_s;
+      if (!max_velocity.empty()) {
+        const std::vector<double> v = parse_vector(max_velocity, "--max-velocity");
+        invocation.arguments["max_velocity_rad_s"] =
+            v.size() == 1 ? nlohmann::json(v[0]) : nlohmann::json(v);
+      }
+      if (!max_acceleration.empty()) {
+        const std::vector<double> a = parse_vector(max_acceleration, "--max-acceleration");
+        invocation.arguments["max_acceleration_rad_s2"] =
+            a.size() == 1 ? nlohmann::json(a[0]) : nlohmann::json(a);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "ctraccctl: move: " << e.what() << '\n';
+      return kCtlExitUsage;
+    }
   }
   return run_ctl_command(invocation, std::cout, std::cerr);
 }

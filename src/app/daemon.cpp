@@ -14,6 +14,7 @@
 #include "ctracc/app/reload_plan.hpp"
 #include "ctracc/app/simulated_robot.hpp"
 #include "ctracc/app/theta_store.hpp"
+#include "ctracc/app/vector_parsing.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/rt/monotonic_clock.hpp"
@@ -66,6 +67,7 @@ std::unique_ptr<hal::JointBus> make_bus(const config::Config& c, bool free_runni
   options.time_source =
       free_running_clock ? sim::TimeSource::kPlantTime : sim::TimeSource::kMonotonic;
   options.feedback_stops_after_s = c.hal.sim.feedback_stops_after_s;
+  options.brake = c.hal.sim.brake;
   return std::make_unique<sim::SimulatedJointBus>(std::move(plant), options);
 }
 
@@ -95,6 +97,16 @@ nlohmann::json vector_json(const Eigen::VectorXd& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i)
     out.push_back(std::isfinite(v[i]) ? nlohmann::json(v[i]) : nlohmann::json());
   return out;
+}
+
+// The limits every stop is planned with: the reference limits of `motion`.
+traj::RestQuinticLimits stop_limits(const config::Config& c) {
+  traj::RestQuinticLimits l;
+  l.max_velocity_rad_s = c.motion.max_velocity_rad_s;
+  l.max_acceleration_rad_s2 = c.motion.max_acceleration_rad_s2;
+  l.min_duration_s = 0.05;
+  l.max_duration_s = c.motion.stop_max_s;
+  return l;
 }
 
 nlohmann::json limits_json(const safety::GuardOptions& g) {
@@ -185,29 +197,40 @@ void Daemon::start() {
   if (started_.exchange(true)) return;
   bus_->start();
   // Where the robot is, before anything moves.
-  hal::JointState state(config_.dof());
-  const hal::BusStatus status = bus_->read(state);
+  traj::HoldReferenceOptions hold;
+  hold.position = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(config_.dof()));
+  placeholder_ = std::make_unique<traj::HoldReference>(hold);  // the loop plans its own
+  cycle_ = std::make_unique<ControlCycle>(*bus_, *placeholder_, *controller_, *guard_, sink_.get());
+  const hal::BusStatus status = cycle_->read_feedback();
   if (status != hal::BusStatus::kOk) {
     throw hal::HalError(
         fmt::format("no feedback from the drives at start ({})", hal::to_string(status)));
   }
-  traj::HoldReferenceOptions hold;
-  hold.position = state.q;
-  reference_ = std::make_unique<traj::HoldReference>(hold);
-  cycle_ = std::make_unique<ControlCycle>(*bus_, *reference_, *controller_, *guard_, sink_.get());
   DaemonLoopOptions loop_options;
   loop_options.period_s = period_s_;
-  loop_options.stop_ramp_s = config_.loop.stop_ramp_s;
+  loop_options.machine.disable_action = config_.safety.disable_action;
+  loop_options.machine.stop_ramp_s = config_.loop.stop_ramp_s;
+  loop_options.machine.brake_delay_s = config_.safety.brake_delay_s;
   loop_options.daemon_duration_s = config_.run.daemon_duration_s;
+  loop_options.stop_limits = stop_limits(config_);
   loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
   if (config_.run.enable_on_start) {
+    // Enable, then the configured trajectory through its approach, before the first tick.
+    const Eigen::VectorXd q = cycle_->state().q;
     auto motion = std::make_unique<traj::ApproachThenTrack>(
-        make_trajectory(config_.trajectory, config_.dof(), state.q), state.q,
-        config_.trajectory.approach);
+        make_trajectory(config_.trajectory, config_.dof(), q), q, config_.trajectory.approach);
+    MotionRequest request;
+    request.kind = MotionRequest::Kind::kTrack;
+    request.trajectory = motion.get();
+    request.expected_start = q;
     LoopChanges changes;
-    changes.motion = motion.get();
-    loop_->apply_before_start(changes);  // the loop thread does not run yet
-    reference_ = std::move(motion);      // the hold reference is no longer sampled
+    changes.motion = &request;
+    loop_->apply_before_start(kCommandEnable, changes);  // the loop thread does not run yet
+    if (changes.motion_refusal != MotionRefusal::kNone) {
+      throw hal::HalError(fmt::format("run.enable_on_start: the trajectory did not start ({})",
+                                      to_string(changes.motion_refusal)));
+    }
+    trajectory_ = std::move(motion);
   }
   if (log_) log_->start();
 
@@ -257,7 +280,9 @@ void Daemon::request_stop_now() noexcept {
 }
 
 double Daemon::stop_bound_s() const noexcept {
-  return 2.0 * config_.loop.stop_ramp_s + 1.0;
+  // The deceleration to rest, leaving power, and a fault during either with its reaction.
+  return config_.motion.stop_max_s + config_.safety.brake_delay_s + 2.0 * config_.loop.stop_ramp_s +
+         1.0;
 }
 
 bool Daemon::wait_for_loop_end(double timeout_s) const {
@@ -347,23 +372,150 @@ nlohmann::json Daemon::enable() {
     return error_reply(fmt::format("cannot enable while {}{}", to_string(v.state),
                                    v.state == DaemonState::kFaulted ? " (reset first)" : ""));
   }
+  return command(kCommandEnable, "enable");
+}
+
+nlohmann::json Daemon::hold() {
+  const LoopView v = snapshot_.read();
+  if (!loop_running_.load()) return error_reply("the loop is not running");
+  if (v.state == DaemonState::kDisabled || v.state == DaemonState::kFaulted || v.exit_pending) {
+    return error_reply(fmt::format("cannot hold while {}", to_string(v.state)));
+  }
+  return command(kCommandHold, "hold");
+}
+
+nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
+  LoopChanges changes;
+  changes.motion = &request;
+  if (!hand_over(changes)) return error_reply("the loop did not take the motion in time");
+  if (changes.motion_refusal == MotionRefusal::kState) {
+    return error_reply(fmt::format("cannot {} while {}{}", name, to_string(changes.state_after),
+                                   changes.state_after == DaemonState::kDisabled ? " (enable first)"
+                                   : changes.state_after == DaemonState::kMoving ||
+                                           changes.state_after == DaemonState::kTracking
+                                       ? " (hold first)"
+                                       : ""));
+  }
+  if (changes.motion_refusal == MotionRefusal::kLimits) {
+    return error_reply(fmt::format(
+        "a move of {:g} s from where the arm is would exceed motion.max_velocity_rad_s or "
+        "motion.max_acceleration_rad_s2 (give a longer --duration, or none)",
+        request.duration_s));
+  }
+  if (changes.motion_refusal != MotionRefusal::kNone)
+    return error_reply(std::string(name) + ": " + to_string(changes.motion_refusal));
+  return {{"ok", true},
+          {"command", name},
+          {"state", to_string(changes.state_after)},
+          {"duration_s", changes.motion_duration_s}};
+}
+
+nlohmann::json Daemon::track() {
+  const LoopView v = snapshot_.read();
+  if (!loop_running_.load()) return error_reply("the loop is not running");
+  if (v.state != DaemonState::kHolding) {
+    return error_reply(fmt::format("cannot track while {}{}", to_string(v.state),
+                                   v.state == DaemonState::kDisabled ? " (enable first)"
+                                   : v.state == DaemonState::kMoving ||
+                                           v.state == DaemonState::kTracking ||
+                                           v.state == DaemonState::kStopping
+                                       ? " (hold first)"
+                                       : ""));
+  }
+  // The approach starts where the arm is held: the published reference position.
   std::unique_ptr<traj::ApproachThenTrack> motion;
   try {
     motion = std::make_unique<traj::ApproachThenTrack>(
-        make_trajectory(config_.trajectory, config_.dof(), v.q), v.q, config_.trajectory.approach);
+        make_trajectory(config_.trajectory, config_.dof(), v.qd), v.qd,
+        config_.trajectory.approach);
   } catch (const std::exception& e) {
     return error_reply(std::string("cannot plan the approach: ") + e.what());
   }
-  const double approach_s = motion->approach_duration_s();
-  LoopChanges changes;
-  changes.motion = motion.get();
-  if (!hand_over(changes)) return error_reply("the loop did not take the new motion");
-  if (!changes.motion_started) {
-    // The state changed between the check above and the tick (a fault latched, a stop began).
-    return error_reply(fmt::format("cannot enable while {}", to_string(changes.state_after)));
+  MotionRequest request;
+  request.kind = MotionRequest::Kind::kTrack;
+  request.trajectory = motion.get();
+  request.expected_start = v.qd;
+  nlohmann::json reply = start_motion(request, "track");
+  if (reply.value("ok", false)) {
+    trajectory_ = std::move(motion);  // the previous one is no longer sampled
+    reply["approach_s"] = reply["duration_s"];
+    reply.erase("duration_s");
   }
-  reference_ = std::move(motion);  // the previous one is no longer sampled
-  return {{"ok", true}, {"state", "approach"}, {"approach_s", approach_s}};
+  return reply;
+}
+
+nlohmann::json Daemon::move(const nlohmann::json& request) {
+  const std::size_t n = config_.dof();
+  const auto index = static_cast<Eigen::Index>(n);
+  if (!loop_running_.load()) return error_reply("the loop is not running");
+  const auto numbers = [&](const char* key, bool required,
+                           const Eigen::VectorXd& fallback) -> Eigen::VectorXd {
+    if (!request.contains(key)) {
+      if (required) throw UsageError(fmt::format("move: \"{}\" is required", key));
+      return fallback;
+    }
+    const nlohmann::json& j = request[key];
+    Eigen::VectorXd out(index);
+    if (j.is_number()) {
+      out.setConstant(j.get<double>());
+    } else if (j.is_array() && j.size() == n) {
+      for (std::size_t k = 0; k < n; ++k) {
+        if (!j[k].is_number()) throw UsageError(fmt::format("move: \"{}\" has a non-number", key));
+        out[static_cast<Eigen::Index>(k)] = j[k].get<double>();
+      }
+    } else {
+      throw UsageError(fmt::format("move: \"{}\" must be a number or {} numbers", key, n));
+    }
+    for (Eigen::Index i = 0; i < index; ++i) {
+      if (!std::isfinite(out[i]))
+        throw UsageError(fmt::format("move: \"{}\" of joint {} is not finite", key, i + 1));
+    }
+    return out;
+  };
+  MotionRequest m;
+  m.kind = MotionRequest::Kind::kMove;
+  try {
+    if (request.contains("to") && !request["to"].is_array())
+      throw UsageError(fmt::format("move: \"to\" must be a list of {} positions", n));
+    m.target = numbers("to", true, {});
+    const config::MotionConfig& limits = config_.motion;
+    m.limits = stop_limits(config_);
+    m.limits.max_velocity_rad_s = numbers("max_velocity_rad_s", false, limits.max_velocity_rad_s);
+    m.limits.max_acceleration_rad_s2 =
+        numbers("max_acceleration_rad_s2", false, limits.max_acceleration_rad_s2);
+    m.limits.max_duration_s = 600.0;
+    const safety::GuardOptions& g = config_.safety.guard;
+    for (Eigen::Index i = 0; i < index; ++i) {
+      if (!(m.limits.max_velocity_rad_s[i] > 0.0) ||
+          m.limits.max_velocity_rad_s[i] > limits.max_velocity_rad_s[i]) {
+        throw UsageError(fmt::format(
+            "move: max_velocity_rad_s of joint {} must be in (0, {:g}] (motion.max_velocity_rad_s)",
+            i + 1, limits.max_velocity_rad_s[i]));
+      }
+      if (!(m.limits.max_acceleration_rad_s2[i] > 0.0) ||
+          m.limits.max_acceleration_rad_s2[i] > limits.max_acceleration_rad_s2[i]) {
+        throw UsageError(
+            fmt::format("move: max_acceleration_rad_s2 of joint {} must be in (0, "
+                        "{:g}] (motion.max_acceleration_rad_s2)",
+                        i + 1, limits.max_acceleration_rad_s2[i]));
+      }
+      if (m.target[i] < g.position_lower_rad[i] || m.target[i] > g.position_upper_rad[i]) {
+        throw UsageError(fmt::format(
+            "move: joint {} target {:g} rad is outside the position limits [{:g}, {:g}]", i + 1,
+            m.target[i], g.position_lower_rad[i], g.position_upper_rad[i]));
+      }
+    }
+    if (request.contains("duration_s")) {
+      if (!request["duration_s"].is_number())
+        throw UsageError("move: \"duration_s\" must be a number");
+      m.duration_s = request["duration_s"].get<double>();
+      if (!(m.duration_s > 0.0) || !(m.duration_s <= 600.0))
+        throw UsageError("move: \"duration_s\" must be in (0, 600] s");
+    }
+  } catch (const UsageError& e) {
+    return error_reply(e.what());
+  }
+  return start_motion(m, "move");
 }
 
 nlohmann::json Daemon::command(LoopCommand c, const char* name) {
@@ -424,15 +576,18 @@ nlohmann::json Daemon::reload() noexcept {
         return refuse(fmt::format("{}: safety: {}", next.file, e.what()));
       }
     }
+    std::unique_ptr<traj::RestQuinticLimits> motion;
+    if (plan.motion_changed) motion = std::make_unique<traj::RestQuinticLimits>(stop_limits(next));
     // The same rule bases (same fingerprint): the learned Θ is kept, copied over at the swap.
     const bool keep_theta =
         controller && controller->rule_base_count() > 0 &&
         controller_fingerprint(*controller) == controller_fingerprint(*controller_);
-    if (controller || limits) {
+    if (controller || limits || motion) {
       LoopChanges changes;
       changes.controller = controller.get();
       changes.adopt_theta = keep_theta;
       changes.limits = limits.get();
+      changes.stop_limits = motion.get();  // copied by the loop
       if (!hand_over(changes)) return refuse("the loop did not take the new configuration in time");
       // Acknowledged: the loop no longer uses what these replace, which is released here.
       if (controller) controller_ = std::move(controller);
@@ -440,6 +595,7 @@ nlohmann::json Daemon::reload() noexcept {
     }
     config_.controller = next.controller;
     config_.safety = next.safety;
+    config_.motion = next.motion;
     config_.trajectory = next.trajectory;
     config_.values = next.values;
     ++reloads_applied_;
@@ -553,11 +709,16 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
     std::lock_guard<std::mutex> lock(control_mutex_);
     if (cmd == "status" || cmd == "stats") return status_json();
     if (cmd == "enable") return enable();
+    if (cmd == "hold") return hold();
+    if (cmd == "move") return move(request);
+    if (cmd == "track") return track();
     if (cmd == "disable") return command(kCommandDisable, "disable");
     if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
     return error_reply(fmt::format(
-        "unknown command '{}' (status, stats, enable, disable, estop, reset, reload, dump)", cmd));
+        "unknown command '{}' (status, stats, enable, move, track, hold, disable, estop, reset, "
+        "reload, dump)",
+        cmd));
   } catch (const std::exception& e) {
     return error_reply(e.what());
   }

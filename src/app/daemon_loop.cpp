@@ -4,20 +4,137 @@
 
 namespace ctracc::app {
 
+const char* to_string(MotionRefusal refusal) noexcept {
+  switch (refusal) {
+    case MotionRefusal::kNone:
+      return "started";
+    case MotionRefusal::kState:
+      return "refused in this state";
+    case MotionRefusal::kMoved:
+      return "the arm moved since the motion was planned";
+    case MotionRefusal::kLimits:
+      return "the move would exceed the reference limits";
+    case MotionRefusal::kNotStartedYet:
+      return "not taken by the loop";
+  }
+  return "unknown";
+}
+
 DaemonLoop::DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatistics& statistics,
                        LoopSnapshot& snapshot, Options options)
     : cycle_(cycle),
       bus_(bus),
       statistics_(statistics),
       snapshot_(snapshot),
-      options_(options),
-      machine_(DaemonStateMachineOptions{options.stop_ramp_s}) {}
+      options_(std::move(options)),
+      machine_(options_.machine),
+      hold_(bus.dof()),
+      move_(bus.dof()),
+      stop_(bus.dof()) {
+  const auto n = static_cast<Eigen::Index>(bus.dof());
+  for (Eigen::VectorXd* v : {&now_q_, &now_dq_, &now_ddq_, &zeros_}) v->setZero(n);
+  // Until enabled the reference is the measured state (the cycle does not sample it); a hold
+  // at the start position stands ready.
+  hold_at(cycle_.state().q, 0.0);
+}
 
 void DaemonLoop::begin(std::int64_t first_deadline_ns) noexcept {
   first_deadline_ns_ = first_deadline_ns;
   // The feedback read at start-up may be older than the staleness limit by the time the loop
   // runs (drive start-up, thread creation): ages count from the loop's first deadline.
   cycle_.guard().set_staleness_origin(first_deadline_ns);
+}
+
+void DaemonLoop::sample_now(double loop_t) noexcept {
+  active_->sample(loop_t - active_start_s_, now_q_, now_dq_, now_ddq_);
+}
+
+void DaemonLoop::use(const traj::Reference& reference, double loop_t) noexcept {
+  active_ = &reference;
+  active_start_s_ = loop_t;
+  cycle_.set_reference(reference);
+}
+
+void DaemonLoop::hold_at(const Eigen::VectorXd& q, double loop_t) noexcept {
+  // A rest quintic from q to q: it stands at q from its start on.
+  traj::RestQuinticLimits& l = options_.stop_limits;
+  hold_.plan_to(q, zeros_, zeros_, q, l);
+  trajectory_ = nullptr;
+  use(hold_, loop_t);
+}
+
+void DaemonLoop::on_event(DaemonEvent event, double loop_t) noexcept {
+  const DaemonState before = machine_.state();
+  if (!machine_.on(event, loop_t)) return;
+  const DaemonState after = machine_.state();
+  if (after == DaemonState::kStopping && before != DaemonState::kStopping) {
+    // To rest from wherever the reference is now, within the stop limits.
+    sample_now(loop_t);
+    stop_.plan_stop(now_q_, now_dq_, now_ddq_, options_.stop_limits);
+    trajectory_ = nullptr;
+    use(stop_, loop_t);
+  }
+  if (before == DaemonState::kDisabled && after == DaemonState::kHolding) {
+    // Enabled: hold where the arm is (the measured position, the arm at rest or braked).
+    if (!powered_) {
+      bus_.request_power(true);
+      powered_ = true;
+    }
+    hold_at(cycle_.state().q, loop_t);
+  }
+  if (after == DaemonState::kDisabling && machine_.brake_requested() && powered_) {
+    // The drives leave operation and close their brakes; the law holds meanwhile.
+    bus_.request_power(false);
+    powered_ = false;
+  }
+  if (after == DaemonState::kFaulted) trajectory_ = nullptr;
+}
+
+void DaemonLoop::start_motion(MotionRequest& request, LoopChanges& changes,
+                              double loop_t) noexcept {
+  const DaemonEvent event =
+      request.kind == MotionRequest::Kind::kMove ? DaemonEvent::kMove : DaemonEvent::kTrack;
+  if (!machine_.accepts(event)) {
+    changes.motion_refusal = MotionRefusal::kState;
+    return;
+  }
+  if (request.kind == MotionRequest::Kind::kMove) {
+    // From the reference's state at this tick: a move while moving continues without a jump.
+    sample_now(loop_t);
+    bool within = false;
+    if (request.duration_s > 0.0) {
+      traj::RestQuinticLimits fixed = request.limits;
+      fixed.min_duration_s = request.duration_s;
+      fixed.max_duration_s = request.duration_s;
+      within = move_.plan_to(now_q_, now_dq_, now_ddq_, request.target, fixed);
+    } else {
+      within = move_.plan_to(now_q_, now_dq_, now_ddq_, request.target, request.limits);
+    }
+    if (!within) {
+      // The plan is not used: the reference that runs stays as it is.
+      changes.motion_refusal = MotionRefusal::kLimits;
+      return;
+    }
+    machine_.on(event, loop_t);
+    trajectory_ = nullptr;
+    use(move_, loop_t);
+    changes.motion_duration_s = move_.duration_s();
+  } else {
+    // A trajectory is entered from holding only, through an approach planned off the loop from
+    // the hold position: the position must still be that one.
+    sample_now(loop_t);
+    for (Eigen::Index i = 0; i < now_q_.size(); ++i) {
+      if (std::abs(now_q_[i] - request.expected_start[i]) > 1e-9) {
+        changes.motion_refusal = MotionRefusal::kMoved;
+        return;
+      }
+    }
+    machine_.on(event, loop_t);
+    trajectory_ = request.trajectory;
+    use(*request.trajectory, loop_t);
+    changes.motion_duration_s = request.trajectory->approach_duration_s();
+  }
+  changes.motion_refusal = MotionRefusal::kNone;
 }
 
 void DaemonLoop::apply(LoopChanges& changes, double loop_t) noexcept {
@@ -29,17 +146,18 @@ void DaemonLoop::apply(LoopChanges& changes, double loop_t) noexcept {
     cycle_.set_controller(*changes.controller);
   }
   if (changes.limits != nullptr) cycle_.guard().set_limits(*changes.limits);
-  if (changes.motion != nullptr && machine_.on(DaemonEvent::kEnable, loop_t)) {
-    cycle_.set_reference(*changes.motion);
-    motion_ = changes.motion;
-    motion_start_s_ = loop_t;
-    changes.motion_started = true;
-  }
+  if (changes.stop_limits != nullptr) options_.stop_limits = *changes.stop_limits;
+  if (changes.motion != nullptr) start_motion(*changes.motion, changes, loop_t);
   changes.state_after = machine_.state();
 }
 
-void DaemonLoop::take_commands(const rt::TickTiming& timing, double loop_t) noexcept {
-  const std::uint32_t commands = commands_.exchange(0);
+void DaemonLoop::apply_before_start(std::uint32_t commands, LoopChanges& changes) noexcept {
+  take_commands(commands, 0, 0.0);
+  apply(changes, 0.0);
+}
+
+void DaemonLoop::take_commands(std::uint32_t commands, std::int64_t now_ns,
+                               double loop_t) noexcept {
   if (commands == 0) return;
   safety::Guard& guard = cycle_.guard();
   if (commands & kCommandEstop) guard.emergency_stop(tick_, loop_t);
@@ -48,12 +166,40 @@ void DaemonLoop::take_commands(const rt::TickTiming& timing, double loop_t) noex
     // if one does not come back.
     bus_.request_fault_reset();
     guard.reset();
-    guard.set_staleness_origin(timing.wake_ns);
-    machine_.on(DaemonEvent::kReset, loop_t);
+    guard.set_staleness_origin(now_ns);
+    on_event(DaemonEvent::kReset, loop_t);
   }
-  if (commands & kCommandDisable) machine_.on(DaemonEvent::kDisable, loop_t);
-  if (commands & kCommandStop) machine_.on(DaemonEvent::kStop, loop_t);
-  if (commands & kCommandStopNow) machine_.on(DaemonEvent::kStopNow, loop_t);
+  if (commands & kCommandEnable) on_event(DaemonEvent::kEnable, loop_t);
+  if (commands & kCommandHold) on_event(DaemonEvent::kHold, loop_t);
+  if (commands & kCommandDisable) on_event(DaemonEvent::kDisable, loop_t);
+  if (commands & kCommandStop) on_event(DaemonEvent::kStop, loop_t);
+  if (commands & kCommandStopNow) on_event(DaemonEvent::kStopNow, loop_t);
+}
+
+void DaemonLoop::check_motion_end(double loop_t) noexcept {
+  const double t = loop_t - active_start_s_;
+  switch (machine_.state()) {
+    case DaemonState::kMoving:
+      if (trajectory_ != nullptr) {
+        if (trajectory_->tracking(t)) on_event(DaemonEvent::kApproachDone, loop_t);
+      } else if (t >= move_.duration_s()) {
+        on_event(DaemonEvent::kArrived, loop_t);
+      }
+      break;
+    case DaemonState::kTracking:
+      if (trajectory_ != nullptr && options_.daemon_duration_s > 0.0 &&
+          trajectory_->tracking_time_s(t) >= options_.daemon_duration_s) {
+        on_event(DaemonEvent::kStop, loop_t);
+      } else if (t >= active_->duration_s()) {
+        on_event(DaemonEvent::kTrajectoryDone, loop_t);  // it holds its last position
+      }
+      break;
+    case DaemonState::kStopping:
+      if (t >= stop_.duration_s()) on_event(DaemonEvent::kAtRest, loop_t);
+      break;
+    default:
+      break;
+  }
 }
 
 bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
@@ -64,12 +210,13 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
     apply(*changes, loop_t);
     hand_over_.done(changes);
   }
-  take_commands(timing, loop_t);
-  if (cycle_.guard().faulted()) machine_.on(DaemonEvent::kFault, loop_t);
+  take_commands(commands_.exchange(0), timing.wake_ns, loop_t);
+  if (cycle_.guard().faulted()) on_event(DaemonEvent::kFault, loop_t);
   machine_.advance(loop_t);
 
   CycleCommand command;
-  command.reference_time_s = loop_t - motion_start_s_;
+  command.reference_time_s = loop_t - active_start_s_;
+  // Telemetry shows the trajectory's own time axis while tracking, the loop's otherwise.
   command.log_time_s = loop_t;
   command.dt_s = options_.period_s * static_cast<double>(1 + timing.missed_periods);
   command.now_ns = timing.wake_ns;
@@ -78,16 +225,8 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   command.torque_scale = machine_.torque_scale(loop_t);
   const CycleResult result = cycle_.run(command);
 
-  if (!result.guard_ok) machine_.on(DaemonEvent::kFault, loop_t);
-  if (motion_ != nullptr && machine_.state() == DaemonState::kApproach &&
-      motion_->tracking(command.reference_time_s)) {
-    machine_.on(DaemonEvent::kApproachDone, loop_t);
-  }
-  if (motion_ != nullptr && machine_.state() == DaemonState::kTracking &&
-      options_.daemon_duration_s > 0.0 &&
-      motion_->tracking_time_s(command.reference_time_s) >= options_.daemon_duration_s) {
-    machine_.on(DaemonEvent::kDurationDone, loop_t);
-  }
+  if (!result.guard_ok) on_event(DaemonEvent::kFault, loop_t);
+  check_motion_end(loop_t);
   machine_.advance(loop_t);
 
   publish(timing, loop_t, start_ns);

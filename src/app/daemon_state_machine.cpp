@@ -8,14 +8,18 @@ const char* to_string(DaemonState state) noexcept {
   switch (state) {
     case DaemonState::kDisabled:
       return "disabled";
-    case DaemonState::kApproach:
-      return "approach";
+    case DaemonState::kHolding:
+      return "holding";
+    case DaemonState::kMoving:
+      return "moving";
     case DaemonState::kTracking:
       return "tracking";
-    case DaemonState::kFaulted:
-      return "faulted";
     case DaemonState::kStopping:
       return "stopping";
+    case DaemonState::kDisabling:
+      return "disabling";
+    case DaemonState::kFaulted:
+      return "faulted";
     case DaemonState::kStopped:
       return "stopped";
   }
@@ -26,10 +30,22 @@ const char* to_string(DaemonEvent event) noexcept {
   switch (event) {
     case DaemonEvent::kEnable:
       return "enable";
+    case DaemonEvent::kMove:
+      return "move";
+    case DaemonEvent::kTrack:
+      return "track";
+    case DaemonEvent::kHold:
+      return "hold";
+    case DaemonEvent::kArrived:
+      return "arrived";
     case DaemonEvent::kApproachDone:
       return "approach done";
-    case DaemonEvent::kDurationDone:
-      return "duration done";
+    case DaemonEvent::kTrajectoryDone:
+      return "trajectory done";
+    case DaemonEvent::kAtRest:
+      return "at rest";
+    case DaemonEvent::kPowerOff:
+      return "power off";
     case DaemonEvent::kDisable:
       return "disable";
     case DaemonEvent::kStop:
@@ -49,37 +65,63 @@ DaemonStateMachine::DaemonStateMachine(Options options) noexcept : options_(opti
 DaemonStateMachine::Next DaemonStateMachine::next(DaemonEvent event) const noexcept {
   using S = DaemonState;
   using E = DaemonEvent;
-  const Next same{state_, exit_pending_, false, false};
+  using P = Pending;
+  const Next same{state_, pending_, false, false};
+  const auto go = [](S s, P p, bool restart = false) { return Next{s, p, restart, true}; };
   if (state_ == S::kStopped) return same;  // terminal
-  // Whatever the state: a second stop request, or the stop's bound, ends the loop now; a
-  // latched fault takes over from any motion (a pending exit is kept, its bound restarts).
-  if (event == E::kStopNow) return {S::kStopped, false, false, true};
+  // Whatever the state: a second stop request, or the stop's bound, ends the loop now; a latched
+  // fault takes over from anything (a pending exit is kept and its bound starts; a pending
+  // disable is moot: the reaction runs until reset).
+  if (event == E::kStopNow) return go(S::kStopped, P::kNone);
   if (event == E::kFault) {
     if (state_ == S::kFaulted) return same;
-    return {S::kFaulted, exit_pending_, exit_pending_, true};
+    const bool exit = pending_ == P::kExit;
+    return go(S::kFaulted, exit ? P::kExit : P::kNone, exit);
   }
   switch (state_) {
     case S::kDisabled:
-      if (event == E::kEnable) return {S::kApproach, false, false, true};
-      if (event == E::kStop) return {S::kStopped, false, false, true};  // nothing to ramp
+      if (event == E::kEnable) return go(S::kHolding, P::kNone);
+      if (event == E::kStop) return go(S::kStopped, P::kNone);  // nothing moves, nothing to leave
       return same;
-    case S::kApproach:
+    case S::kHolding:
+      if (event == E::kMove || event == E::kTrack) return go(S::kMoving, P::kNone);
+      if (event == E::kHold) return go(S::kHolding, P::kNone);  // already: nothing to do
+      if (event == E::kDisable) return go(S::kDisabling, P::kDisable, true);
+      if (event == E::kStop) return go(S::kDisabling, P::kExit, true);
+      return same;
+    case S::kMoving:
     case S::kTracking:
-      if (event == E::kApproachDone && state_ == S::kApproach)
-        return {S::kTracking, false, false, true};
-      if (event == E::kDisable) return {S::kStopping, false, true, true};
-      if (event == E::kStop || (event == E::kDurationDone && state_ == S::kTracking))
-        return {S::kStopping, true, true, true};
+      // A new move continues from where the reference is (no jump); a trajectory needs an
+      // approach planned from rest: hold first.
+      if (event == E::kMove) return go(S::kMoving, P::kNone);
+      if (event == E::kHold) return go(S::kStopping, P::kNone);
+      if (event == E::kDisable) return go(S::kStopping, P::kDisable);
+      if (event == E::kStop) return go(S::kStopping, P::kExit);
+      if (state_ == S::kMoving && event == E::kArrived) return go(S::kHolding, P::kNone);
+      if (state_ == S::kMoving && event == E::kApproachDone) return go(S::kTracking, P::kNone);
+      if (state_ == S::kTracking && event == E::kTrajectoryDone) return go(S::kHolding, P::kNone);
       return same;
     case S::kStopping:
-      // A stop during a disable's ramp: the same ramp goes on, and ends the loop.
-      if (event == E::kStop && !exit_pending_) return {S::kStopping, true, false, true};
+      if (pending_ == P::kNone && event == E::kMove) return go(S::kMoving, P::kNone);
+      if (pending_ == P::kNone && event == E::kHold) return go(S::kStopping, P::kNone);
+      if (pending_ == P::kNone && event == E::kDisable) return go(S::kStopping, P::kDisable);
+      if (pending_ != P::kExit && event == E::kStop) return go(S::kStopping, P::kExit);
+      if (event == E::kAtRest) {
+        if (pending_ == P::kNone) return go(S::kHolding, P::kNone);
+        return go(S::kDisabling, pending_, true);
+      }
+      return same;
+    case S::kDisabling:
+      // A stop during a disable: the same disabling goes on, and ends the loop.
+      if (pending_ != P::kExit && event == E::kStop) return go(S::kDisabling, P::kExit);
+      if (event == E::kPowerOff)
+        return go(pending_ == P::kExit ? S::kStopped : S::kDisabled, P::kNone);
       return same;
     case S::kFaulted:
       // A stop while faulted: the reaction runs on for at most stop_ramp_s, then the loop ends.
-      if (event == E::kStop && !exit_pending_) return {S::kFaulted, true, true, true};
+      if (event == E::kStop && pending_ != P::kExit) return go(S::kFaulted, P::kExit, true);
       // A reset while a stop is under way would start nothing: the stop goes on.
-      if (event == E::kReset && !exit_pending_) return {S::kDisabled, false, false, true};
+      if (event == E::kReset && pending_ != P::kExit) return go(S::kDisabled, P::kNone);
       return same;
     case S::kStopped:
       return same;
@@ -95,30 +137,45 @@ bool DaemonStateMachine::on(DaemonEvent event, double now_s) noexcept {
   const Next n = next(event);
   if (!n.accepted) return false;
   state_ = n.state;
-  exit_pending_ = n.exit_pending;
+  pending_ = n.pending;
   if (n.restart_clock) since_s_ = now_s;
-  advance(now_s);  // a zero-length ramp or bound ends at once
+  advance(now_s);  // a disabling of zero length, or a zero bound, ends at once
   return true;
 }
 
+double DaemonStateMachine::disabling_s() const noexcept {
+  switch (options_.disable_action) {
+    case DisableAction::kBrake:
+      return options_.brake_delay_s;
+    case DisableAction::kZeroTorque:
+      return 0.0;
+    case DisableAction::kRamp:
+      return options_.stop_ramp_s;
+  }
+  return 0.0;
+}
+
 void DaemonStateMachine::advance(double now_s) noexcept {
-  const bool due = now_s - since_s_ >= options_.stop_ramp_s;
-  if (state_ == DaemonState::kStopping && due) {
-    state_ = exit_pending_ ? DaemonState::kStopped : DaemonState::kDisabled;
-    exit_pending_ = false;
-  } else if (state_ == DaemonState::kFaulted && exit_pending_ && due) {
+  if (state_ == DaemonState::kDisabling && now_s - since_s_ >= disabling_s()) {
+    state_ = pending_ == Pending::kExit ? DaemonState::kStopped : DaemonState::kDisabled;
+    pending_ = Pending::kNone;
+  } else if (state_ == DaemonState::kFaulted && pending_ == Pending::kExit &&
+             now_s - since_s_ >= options_.stop_ramp_s) {
     state_ = DaemonState::kStopped;
-    exit_pending_ = false;
+    pending_ = Pending::kNone;
   }
 }
 
 TorqueMode DaemonStateMachine::torque_mode() const noexcept {
   switch (state_) {
-    case DaemonState::kApproach:
+    case DaemonState::kHolding:
+    case DaemonState::kMoving:
     case DaemonState::kTracking:
-      return TorqueMode::kControl;
     case DaemonState::kStopping:
-      return TorqueMode::kRamp;
+      return TorqueMode::kControl;
+    case DaemonState::kDisabling:
+      return options_.disable_action == DisableAction::kRamp ? TorqueMode::kRamp
+                                                             : TorqueMode::kControl;
     case DaemonState::kFaulted:
       return TorqueMode::kFaultReaction;
     case DaemonState::kDisabled:
@@ -142,8 +199,8 @@ double DaemonStateMachine::torque_scale(double now_s) const noexcept {
   return 0.0;
 }
 
-double DaemonStateMachine::exit_due_s() const noexcept {
-  return exit_pending_ ? since_s_ + options_.stop_ramp_s : 0.0;
+bool DaemonStateMachine::brake_requested() const noexcept {
+  return state_ == DaemonState::kDisabling && options_.disable_action == DisableAction::kBrake;
 }
 
 }  // namespace ctracc::app

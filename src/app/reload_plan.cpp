@@ -16,10 +16,15 @@ void classify(const std::string& key, ReloadPlan& plan) {
   if (under(key, "controller")) {
     plan.applied.push_back(key);
     plan.controller_changed = true;
-  } else if (under(key, "safety") && key != "safety.postmortem_ticks") {
-    // The post-mortem ring is sized (and locked in memory) at start.
+  } else if (under(key, "safety") && key != "safety.postmortem_ticks" &&
+             key != "safety.disable_action" && key != "safety.brake_delay_s") {
+    // The post-mortem ring is sized (and locked in memory) at start; how power is left belongs
+    // to the state machine, built at start.
     plan.applied.push_back(key);
     plan.limits_changed = true;
+  } else if (under(key, "motion")) {
+    plan.applied.push_back(key);
+    plan.motion_changed = true;
   } else if (under(key, "trajectory")) {
     // Swapping the reference under a moving arm would make the desired position jump.
     plan.next_enable.push_back(key);

@@ -5,7 +5,7 @@ ctracc_module(config
     config_loader.cpp
     controller_section.cpp
     hal_section.cpp
-    safety_section.cpp
+    safety_section.cpp motion_section.cpp
     trajectory_section.cpp
     value_text.cpp
     yaml_document.cpp

@@ -172,7 +172,9 @@ Config load_config_file(const std::string& path) {
   c.controller = detail::read_controller(root.map("controller"), n);
   c.trajectory = detail::read_trajectory(root.map("trajectory"), n);
   c.hal = detail::read_hal(root.map("hal"), c);
-  c.safety = detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz);
+  c.safety = detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type,
+                                 c.hal.type == HalType::kSim && c.hal.sim.brake);
+  c.motion = detail::read_motion(root.map("motion"), c.nominal);
   c.telemetry = read_telemetry(root.map("telemetry"), n);
   c.control_socket = read_control_socket(root.map("control_socket"));
   c.state_dir = root.path_value("state_dir", c.state_dir);

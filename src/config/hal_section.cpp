@@ -81,6 +81,7 @@ SimPlantConfig read_sim_plant(YamlMap m, std::size_t n, const std::string& defau
     m.node("feedback_stops_after_s");
     m.record("feedback_stops_after_s", number_text(s.feedback_stops_after_s));
   }
+  s.brake = m.boolean("brake", s.brake);
   m.finish();
   return s;
 }

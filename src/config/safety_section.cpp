@@ -11,7 +11,8 @@
 
 namespace ctracc::config::detail {
 
-SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz) {
+SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, HalType hal,
+                         bool hal_can_brake) {
   const std::size_t n = chain.dof();
   const auto index = static_cast<Eigen::Index>(n);
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -89,6 +90,22 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz) {
   }
   g.postmortem_ticks = static_cast<std::size_t>(ticks);
   g.period_s = 1.0 / rate_hz;
+  // Leaving power: the drives' brakes where the HAL has them, otherwise the holding torque
+  // ramped down (an arm under gravity must not be dropped by default).
+  const std::string action = m.choice("disable_action", hal_can_brake ? "brake" : "ramp",
+                                      {"brake", "zero_torque", "ramp"});
+  if (action == "brake" && !hal_can_brake) {
+    m.fail("disable_action",
+           hal == HalType::kSim
+               ? "brake: hal.sim.brake is false (the simulated drives have no brakes); use ramp "
+                 "or zero_torque"
+               : "brake: the drives of hal.socketcan cannot be told to brake yet; use ramp or "
+                 "zero_torque");
+  }
+  s.disable_action = action == "brake"         ? safety::DisableAction::kBrake
+                     : action == "zero_torque" ? safety::DisableAction::kZeroTorque
+                                               : safety::DisableAction::kRamp;
+  s.brake_delay_s = m.number_in("brake_delay_s", s.brake_delay_s, 0.0, 10.0);
   m.finish();
   try {
     const safety::Guard probe(n, g);

@@ -27,8 +27,13 @@ TrajectoryConfig read_trajectory(YamlMap m, std::size_t n);
 /// its plant built as the sim HAL and ctracc-plantd build them.
 HalConfig read_hal(YamlMap m, const Config& c);
 
-/// `safety` for the nominal chain at `rate_hz`, checked by building the guard.
-SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz);
+/// `safety` for the nominal chain at `rate_hz`, checked by building the guard; `hal_can_brake`:
+/// the HAL's drives can be told to brake (disable_action: brake).
+SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, HalType hal,
+                         bool hal_can_brake);
+
+/// `motion`: the reference limits (defaults from the URDF's <limit velocity>).
+MotionConfig read_motion(YamlMap m, const model::Chain& chain);
 
 /// The FNV-1a hex of a file's bytes for Config::values ("" when it cannot be read).
 std::string file_content_hash(const std::string& path);

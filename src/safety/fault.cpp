@@ -36,6 +36,18 @@ const char* to_string(FaultReaction reaction) noexcept {
   return reaction == FaultReaction::kDamping ? "damping" : "zero_torque";
 }
 
+const char* to_string(DisableAction action) noexcept {
+  switch (action) {
+    case DisableAction::kBrake:
+      return "brake";
+    case DisableAction::kZeroTorque:
+      return "zero_torque";
+    case DisableAction::kRamp:
+      return "ramp";
+  }
+  return "unknown";
+}
+
 std::string describe(const FaultRecord& f) {
   if (f.cause == FaultCause::kNone) return "none";
   const std::string joint = f.joint >= 0 ? fmt::format("joint {}, ", f.joint + 1) : std::string();

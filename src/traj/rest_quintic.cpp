@@ -25,13 +25,18 @@ void RestQuintic::fit(double T, const Eigen::VectorXd* q1) noexcept {
   }
 }
 
-bool RestQuintic::within(const Limits& limits) const noexcept {
+bool RestQuintic::within(const Limits& limits, bool velocity_too) const noexcept {
   constexpr double kSlack = 1e-9;
   for (std::size_t j = 0; j < n_; ++j) {
     const auto i = static_cast<Eigen::Index>(j);
     const QuinticPeaks p = quintic_peaks(&coefficients_[6 * j], duration_s_);
-    if (p.velocity > limits.max_velocity_rad_s[i] * (1 + kSlack) ||
-        p.acceleration > limits.max_acceleration_rad_s2[i] * (1 + kSlack))
+    // A start already beyond a limit cannot be undone at t = 0: the plan may not exceed it
+    // further (without this, no duration would do, and the longest one would carry a free end
+    // far away).
+    const double v_max = std::max(limits.max_velocity_rad_s[i], std::abs(start_dq_[i]));
+    const double a_max = std::max(limits.max_acceleration_rad_s2[i], std::abs(start_ddq_[i]));
+    if ((velocity_too && p.velocity > v_max * (1 + kSlack)) ||
+        p.acceleration > a_max * (1 + kSlack))
       return false;
   }
   return true;
@@ -72,11 +77,21 @@ bool RestQuintic::plan(const Eigen::Ref<const Eigen::VectorXd>& q0,
     const double a_max = limits.max_acceleration_rad_s2[i];
     T = std::max({T, 1.5 * std::abs(dq0[i]) / a_max, std::abs(ddq0[i]) / a_max});
   }
-  for (T = std::min(T, T_max);; T = std::min(1.1 * T, T_max)) {
+  const double T0 = std::min(T, T_max);
+  for (T = T0;; T = std::min(1.1 * T, T_max)) {
     fit(T, q1);
-    if (within(limits)) return true;
-    if (T >= T_max) return false;
+    if (within(limits, true)) return true;
+    if (T >= T_max) break;
   }
+  if (q1 == nullptr) {
+    // A stop that starts accelerating overshoots the velocity limit whatever its length (and a
+    // longer one only carries its free end further): the shortest within the acceleration limit.
+    for (T = T0;; T = std::min(1.1 * T, T_max)) {
+      fit(T, q1);
+      if (within(limits, false) || T >= T_max) return false;
+    }
+  }
+  return false;  // planned at max_duration_s: the gentlest move to the given end
 }
 
 bool RestQuintic::plan_stop(const Eigen::Ref<const Eigen::VectorXd>& q0,

@@ -1,6 +1,7 @@
-// The daemon's state machine: every state (with and without a pending exit) against every
-// event, checked against a table written out here independently of the implementation; then the
-// time-driven transitions, the torque each state asks for, and the bound on every stop.
+// The daemon's state machine: every state (with each pending disable or exit it can carry)
+// against every event, checked against a table written out here independently of the
+// implementation; then the time-driven transitions, the torque each state asks for, and the
+// bound on every stop.
 
 #include "ctracc/app/daemon_state_machine.hpp"
 
@@ -15,198 +16,246 @@ namespace {
 using ctracc::app::DaemonEvent;
 using ctracc::app::DaemonState;
 using ctracc::app::DaemonStateMachine;
+using ctracc::app::DisableAction;
 using ctracc::app::TorqueMode;
 using E = DaemonEvent;
 using S = DaemonState;
 
 constexpr double kRamp = 2.0;
+constexpr double kBrakeDelay = 0.25;
 
-// The starting points: every state, and the two that can carry a pending exit with it.
+DaemonStateMachine::Options options(DisableAction action) {
+  return {action, kRamp, kBrakeDelay};
+}
+
+// The starting points: every state, and those that can carry a pending disable ("d") or exit
+// ("x"). `path` is a list of events from kDisabled at t = 0 that leads there.
 struct Start {
   const char* name;
-  std::vector<DaemonEvent> path;  // events from kDisabled at t = 0 that lead there
+  std::vector<DaemonEvent> path;
   S state;
-  bool exit_pending;
+  char pending;  // '-', 'd' or 'x'
 };
 
-const std::array<Start, 8> kStarts = {{
-    {"disabled", {}, S::kDisabled, false},
-    {"approach", {E::kEnable}, S::kApproach, false},
-    {"tracking", {E::kEnable, E::kApproachDone}, S::kTracking, false},
-    {"stopping (disable)", {E::kEnable, E::kDisable}, S::kStopping, false},
-    {"stopping (exit)", {E::kEnable, E::kStop}, S::kStopping, true},
-    {"faulted", {E::kFault}, S::kFaulted, false},
-    {"faulted (exit)", {E::kFault, E::kStop}, S::kFaulted, true},
-    {"stopped", {E::kStopNow}, S::kStopped, false},
-}};
-
-constexpr std::array<DaemonEvent, 8> kEvents = {E::kEnable,  E::kApproachDone, E::kDurationDone,
-                                                E::kDisable, E::kStop,         E::kStopNow,
-                                                E::kFault,   E::kReset};
-
-struct Expected {
-  S state;
-  bool exit_pending;
-  bool accepted;
+const std::vector<Start> kStarts = {
+    {"disabled", {}, S::kDisabled, '-'},
+    {"holding", {E::kEnable}, S::kHolding, '-'},
+    {"moving", {E::kEnable, E::kMove}, S::kMoving, '-'},
+    {"tracking", {E::kEnable, E::kTrack, E::kApproachDone}, S::kTracking, '-'},
+    {"stopping", {E::kEnable, E::kMove, E::kHold}, S::kStopping, '-'},
+    {"stopping d", {E::kEnable, E::kMove, E::kDisable}, S::kStopping, 'd'},
+    {"stopping x", {E::kEnable, E::kMove, E::kStop}, S::kStopping, 'x'},
+    {"disabling d", {E::kEnable, E::kDisable}, S::kDisabling, 'd'},
+    {"disabling x", {E::kEnable, E::kStop}, S::kDisabling, 'x'},
+    {"faulted", {E::kFault}, S::kFaulted, '-'},
+    {"faulted x", {E::kFault, E::kStop}, S::kFaulted, 'x'},
+    {"stopped", {E::kStopNow}, S::kStopped, '-'},
 };
 
-// kTable[start][event]: the state after the event, at a time inside any ramp.
-// Columns: enable, approach done, duration done, disable, stop, stop now, fault, reset.
-const Expected kTable[8][8] = {
+const std::array<DaemonEvent, 14> kEvents = {
+    E::kEnable,       E::kMove,           E::kTrack,  E::kHold,     E::kArrived,
+    E::kApproachDone, E::kTrajectoryDone, E::kAtRest, E::kPowerOff, E::kDisable,
+    E::kStop,         E::kStopNow,        E::kFault,  E::kReset};
+
+// Each entry: state letter, pending, accepted ('+' or '.').
+// States: D disabled, H holding, M moving, T tracking, S stopping, G disabling, F faulted,
+// X stopped. E.g. "S d +" = stopping with a disable pending, accepted.
+// Columns: enable, move, track, hold, arrived, approach done, trajectory done, at rest,
+//          power off, disable, stop, stop now, fault, reset.
+const std::vector<std::array<const char*, 14>> kTable = {
     // disabled
-    {{S::kApproach, false, true},
-     {S::kDisabled, false, false},
-     {S::kDisabled, false, false},
-     {S::kDisabled, false, false},
-     {S::kStopped, false, true},
-     {S::kStopped, false, true},
-     {S::kFaulted, false, true},
-     {S::kDisabled, false, false}},
-    // approach
-    {{S::kApproach, false, false},
-     {S::kTracking, false, true},
-     {S::kApproach, false, false},
-     {S::kStopping, false, true},
-     {S::kStopping, true, true},
-     {S::kStopped, false, true},
-     {S::kFaulted, false, true},
-     {S::kApproach, false, false}},
+    {"H-+", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "X-+", "X-+", "F-+",
+     "D-."},
+    // holding
+    {"H-.", "M-+", "M-+", "H-+", "H-.", "H-.", "H-.", "H-.", "H-.", "Gd+", "Gx+", "X-+", "F-+",
+     "H-."},
+    // moving
+    {"M-.", "M-+", "M-.", "S-+", "H-+", "T-+", "M-.", "M-.", "M-.", "Sd+", "Sx+", "X-+", "F-+",
+     "M-."},
     // tracking
-    {{S::kTracking, false, false},
-     {S::kTracking, false, false},
-     {S::kStopping, true, true},
-     {S::kStopping, false, true},
-     {S::kStopping, true, true},
-     {S::kStopped, false, true},
-     {S::kFaulted, false, true},
-     {S::kTracking, false, false}},
-    // stopping (disable)
-    {{S::kStopping, false, false},
-     {S::kStopping, false, false},
-     {S::kStopping, false, false},
-     {S::kStopping, false, false},
-     {S::kStopping, true, true},
-     {S::kStopped, false, true},
-     {S::kFaulted, false, true},
-     {S::kStopping, false, false}},
-    // stopping (exit)
-    {{S::kStopping, true, false},
-     {S::kStopping, true, false},
-     {S::kStopping, true, false},
-     {S::kStopping, true, false},
-     {S::kStopping, true, false},
-     {S::kStopped, false, true},
-     {S::kFaulted, true, true},
-     {S::kStopping, true, false}},
+    {"T-.", "M-+", "T-.", "S-+", "T-.", "T-.", "H-+", "T-.", "T-.", "Sd+", "Sx+", "X-+", "F-+",
+     "T-."},
+    // stopping
+    {"S-.", "M-+", "S-.", "S-+", "S-.", "S-.", "S-.", "H-+", "S-.", "Sd+", "Sx+", "X-+", "F-+",
+     "S-."},
+    // stopping with a disable pending: a move or a hold would cancel the disable: refused
+    {"Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Gd+", "Sd.", "Sd.", "Sx+", "X-+", "F-+",
+     "Sd."},
+    // stopping with an exit pending
+    {"Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Gx+", "Sx.", "Sx.", "Sx.", "X-+", "Fx+",
+     "Sx."},
+    // disabling for a disable
+    {"Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "D-+", "Gd.", "Gx+", "X-+", "F-+",
+     "Gd."},
+    // disabling for an exit
+    {"Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "X-+", "Gx.", "Gx.", "X-+", "Fx+",
+     "Gx."},
     // faulted
-    {{S::kFaulted, false, false},
-     {S::kFaulted, false, false},
-     {S::kFaulted, false, false},
-     {S::kFaulted, false, false},
-     {S::kFaulted, true, true},
-     {S::kStopped, false, true},
-     {S::kFaulted, false, false},
-     {S::kDisabled, false, true}},
-    // faulted (exit): a reset does not cancel a stop
-    {{S::kFaulted, true, false},
-     {S::kFaulted, true, false},
-     {S::kFaulted, true, false},
-     {S::kFaulted, true, false},
-     {S::kFaulted, true, false},
-     {S::kStopped, false, true},
-     {S::kFaulted, true, false},
-     {S::kFaulted, true, false}},
+    {"F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "Fx+", "X-+", "F-.",
+     "D-+"},
+    // faulted with an exit pending: a reset does not cancel a stop
+    {"Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "X-+", "Fx.",
+     "Fx."},
     // stopped: terminal
-    {{S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false},
-     {S::kStopped, false, false}},
+    {"X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.",
+     "X-."},
 };
+
+S state_of(char c) {
+  switch (c) {
+    case 'D':
+      return S::kDisabled;
+    case 'H':
+      return S::kHolding;
+    case 'M':
+      return S::kMoving;
+    case 'T':
+      return S::kTracking;
+    case 'S':
+      return S::kStopping;
+    case 'G':
+      return S::kDisabling;
+    case 'F':
+      return S::kFaulted;
+    default:
+      return S::kStopped;
+  }
+}
+
+char pending_of(const DaemonStateMachine& m) {
+  return m.exit_pending() ? 'x' : m.disable_pending() ? 'd' : '-';
+}
 
 DaemonStateMachine reach(const Start& start) {
-  DaemonStateMachine m({kRamp});
+  // A long ramp and brake delay: nothing time-driven happens at the times used below.
+  DaemonStateMachine m({DisableAction::kRamp, 100.0, 100.0});
   for (DaemonEvent e : start.path) EXPECT_TRUE(m.on(e, 0.0)) << start.name;
   EXPECT_EQ(m.state(), start.state) << start.name;
-  EXPECT_EQ(m.exit_pending(), start.exit_pending) << start.name;
+  EXPECT_EQ(pending_of(m), start.pending) << start.name;
   return m;
 }
 
 TEST(DaemonStateMachine, EveryStateAgainstEveryEvent) {
+  ASSERT_EQ(kStarts.size(), kTable.size());
+  ASSERT_EQ(static_cast<int>(kEvents.size()), ctracc::app::kDaemonEventCount);
   for (std::size_t s = 0; s < kStarts.size(); ++s) {
     for (std::size_t e = 0; e < kEvents.size(); ++e) {
       DaemonStateMachine m = reach(kStarts[s]);
-      const Expected& want = kTable[s][e];
+      const std::string want = kTable[s][e];
       const std::string where =
           std::string(kStarts[s].name) + " + " + ctracc::app::to_string(kEvents[e]);
-      EXPECT_EQ(m.accepts(kEvents[e]), want.accepted) << where;
-      EXPECT_EQ(m.on(kEvents[e], 0.5), want.accepted) << where;
-      EXPECT_EQ(m.state(), want.state) << where << " -> " << ctracc::app::to_string(m.state());
-      EXPECT_EQ(m.exit_pending(), want.exit_pending) << where;
+      EXPECT_EQ(m.accepts(kEvents[e]), want[2] == '+') << where;
+      EXPECT_EQ(m.on(kEvents[e], 0.5), want[2] == '+') << where;
+      EXPECT_EQ(m.state(), state_of(want[0]))
+          << where << " -> " << ctracc::app::to_string(m.state());
+      EXPECT_EQ(pending_of(m), want[1]) << where;
     }
   }
 }
 
 TEST(DaemonStateMachine, TorqueOfEachState) {
-  const std::array<TorqueMode, 8> want = {
-      TorqueMode::kZero, TorqueMode::kControl,       TorqueMode::kControl,       TorqueMode::kRamp,
-      TorqueMode::kRamp, TorqueMode::kFaultReaction, TorqueMode::kFaultReaction, TorqueMode::kZero};
-  const std::array<double, 8> scale = {0, 1, 1, 1, 1, 0, 0, 0};  // at the ramp's start
-  for (std::size_t s = 0; s < kStarts.size(); ++s) {
-    const DaemonStateMachine m = reach(kStarts[s]);
-    EXPECT_EQ(m.torque_mode(), want[s]) << kStarts[s].name;
-    EXPECT_DOUBLE_EQ(m.torque_scale(0.0), scale[s]) << kStarts[s].name;
+  struct Case {
+    S state;
+    TorqueMode mode;
+  };
+  for (const Start& start : kStarts) {
+    const DaemonStateMachine m = reach(start);
+    TorqueMode want = TorqueMode::kZero;
+    switch (start.state) {
+      case S::kHolding:
+      case S::kMoving:
+      case S::kTracking:
+      case S::kStopping:
+        want = TorqueMode::kControl;
+        break;
+      case S::kDisabling:
+        want = TorqueMode::kRamp;  // reach() disables with a ramp
+        break;
+      case S::kFaulted:
+        want = TorqueMode::kFaultReaction;
+        break;
+      default:
+        break;
+    }
+    EXPECT_EQ(m.torque_mode(), want) << start.name;
   }
 }
 
-TEST(DaemonStateMachine, TheRampIsLinearAndEndsInDisabledOrStopped) {
-  DaemonStateMachine m({kRamp});
+TEST(DaemonStateMachine, DisableWithARampRampsTheHoldingTorqueThenDisables) {
+  DaemonStateMachine m(options(DisableAction::kRamp));
   m.on(E::kEnable, 0.0);
-  m.on(E::kApproachDone, 1.0);
   ASSERT_TRUE(m.on(E::kDisable, 10.0));
+  EXPECT_EQ(m.state(), S::kDisabling);
+  EXPECT_EQ(m.torque_mode(), TorqueMode::kRamp);
   EXPECT_DOUBLE_EQ(m.torque_scale(10.5), 0.75);
   EXPECT_DOUBLE_EQ(m.torque_scale(11.0), 0.5);
+  EXPECT_FALSE(m.brake_requested());
   m.advance(11.999);
-  EXPECT_EQ(m.state(), S::kStopping);
+  EXPECT_EQ(m.state(), S::kDisabling);
   m.advance(12.0);
   EXPECT_EQ(m.state(), S::kDisabled);  // a disable leaves the daemon running
   EXPECT_DOUBLE_EQ(m.torque_scale(12.0), 0.0);
+}
 
-  // A stop during a disable's ramp keeps that ramp (it does not restart) and ends the loop.
-  m.on(E::kEnable, 20.0);
-  m.on(E::kDisable, 21.0);
-  ASSERT_TRUE(m.on(E::kStop, 22.0));
-  EXPECT_DOUBLE_EQ(m.torque_scale(22.0), 0.5);
-  EXPECT_DOUBLE_EQ(m.exit_due_s(), 23.0);
-  m.advance(23.0);
+TEST(DaemonStateMachine, DisableWithBrakesHoldsUntilTheBrakesHaveClosed) {
+  DaemonStateMachine m(options(DisableAction::kBrake));
+  m.on(E::kEnable, 0.0);
+  m.on(E::kMove, 1.0);
+  ASSERT_TRUE(m.on(E::kDisable, 2.0));
+  EXPECT_EQ(m.state(), S::kStopping);  // first to rest ...
+  EXPECT_FALSE(m.brake_requested());
+  m.on(E::kAtRest, 3.0);
+  EXPECT_EQ(m.state(), S::kDisabling);  // ... then the brakes
+  EXPECT_TRUE(m.brake_requested());
+  EXPECT_EQ(m.torque_mode(), TorqueMode::kControl);  // the law holds while they close
+  EXPECT_DOUBLE_EQ(m.torque_scale(3.1), 1.0);
+  m.advance(3.0 + kBrakeDelay - 1e-9);
+  EXPECT_EQ(m.state(), S::kDisabling);
+  m.advance(3.0 + kBrakeDelay);
+  EXPECT_EQ(m.state(), S::kDisabled);
+}
+
+TEST(DaemonStateMachine, ZeroTorqueDisablesAtOnceOnceAtRest) {
+  DaemonStateMachine m(options(DisableAction::kZeroTorque));
+  m.on(E::kEnable, 0.0);
+  m.on(E::kDisable, 1.0);
+  EXPECT_EQ(m.state(), S::kDisabled);
+}
+
+TEST(DaemonStateMachine, AStopWhileMovingComesToRestThenLeavesPowerThenEnds) {
+  DaemonStateMachine m(options(DisableAction::kRamp));
+  m.on(E::kEnable, 0.0);
+  m.on(E::kTrack, 0.0);
+  m.on(E::kApproachDone, 1.0);
+  ASSERT_TRUE(m.on(E::kStop, 5.0));
+  EXPECT_EQ(m.state(), S::kStopping);
+  EXPECT_TRUE(m.exit_pending());
+  EXPECT_FALSE(m.on(E::kMove, 5.1));  // no new motion during a stop
+  m.on(E::kAtRest, 6.0);
+  EXPECT_EQ(m.state(), S::kDisabling);
+  m.advance(8.0);
   EXPECT_EQ(m.state(), S::kStopped);
   EXPECT_TRUE(m.finished());
 }
 
-TEST(DaemonStateMachine, AFaultDuringTheStopRampEndsWithinTwoRamps) {
-  // The defect this type removes: a fault latching mid-ramp used to drop the pending exit, so
+TEST(DaemonStateMachine, AFaultDuringTheStopEndsWithinOneMoreRamp) {
+  // The defect this type removes: a fault latching mid-stop used to drop the pending exit, so
   // the daemon applied its fault reaction forever.
-  DaemonStateMachine m({kRamp});
+  DaemonStateMachine m(options(DisableAction::kRamp));
   m.on(E::kEnable, 0.0);
-  m.on(E::kApproachDone, 1.0);
-  m.on(E::kStop, 5.0);   // the ramp would end at 7
+  m.on(E::kStop, 5.0);   // disabling: the ramp would end at 7
   m.on(E::kFault, 6.5);  // the tracking-error limit latches mid-ramp
   EXPECT_EQ(m.state(), S::kFaulted);
   EXPECT_TRUE(m.exit_pending());
   EXPECT_EQ(m.torque_mode(), TorqueMode::kFaultReaction);
-  EXPECT_DOUBLE_EQ(m.exit_due_s(), 8.5);  // the reaction runs for one ramp length
   m.advance(8.49);
   EXPECT_EQ(m.state(), S::kFaulted);
-  m.advance(8.5);
+  m.advance(8.5);  // one ramp length of the reaction
   EXPECT_EQ(m.state(), S::kStopped);
-  EXPECT_LE(8.5 - 5.0, 2 * kRamp);
 }
 
 TEST(DaemonStateMachine, StopWhileFaultedLetsTheReactionRunOneRampThenEnds) {
-  DaemonStateMachine m({kRamp});
+  DaemonStateMachine m(options(DisableAction::kBrake));
   m.on(E::kFault, 1.0);
   m.advance(100.0);
   EXPECT_EQ(m.state(), S::kFaulted);  // no stop asked: faulted until reset
@@ -217,27 +266,11 @@ TEST(DaemonStateMachine, StopWhileFaultedLetsTheReactionRunOneRampThenEnds) {
   EXPECT_EQ(m.state(), S::kStopped);
 }
 
-TEST(DaemonStateMachine, ZeroRampStopsAtOnce) {
-  DaemonStateMachine m({0.0});
-  m.on(E::kEnable, 0.0);
-  m.on(E::kStop, 1.0);
-  EXPECT_EQ(m.state(), S::kStopped);
-  DaemonStateMachine f({0.0});
-  f.on(E::kFault, 0.0);
-  f.on(E::kStop, 1.0);
-  EXPECT_EQ(f.state(), S::kStopped);
-  DaemonStateMachine d({0.0});
-  d.on(E::kEnable, 0.0);
-  d.on(E::kDisable, 1.0);
-  EXPECT_EQ(d.state(), S::kDisabled);
-  EXPECT_DOUBLE_EQ(d.torque_scale(1.0), 0.0);
-}
-
 TEST(DaemonStateMachine, ResetLeadsToDisabledAndAFaultAgainLatches) {
-  DaemonStateMachine m({kRamp});
+  DaemonStateMachine m(options(DisableAction::kBrake));
   m.on(E::kEnable, 0.0);
   m.on(E::kFault, 1.0);
-  EXPECT_FALSE(m.on(E::kEnable, 2.0));  // no motion from faulted
+  EXPECT_FALSE(m.on(E::kEnable, 2.0));  // no power from faulted
   EXPECT_TRUE(m.on(E::kReset, 3.0));
   EXPECT_EQ(m.state(), S::kDisabled);
   EXPECT_TRUE(m.on(E::kFault, 3.001));

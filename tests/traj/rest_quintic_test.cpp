@@ -82,6 +82,25 @@ TEST(RestQuintic, AStopThatStartsAcceleratingStaysWithinTheLimits) {
   }
 }
 
+TEST(RestQuintic, AStartBeyondTheLimitsStopsWithoutGoingFurtherBeyondThem) {
+  // A trajectory decelerating at 3 rad/s² against a limit of 2: the stop starts there and does
+  // not exceed 3.
+  RestQuintic r(2);
+  ASSERT_TRUE(r.plan_stop(Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0), Eigen::Vector2d(-3, 0),
+                          limits(1.0, 2.0)));
+  Peaks p = sampled(r, 0);
+  EXPECT_LE(p.v, 1.2 + 1e-6);
+  EXPECT_LE(p.a, 3.0 + 1e-6);
+  // Accelerating at 3 rad/s² at 1.2 rad/s against 1 rad/s: the velocity must rise before it can
+  // fall (reported), but the stop stays short and near, not the longest plan.
+  EXPECT_FALSE(r.plan_stop(Eigen::Vector2d(0, 0), Eigen::Vector2d(1.2, 0), Eigen::Vector2d(3, 0),
+                           limits(1.0, 2.0)));
+  p = sampled(r, 0);
+  EXPECT_LE(p.a, 3.0 + 1e-6);
+  EXPECT_LT(r.duration_s(), 3.0);
+  EXPECT_LT(std::abs(r.end_position()[0]), 2.5);
+}
+
 TEST(RestQuintic, ToAGivenPositionFromMotion) {
   RestQuintic r(2);
   const Eigen::Vector2d q0(0.0, 1.0), dq0(0.5, 0.0), ddq0(0.0, 0.0), q1(1.0, 0.0);
@@ -101,7 +120,8 @@ TEST(RestQuintic, NoDurationWithinTheBoundIsReportedAndTheGentlestIsPlanned) {
   RestQuintic r(2);
   auto l = limits(10.0, 0.01);
   l.max_duration_s = 2.0;
-  EXPECT_FALSE(r.plan_stop(Eigen::Vector2d(0, 0), Eigen::Vector2d(5, 0), Eigen::Vector2d(0, 0), l));
+  EXPECT_FALSE(r.plan_to(Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0),
+                         Eigen::Vector2d(5, 0), l));
   EXPECT_DOUBLE_EQ(r.duration_s(), 2.0);
 }
 

@@ -65,16 +65,19 @@ inline constexpr int kCtlExitNoDaemon = 3;  ///< the daemon is not running / not
 
 /// One ctraccctl invocation, as parsed from the command line.
 struct CtlInvocation {
-  /// status, enable, disable, estop, reset, reload, stats or dump (others: kCtlExitUsage).
+  /// One of kCtlCommands (others: kCtlExitUsage).
   std::string command;
+  /// More fields of the request ({"to": [...], "duration_s": 2} for move).
+  nlohmann::json arguments = nlohmann::json::object();
   ControlClientOptions client;
   bool json = false;     ///< print the reply object as is (one line)
   std::string out_file;  ///< dump: write the CSV here instead of to `out`
 };
 
 /// The commands ctraccctl knows, in the order of its help.
-inline constexpr const char* kCtlCommands[] = {"status", "enable", "disable", "estop",
-                                               "reset",  "reload", "stats",   "dump"};
+inline constexpr const char* kCtlCommands[] = {"status", "enable",  "move",  "track",
+                                               "hold",   "disable", "estop", "reset",
+                                               "reload", "stats",   "dump"};
 
 /// Runs one ctraccctl command: sends {"cmd": command}, prints the reply to `out` (status and
 /// stats as text, or as JSON with `json`; dump as CSV), errors as one line on `err` prefixed

@@ -55,6 +55,9 @@ class ControlCycle {
 
   /// rt-safe: one tick. No allocation, no lock, no exception.
   CycleResult run(const CycleCommand& command) noexcept;
+  /// rt-safe: reads the feedback into state() without running the rest of the tick (where the
+  /// robot is before the loop starts).
+  hal::BusStatus read_feedback() noexcept { return bus_.read(state_); }
 
   /// Swaps the controller (a reload prepared off the loop thread), at a tick boundary.
   void set_controller(control::Ctracc& controller) noexcept { controller_ = &controller; }
@@ -67,6 +70,7 @@ class ControlCycle {
   const hal::JointState& state() const noexcept { return state_; }
   const Eigen::VectorXd& qd() const noexcept { return qd_; }
   const Eigen::VectorXd& dqd() const noexcept { return dqd_; }
+  const Eigen::VectorXd& ddqd() const noexcept { return ddqd_; }
   const Eigen::VectorXd& tau_requested() const noexcept { return tau_cmd_; }
   const Eigen::VectorXd& tau_applied() const noexcept { return tau_out_; }
   const telemetry::TickRecordLayout& layout() const noexcept { return layout_; }

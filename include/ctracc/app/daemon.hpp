@@ -89,6 +89,11 @@ class Daemon final : public ControlHandler {
  private:
   void loop_body() noexcept;
   nlohmann::json enable();
+  nlohmann::json hold();
+  nlohmann::json track();
+  nlohmann::json move(const nlohmann::json& request);
+  /// Hands `request` to the loop and says what became of it.
+  nlohmann::json start_motion(MotionRequest& request, const char* name);
   nlohmann::json command(LoopCommand c, const char* name);
   /// Offers `changes` to the loop and waits until it has applied them (true) or withdraws them.
   bool hand_over(LoopChanges& changes);
@@ -106,8 +111,9 @@ class Daemon final : public ControlHandler {
   std::unique_ptr<hal::JointBus> bus_;
   // What the loop uses; replaced only after the loop has acknowledged the replacement.
   std::unique_ptr<control::Ctracc> controller_;
-  std::unique_ptr<safety::GuardLimits> limits_;  // null: the guard's own (the start's) limits
-  std::unique_ptr<traj::Reference> reference_;   // hold, or approach + track
+  std::unique_ptr<safety::GuardLimits> limits_;   // null: the guard's own (the start's) limits
+  std::unique_ptr<traj::Reference> placeholder_;  // the cycle's first reference
+  std::unique_ptr<traj::ApproachThenTrack> trajectory_;  // the last trajectory started
   // Safety state: one guard for the daemon's life (a reload swaps only its limits).
   std::unique_ptr<safety::Guard> guard_;
   std::unique_ptr<telemetry::LogWriter> log_;

@@ -4,7 +4,14 @@
 //   publish,
 // and nothing else. Other threads reach it only through the hand-over slot, the command mailbox
 // (atomics) and the published snapshot and statistics. docs/ARCHITECTURE.md, "The daemon loop".
+//
+// The loop owns the reference the law tracks. Every change of reference starts from the state
+// the running one has at that tick (position, velocity, acceleration), so that the desired
+// position never jumps: a hold is a rest position, a stop and a move are RestQuintic plans made
+// in the tick, and a trajectory is entered only from holding, through an approach planned from
+// the hold position.
 
+#include <Eigen/Core>
 #include <atomic>
 #include <cstdint>
 
@@ -16,24 +23,50 @@
 #include "ctracc/rt/periodic_timer.hpp"
 #include "ctracc/safety/guard_limits.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
+#include "ctracc/traj/rest_quintic.hpp"
 
 namespace ctracc::app {
 
-/// Everything one hand-over changes, prepared off the loop (a reload, an enable), applied at one
-/// tick boundary as a whole. The pointers name objects the daemon owns; null = unchanged. The
-/// daemon releases what a change replaced only once the loop has acknowledged it.
+/// Why the loop did not start a motion it was handed.
+enum class MotionRefusal : std::uint8_t {
+  kNone,           ///< started
+  kState,          ///< the state does not accept it (see LoopChanges::state_after)
+  kMoved,          ///< the hold position is no longer the one the approach was planned from
+  kLimits,         ///< a move of the requested duration would exceed the reference limits
+  kNotStartedYet,  ///< (not written by the loop) the changes were not taken
+};
+const char* to_string(MotionRefusal refusal) noexcept;
+
+/// A motion for the loop to start, prepared off the loop.
+struct MotionRequest {
+  enum class Kind : std::uint8_t { kMove, kTrack };
+  Kind kind = Kind::kMove;
+  /// kMove: where to, rad (m); and in how long (0 = as fast as `limits` allow).
+  Eigen::VectorXd target;
+  double duration_s = 0.0;
+  /// kMove: the move's limits (at most the configured reference limits).
+  traj::RestQuinticLimits limits;
+  /// kTrack: the approach and trajectory (owned by the daemon), planned from `expected_start`.
+  const traj::ApproachThenTrack* trajectory = nullptr;
+  Eigen::VectorXd expected_start;
+};
+
+/// Everything one hand-over changes, prepared off the loop (a reload, a motion command), applied
+/// at one tick boundary as a whole. The pointers name objects the daemon owns; null = unchanged.
+/// The daemon releases what a change replaced only once the loop has acknowledged it.
 struct LoopChanges {
   control::Ctracc* controller = nullptr;
   /// Carry the learned Θ from the running controller over to `controller` (same rule bases).
   bool adopt_theta = false;
   const safety::GuardLimits* limits = nullptr;
-  /// A new motion (approach, then the trajectory); accepted only where the state machine accepts
-  /// kEnable, otherwise the running reference stays and `motion_started` is false.
-  const traj::ApproachThenTrack* motion = nullptr;
+  /// The limits every stop is planned with (reference limits); null = unchanged.
+  const traj::RestQuinticLimits* stop_limits = nullptr;
+  MotionRequest* motion = nullptr;
 
   // Written by the loop before it acknowledges:
-  bool motion_started = false;
   bool theta_adopted = false;
+  MotionRefusal motion_refusal = MotionRefusal::kNotStartedYet;
+  double motion_duration_s = 0.0;  ///< a started move's planned duration
   DaemonState state_after = DaemonState::kDisabled;
 };
 
@@ -44,25 +77,30 @@ enum LoopCommand : std::uint32_t {
   kCommandReset = 1U << 2,
   kCommandStop = 1U << 3,
   kCommandStopNow = 1U << 4,
+  kCommandEnable = 1U << 5,
+  kCommandHold = 1U << 6,
 };
 
 struct DaemonLoopOptions {
   double period_s = 1e-3;
-  double stop_ramp_s = 0.5;
+  DaemonStateMachineOptions machine;
   /// Stop by itself after tracking this long, s (0 = run until stopped).
   double daemon_duration_s = 0.0;
+  /// The limits every stop (hold, disable, SIGTERM) is planned with.
+  traj::RestQuinticLimits stop_limits;
 };
 
 class DaemonLoop {
  public:
   using Options = DaemonLoopOptions;
-  /// `cycle` (and the bus, controller, guard and reference it names) must outlive the loop.
+  /// `cycle` (and the bus, controller, guard it names) must outlive the loop. Sizes its
+  /// references for the bus's joints.
   DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatistics& statistics,
              LoopSnapshot& snapshot, Options options);
 
-  /// Before the loop thread starts (the only thread): applies `changes` at once (the start's
-  /// motion of run.enable_on_start).
-  void apply_before_start(LoopChanges& changes) noexcept { apply(changes, 0.0); }
+  /// Before the loop thread starts (the only thread): applies `changes` and `commands` at once
+  /// (run.enable_on_start: enable, then track).
+  void apply_before_start(std::uint32_t commands, LoopChanges& changes) noexcept;
   /// rt-safe, loop thread: the first deadline of the run (feedback ages count from it).
   void begin(std::int64_t first_deadline_ns) noexcept;
   /// rt-safe, loop thread: one tick for what the timer saw; false once the loop has stopped.
@@ -80,7 +118,14 @@ class DaemonLoop {
 
  private:
   void apply(LoopChanges& changes, double loop_t) noexcept;
-  void take_commands(const rt::TickTiming& timing, double loop_t) noexcept;
+  void start_motion(MotionRequest& request, LoopChanges& changes, double loop_t) noexcept;
+  void take_commands(std::uint32_t commands, std::int64_t now_ns, double loop_t) noexcept;
+  void on_event(DaemonEvent event, double loop_t) noexcept;
+  /// The running reference's state at loop time t into now_q_, now_dq_, now_ddq_.
+  void sample_now(double loop_t) noexcept;
+  void use(const traj::Reference& reference, double loop_t) noexcept;
+  void hold_at(const Eigen::VectorXd& q, double loop_t) noexcept;
+  void check_motion_end(double loop_t) noexcept;
   void publish(const rt::TickTiming& timing, double loop_t, std::int64_t start_ns) noexcept;
 
   ControlCycle& cycle_;
@@ -91,10 +136,16 @@ class DaemonLoop {
   DaemonStateMachine machine_;
   rt::HandOverSlot<LoopChanges> hand_over_;
   std::atomic<std::uint32_t> commands_{0};
-  const traj::ApproachThenTrack* motion_ = nullptr;
-  double motion_start_s_ = 0.0;
+
+  // The references the loop plans itself (preallocated), and the one in use.
+  traj::RestQuintic hold_, move_, stop_;
+  const traj::Reference* active_ = nullptr;
+  const traj::ApproachThenTrack* trajectory_ = nullptr;  // the active one, when tracking
+  double active_start_s_ = 0.0;
+  Eigen::VectorXd now_q_, now_dq_, now_ddq_, zeros_;
   std::int64_t first_deadline_ns_ = 0;
   std::uint64_t tick_ = 0;
+  bool powered_ = true;  // what the bus was last asked for
 };
 
 }  // namespace ctracc::app

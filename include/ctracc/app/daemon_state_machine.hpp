@@ -1,50 +1,70 @@
 #pragma once
 // The daemon's states and every transition between them, in one pure type (no clock, no I/O):
-// the loop feeds it events and the loop time, and reads back what to do with the torque and
-// whether to exit. docs/OPERATIONS.md ("States") has the table; tests/app check every state
-// against every event.
+// the loop feeds it events and the loop time, and reads back what to do with the torque and the
+// reference, and whether to exit. docs/OPERATIONS.md ("States") has the table; tests/app check
+// every state against every event.
+//
+// The arm is never left to fall by a command: `disable` and a stop first bring the reference to
+// rest (stopping), then leave power the configured way (disabling: zero torque at once, the
+// torque ramped down over stop_ramp_s, or the drives' holding brakes), and only then is it
+// disabled (or the loop ends).
 
 #include <cstdint>
+
+#include "ctracc/safety/fault.hpp"
 
 namespace ctracc::app {
 
 enum class DaemonState : std::uint8_t {
-  kDisabled,  ///< zero torque, the controller not run
-  kApproach,  ///< the smooth move to the trajectory's start
-  kTracking,  ///< the trajectory
-  kFaulted,   ///< a fault is latched: the guard's reaction until reset
-  kStopping,  ///< the controller's torque ramped to zero (disable, stop)
-  kStopped    ///< the loop has ended (terminal)
+  kDisabled,   ///< drives not powered (or zero torque): the controller is not run
+  kHolding,    ///< the full law holds a fixed position
+  kMoving,     ///< a move to a target (or the approach to a trajectory's start)
+  kTracking,   ///< a trajectory (the configured one, a file)
+  kStopping,   ///< the reference is brought to rest within the limits
+  kDisabling,  ///< at rest: power is left the configured way (safety.disable_action)
+  kFaulted,    ///< a fault is latched: the guard's reaction until reset
+  kStopped     ///< the loop has ended (terminal)
 };
 const char* to_string(DaemonState state) noexcept;
+inline constexpr int kDaemonStateCount = 8;
 
 enum class DaemonEvent : std::uint8_t {
-  kEnable,        ///< a motion was handed to the loop (ctraccctl enable, run.enable_on_start)
-  kApproachDone,  ///< the approach move reached the trajectory's start
-  kDurationDone,  ///< tracked for run.daemon_duration_s
-  kDisable,       ///< ctraccctl disable: ramp down, stay running
-  kStop,          ///< SIGTERM/SIGINT, Daemon::stop(): ramp down (or react to the fault), exit
-  kStopNow,       ///< a second SIGTERM/SIGINT, or the stop's time bound passed: exit at once
-  kFault,         ///< the guard has a latched fault (an estop included)
-  kReset,         ///< ctraccctl reset, the guard's latch cleared
+  kEnable,          ///< ctraccctl enable: power on and hold where the arm is
+  kMove,            ///< a move was handed to the loop (ctraccctl move)
+  kTrack,           ///< a trajectory with its approach was handed to the loop (ctraccctl track)
+  kHold,            ///< ctraccctl hold: decelerate and hold where the arm comes to rest
+  kArrived,         ///< a move reached its target
+  kApproachDone,    ///< the approach reached the trajectory's start
+  kTrajectoryDone,  ///< a finite trajectory reached its end
+  kAtRest,          ///< the deceleration of a stop has ended
+  kPowerOff,        ///< disabling has ended (the ramp, the brakes' delay)
+  kDisable,         ///< ctraccctl disable: to rest, then leave power, stay running
+  kStop,            ///< SIGTERM/SIGINT, the configured duration: as disable, then exit
+  kStopNow,         ///< a second SIGTERM/SIGINT, or the stop's time bound: exit at once
+  kFault,           ///< the guard has a latched fault (an estop included)
+  kReset,           ///< ctraccctl reset, the guard's latch cleared
 };
 const char* to_string(DaemonEvent event) noexcept;
-inline constexpr int kDaemonEventCount = 8;
-inline constexpr int kDaemonStateCount = 6;
+inline constexpr int kDaemonEventCount = 14;
 
 /// What the tick does with the torque.
 enum class TorqueMode : std::uint8_t {
   kZero,           ///< the controller is not run; τ = 0 (disabled, stopped)
-  kControl,        ///< the controller's torque (approach, tracking)
-  kRamp,           ///< the controller's torque times ramp_scale() (stopping)
+  kControl,        ///< the controller's torque (holding, moving, tracking, stopping)
+  kRamp,           ///< the controller's torque times torque_scale() (disabling with a ramp)
   kFaultReaction,  ///< the guard's reaction (faulted)
 };
 
+using safety::DisableAction;
+
 struct DaemonStateMachineOptions {
-  /// Length of the torque ramp to zero on disable and stop, s (loop.stop_ramp_s). It also
-  /// bounds how long the fault reaction runs once a stop is requested while faulted, so that a
-  /// stop always ends within 2 stop_ramp_s (ramp, then a fault that latched during it).
+  DisableAction disable_action = DisableAction::kBrake;
+  /// The torque ramp of kRamp, s (loop.stop_ramp_s). It also bounds how long the fault reaction
+  /// runs once a stop is requested while faulted.
   double stop_ramp_s = 0.5;
+  /// kBrake: how long the law holds after the drives were told to brake, s, so that the brakes
+  /// have closed before the torque goes (safety.brake_delay_s).
+  double brake_delay_s = 0.2;
 };
 
 class DaemonStateMachine {
@@ -53,41 +73,47 @@ class DaemonStateMachine {
   explicit DaemonStateMachine(Options options = {}) noexcept;
 
   /// rt-safe: applies `event` at loop time `now_s`. Returns true when it was accepted (changed
-  /// the state or the pending exit), false when the state ignores or refuses it.
+  /// the state or what is pending), false when the state ignores or refuses it.
   bool on(DaemonEvent event, double now_s) noexcept;
-  /// rt-safe: the transitions that time drives at `now_s`: the ramp's end, the fault reaction's
-  /// bound once a stop is pending.
+  /// rt-safe: the transitions time drives at `now_s`: the end of disabling, the fault
+  /// reaction's bound once a stop is pending.
   void advance(double now_s) noexcept;
 
   DaemonState state() const noexcept { return state_; }
-  /// A stop is under way: the loop ends once the ramp or the bounded fault reaction is over.
-  bool exit_pending() const noexcept { return exit_pending_; }
+  /// A stop is under way: the loop ends once the arm is at rest and power is left.
+  bool exit_pending() const noexcept { return pending_ == Pending::kExit; }
+  /// A disable (or a stop) is under way: power is left once the arm is at rest.
+  bool disable_pending() const noexcept { return pending_ != Pending::kNone; }
   bool finished() const noexcept { return state_ == DaemonState::kStopped; }
-  /// Whether `event` would be accepted now (for replies: "cannot enable while tracking").
+  /// Whether `event` would be accepted now (for replies: "cannot move while disabled").
   bool accepts(DaemonEvent event) const noexcept;
 
   TorqueMode torque_mode() const noexcept;
   /// The factor on the controller's torque at `now_s`: 1 under control, 1 → 0 linearly over
-  /// stop_ramp_s while stopping, 0 otherwise.
+  /// stop_ramp_s while disabling with a ramp, 0 otherwise.
   double torque_scale(double now_s) const noexcept;
-  /// Loop time at which the exit is due once a stop is pending (the ramp's end, or the end of
-  /// the fault reaction's bound); 0 while none is pending.
-  double exit_due_s() const noexcept;
+  /// While disabling: the drives should be told to leave operation (kBrake) now.
+  bool brake_requested() const noexcept;
+  /// Loop time at which the current state's clock started (disabling, faulted with an exit).
+  double since_s() const noexcept { return since_s_; }
+  /// How long disabling takes, s.
+  double disabling_s() const noexcept;
 
  private:
+  enum class Pending : std::uint8_t { kNone, kDisable, kExit };
   // The transition function itself: no side effect, so that accepts() and on() share it.
   struct Next {
     DaemonState state;
-    bool exit_pending;
-    bool restart_clock;  // the state's time origin is `now` (a ramp or a fault reaction starts)
+    Pending pending;
+    bool restart_clock;  // the state's time origin is `now` (disabling, a bounded reaction)
     bool accepted;
   };
   Next next(DaemonEvent event) const noexcept;
 
   Options options_;
   DaemonState state_ = DaemonState::kDisabled;
-  bool exit_pending_ = false;
-  double since_s_ = 0.0;  // loop time at which the ramp, or the fault reaction's bound, began
+  Pending pending_ = Pending::kNone;
+  double since_s_ = 0.0;
 };
 
 }  // namespace ctracc::app

@@ -63,6 +63,8 @@ struct SimPlantConfig {
   Eigen::VectorXd initial_position;
   /// Fault injection: feedback stops refreshing from this plant time on (infinite = never).
   double feedback_stops_after_s = std::numeric_limits<double>::infinity();
+  /// The simulated drives have holding brakes: unpowered, they hold the joints still.
+  bool brake = true;
 };
 
 enum class HalType { kSim, kSocketCan };
@@ -85,6 +87,18 @@ struct HalConfig {
 /// `safety`: the guard's limits (defaults from the URDF's <limit>) and reaction.
 struct SafetyConfig {
   safety::GuardOptions guard;  ///< sized for the chain; period_s from loop.rate_hz
+  /// How disable and a stop leave power once at rest; default kBrake where the HAL's drives
+  /// have brakes (hal.sim.brake), kRamp otherwise.
+  safety::DisableAction disable_action = safety::DisableAction::kRamp;
+  double brake_delay_s = 0.2;  ///< kBrake: the law holds this long while the brakes close
+};
+
+/// `motion`: the limits every reference is planned or checked with (moves, stops), below the
+/// guard's, which latch a fault.
+struct MotionConfig {
+  Eigen::VectorXd max_velocity_rad_s;       ///< default: the URDF's <limit velocity>, else 1
+  Eigen::VectorXd max_acceleration_rad_s2;  ///< default 2
+  double stop_max_s = 10.0;                 ///< the longest a stop's deceleration may take
 };
 
 /// `run`: how long a run lasts.
@@ -129,6 +143,7 @@ struct Config {
   TrajectoryConfig trajectory;
   HalConfig hal;
   SafetyConfig safety;
+  MotionConfig motion;
   TelemetryConfig telemetry;
   ControlSocketConfig control_socket;
   std::string state_dir = "/var/lib/ctracc";  ///< Θ is saved here on stop

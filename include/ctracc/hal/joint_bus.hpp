@@ -94,6 +94,17 @@ class JointBus {
   /// recovery (then only a restart of the bus helps).
   virtual bool request_fault_reset() noexcept { return false; }
 
+  /// rt-safe, loop thread: `false` takes the drives out of operation, and drives with a holding
+  /// brake close it (CiA 402: they leave Operation enabled and engage it themselves); their
+  /// torque commands are then ignored. `true` brings them back to operation, brakes released.
+  /// Returns false when the backend cannot (power stays on: zero torque is the only way it has
+  /// to leave power). The daemon calls it when disable or a stop leaves power with
+  /// `safety.disable_action: brake`, and on enable.
+  virtual bool request_power(bool on) noexcept {
+    (void)on;
+    return false;
+  }
+
   virtual BusCounters counters() const noexcept = 0;
 };
 

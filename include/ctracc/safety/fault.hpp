@@ -30,6 +30,16 @@ enum class FaultReaction : std::uint8_t {
 
 const char* to_string(FaultReaction reaction) noexcept;
 
+/// How `disable` and a stop leave power once the arm is at rest (safety.disable_action).
+enum class DisableAction : std::uint8_t {
+  kBrake,       ///< the drives leave operation and their holding brakes hold (after brake_delay_s)
+  kZeroTorque,  ///< zero torque at once (an arm that cannot fall)
+  kRamp,        ///< the holding torque ramped to zero over loop.stop_ramp_s
+};
+
+/// "brake", "zero_torque", "ramp".
+const char* to_string(DisableAction action) noexcept;
+
 /// The first fault since the last reset (later ones are only counted).
 struct FaultRecord {
   FaultCause cause = FaultCause::kNone;

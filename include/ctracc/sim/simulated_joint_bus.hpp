@@ -23,6 +23,9 @@ struct SimulatedJointBusOptions {
   /// Fault injection: from this plant time on, feedback is no longer refreshed (the stamps go
   /// stale, as when a drive stops answering). Infinite = never.
   double feedback_stops_after_s = std::numeric_limits<double>::infinity();
+  /// The drives have holding brakes: unpowered (request_power(false)) they hold every joint
+  /// still, whatever the torque; without brakes an unpowered joint gets zero torque.
+  bool brake = true;
 };
 
 class SimulatedJointBus final : public hal::JointBus {
@@ -36,7 +39,10 @@ class SimulatedJointBus final : public hal::JointBus {
   hal::BusStatus read(hal::JointState& state) noexcept override;                         // rt-safe
   hal::BusStatus write(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept override;  // rt-safe
   void stop() noexcept override;
+  bool request_power(bool on) noexcept override;  // rt-safe
   hal::BusCounters counters() const noexcept override;
+  /// The drives are powered (the brakes, where there are any, released).
+  bool powered() const noexcept { return powered_; }
 
   /// The plant (for tests and offline tools; not for the controller).
   const Plant& plant() const noexcept { return plant_; }
@@ -52,6 +58,7 @@ class SimulatedJointBus final : public hal::JointBus {
   Plant plant_;
   Options options_;
   bool started_ = false;
+  bool powered_ = true;
   std::atomic<bool> feedback_stopped_{false};
   Eigen::VectorXd tau_applied_;
   Eigen::VectorXd q_measured_, dq_measured_;

@@ -9,7 +9,9 @@
 // quartic (its t⁵ term vanishes); from q̈0 = 0 the velocity is then the smoothstep
 // q̇0 (1 − 3 s² + 2 s³), s = t/T: monotone, its peak deceleration 3/2 |q̇0|/T at s = 1/2. T starts
 // at the largest of min_duration_s and that closed form over the joints and grows by 10 % until
-// every joint's exact peaks (quintic_peaks) are within its limits.
+// every joint's exact peaks (quintic_peaks) are within its limits; a start velocity or
+// acceleration already above a limit raises that joint's limit to it (it cannot be undone at
+// t = 0, and the plan must not go beyond it).
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -34,13 +36,15 @@ class RestQuintic final : public Reference {
   explicit RestQuintic(std::size_t dof);
 
   /// rt-safe: from (q0, dq0, ddq0) to rest at a free position (a stop). False when no duration up
-  /// to max_duration_s keeps the peaks within the limits (it is then planned at max_duration_s,
-  /// the gentlest it can be) or when an input is not finite (it then stands still at q0 where q0
-  /// is finite, else at 0).
+  /// to max_duration_s keeps the peaks within the limits (a start that accelerates beyond the
+  /// velocity limit: it is then the shortest plan within the acceleration limit), or when an
+  /// input is not finite (it then stands still at q0 where q0 is finite, else at 0).
   bool plan_stop(const Eigen::Ref<const Eigen::VectorXd>& q0,
                  const Eigen::Ref<const Eigen::VectorXd>& dq0,
                  const Eigen::Ref<const Eigen::VectorXd>& ddq0, const Limits& limits) noexcept;
-  /// rt-safe: from (q0, dq0, ddq0) to rest at q1. Same outcome as plan_stop.
+  /// rt-safe: from (q0, dq0, ddq0) to rest at q1. False when no duration up to max_duration_s
+  /// keeps within the limits (it is then planned at max_duration_s, the gentlest) or an input is
+  /// not finite (as plan_stop).
   bool plan_to(const Eigen::Ref<const Eigen::VectorXd>& q0,
                const Eigen::Ref<const Eigen::VectorXd>& dq0,
                const Eigen::Ref<const Eigen::VectorXd>& ddq0,
@@ -60,7 +64,7 @@ class RestQuintic final : public Reference {
             const Eigen::Ref<const Eigen::VectorXd>& ddq0, const Eigen::VectorXd* q1,
             const Limits& limits) noexcept;
   void fit(double T, const Eigen::VectorXd* q1) noexcept;
-  bool within(const Limits& limits) const noexcept;
+  bool within(const Limits& limits, bool velocity_too) const noexcept;
 
   std::size_t n_;
   Eigen::VectorXd start_q_, start_dq_, start_ddq_, end_;
