@@ -27,10 +27,12 @@ if(CTRACC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# ThreadSanitizer (docs/TESTING.md, "ThreadSanitizer"). gcc's -Wtsan warns that TSan does not
-# model std::atomic_thread_fence; the sequence locks that use fences (rt/loop_statistics,
-# rt/latency_histogram, app/loop_snapshot) keep every shared field in a std::atomic, so TSan
-# sees no plain access there to report and the warning (an error under -Werror) is silenced.
+# ThreadSanitizer (docs/TESTING.md, "ThreadSanitizer"); scripts/build tsan uses clang++-14.
+# With g++ 12 it builds, but libtsan's 768 KiB of per-thread static TLS leaves no room in the
+# daemon's 256 KiB thread stacks (pthread_create fails with EINVAL). For gcc, -Wtsan (TSan does
+# not model std::atomic_thread_fence) is silenced: the sequence locks that use fences
+# (rt/loop_statistics, rt/latency_histogram, app/loop_snapshot) keep every shared field in a
+# std::atomic, so there is no plain access for TSan to misjudge.
 if(CTRACC_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
