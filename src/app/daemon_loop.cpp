@@ -36,6 +36,11 @@ DaemonLoop::DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatisti
   // Until enabled the reference is the measured state (the cycle does not sample it); a hold
   // at the start position stands ready.
   hold_at(cycle_.state().q, 0.0);
+  // Disabled means unpowered where power is left through the brakes: the daemon starts with
+  // the drives out of operation and their brakes closed, not holding zero torque (under
+  // gravity, that is falling).
+  if (options_.machine.disable_action == safety::DisableAction::kBrake)
+    powered_ = !bus_.request_power(false);
 }
 
 void DaemonLoop::begin(std::int64_t first_deadline_ns) noexcept {
@@ -86,6 +91,11 @@ void DaemonLoop::on_event(DaemonEvent event, double loop_t) noexcept {
     // The drives leave operation and close their brakes; the law holds meanwhile.
     bus_.request_power(false);
     powered_ = false;
+  }
+  if (after == DaemonState::kDisabled && powered_ &&
+      options_.machine.disable_action == safety::DisableAction::kBrake) {
+    // Disabled after a reset: as at start, the brakes hold the arm, not zero torque.
+    powered_ = !bus_.request_power(false);
   }
   if (after == DaemonState::kFaulted) trajectory_ = nullptr;
 }

@@ -11,3 +11,7 @@ ctracc_add_test(test_integration_daemon_soak SOURCES daemon_soak_test.cpp LIBS c
 ctracc_add_test(test_integration_daemon_safety SOURCES daemon_safety_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 900)
 add_dependencies(test_integration_daemon_safety ctraccd)
+# The motion interface (enable, move, track, hold, disable) as processes on the sim HAL.
+ctracc_add_test(test_integration_daemon_motion SOURCES daemon_motion_test.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 900)
+add_dependencies(test_integration_daemon_motion ctraccd ctraccctl)

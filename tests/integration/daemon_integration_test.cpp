@@ -36,6 +36,9 @@ TEST(Daemon, StartsDisabledThenEnablesTracksAndStopsOnSigterm) {
 
   auto reply = d.command("enable");
   ASSERT_TRUE(reply["ok"].get<bool>()) << reply.dump();
+  EXPECT_EQ(reply["state"], "holding");
+  reply = d.command("track");
+  ASSERT_TRUE(reply["ok"].get<bool>()) << reply.dump();
   EXPECT_GT(reply["approach_s"].get<double>(), 0.0);
   ASSERT_TRUE(d.wait_for_state("tracking", 20))
       << d.command("status").dump() << d.file("stderr.txt");
@@ -155,6 +158,7 @@ TEST(Daemon, EstopAndReset) {
   reply = d.command("reset");
   EXPECT_EQ(reply["state"], "disabled") << reply.dump();
   EXPECT_TRUE(d.command("enable")["ok"].get<bool>());
+  EXPECT_TRUE(d.command("track")["ok"].get<bool>());
   EXPECT_TRUE(d.wait_for_state("tracking", 20));
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(30), 0);
@@ -174,6 +178,8 @@ TEST(Daemon, DrivenThroughCtraccctl) {
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("disabled"), std::string::npos) << r.out;
   r = ctraccctl(d, "enable");
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = ctraccctl(d, "track");
   EXPECT_EQ(r.status, 0) << r.err;
   ASSERT_TRUE(d.wait_for_state("tracking", 20));
   r = ctraccctl(d, "stats --json");

@@ -35,28 +35,32 @@ double seconds_since(Clock::time_point t0) {
 }
 
 TEST(DaemonSafety, AFaultDuringTheStopRampStillEndsTheProcess) {
-  // The ramp takes 2 s; with the torque halved the tracking error passes 0.1 rad and latches a
-  // fault mid-ramp. The stop must still end: the fault reaction for at most one ramp length.
+  // SIGTERM: to rest, then the holding torque ramped down over 2 s; an estop latches during the
+  // ramp. The stop must still end: the fault reaction for at most one ramp length, then exit.
   const std::string dir = temp_dir("fault_in_ramp");
   DaemonYaml y;
+  y.disable_action = "ramp";
   y.stop_ramp_s = 2.0;
-  y.tracking_error_limit_rad = 0.1;
   ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
   DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
   ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const auto t0 = Clock::now();
   d.signal(SIGTERM);
   // While it stops, the socket still answers, and says so.
-  const json status = d.wait_for([](const json& s) { return s.value("stopping", false); }, 2);
-  EXPECT_TRUE(status.value("stopping", false)) << status.dump();
+  const json ramping =
+      d.wait_for([](const json& s) { return s.value("state", "") == "disabling"; }, 10);
+  ASSERT_EQ(ramping.value("state", ""), "disabling") << ramping.dump();
+  EXPECT_TRUE(ramping["stopping"].get<bool>());
+  const json estop = d.command("estop");
+  EXPECT_EQ(estop["state"], "faulted") << estop.dump();
+  const auto t0 = Clock::now();
+  const json status = d.command("status");
+  EXPECT_TRUE(status.value("stopping", false)) << status.dump();  // the stop goes on
   const int code = d.wait_exit(30);
-  const double took_s = seconds_since(t0);
   EXPECT_EQ(code, 0) << d.file("stderr.txt");
-  // Bounded: ramp (2 s) + reaction (2 s) + process exit; well under the 5 s stop bound + slack.
-  EXPECT_LT(took_s, 8.0);
+  // Bounded: one ramp length (2 s) of the reaction, then the process exits.
+  EXPECT_LT(seconds_since(t0), 4.0);
   const std::string out = d.file("stdout.txt");
-  EXPECT_NE(out.find("fault: tracking error limit (joint "), std::string::npos) << out;
+  EXPECT_NE(out.find("fault: emergency stop"), std::string::npos) << out;
   EXPECT_NE(out.find("Θ saved to "), std::string::npos) << out;
 }
 
@@ -66,6 +70,7 @@ TEST(DaemonSafety, StaleFeedbackDuringTheStopRampStillEndsTheProcess) {
   // 10 s ramp that starts between tick 1000 and 2900.
   const std::string dir = temp_dir("stale_in_ramp");
   DaemonYaml y;
+  y.disable_action = "ramp";
   y.stop_ramp_s = 10.0;
   y.feedback_stops_after_s = "3.0";
   y.tracking_error_limit_rad = 3.0;  // so that the ramp's growing error does not latch first
@@ -92,14 +97,20 @@ TEST(DaemonSafety, ASecondStopSignalEndsTheStopAtOnce) {
     const std::string name = second == SIGTERM ? "SIGTERM" : "SIGINT";
     const std::string dir = temp_dir("second_" + name);
     DaemonYaml y;
+    y.disable_action = "ramp";
     y.stop_ramp_s = 30.0;
     ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
     DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
     ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
     d.signal(SIGTERM);
-    ASSERT_TRUE(d.wait_for_state("stopping", 5)) << d.command("status").dump();
+    // To rest, then a 30 s ramp: the stop is still under way a while later.
+    const json stopping =
+        d.wait_for([](const json& s) { return s.value("state", "") == "disabling"; }, 10);
+    ASSERT_EQ(stopping.value("state", ""), "disabling") << stopping.dump();
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    EXPECT_EQ(d.command("status")["state"], "stopping");  // a 30 s ramp is still under way
+    const json still = d.command("status");
+    EXPECT_EQ(still["state"], "disabling");
+    EXPECT_TRUE(still["stopping"].get<bool>());
     const auto t0 = Clock::now();
     d.signal(second);
     EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");

@@ -1,10 +1,11 @@
 // The daemon's loop, in process, on a free-running simulated clock (the real loop and state
 // machine, ticks back to back), while a control thread drives it at random (seeded): enable,
-// disable, estop, reset, reloads that change the controller and the limits (some of which make
-// the tracking arm fault), status. Asserted throughout: the loop thread allocates nothing and
-// takes no lock; no fault is ever lost (faulted <=> a fault record; a reload never clears a
-// latch; an acknowledged estop is latched); every statistics snapshot is consistent.
-// CTRACC_SOAK_TICKS sets the length (CI: 2e5; docs/TESTING.md: the 1e6 run).
+// move (also into a running move), track, hold, disable, estop, reset, reloads that change the
+// controller and the limits (some of which make the tracking arm fault), status. Asserted
+// throughout: the loop thread allocates nothing and takes no lock; no fault is ever lost (faulted
+// <=> a fault record; a reload never clears a latch; an acknowledged estop is latched); every
+// statistics snapshot is consistent. CTRACC_SOAK_TICKS sets the length (CI: 2e5; docs/TESTING.md:
+// the 1e6 run).
 
 #include <gtest/gtest.h>
 
@@ -60,7 +61,8 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   const std::uint64_t target = soak_ticks();
   std::mt19937 rng(20261217);
   std::uniform_int_distribution<int> pick(0, 99);
-  int enables = 0, estops = 0, resets = 0, reloads = 0, faults_seen = 0, disables = 0;
+  int enables = 0, estops = 0, resets = 0, reloads = 0, faults_seen = 0, disables = 0, moves = 0,
+      tracks = 0;
   std::string last_state = "disabled";
   const auto check_status = [&](const char* after) {
     const json s = daemon.handle({{"cmd", "status"}});
@@ -74,23 +76,36 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
     last_state = state;
   };
 
-  while (daemon.published_ticks() < target && daemon.loop_running()) {
+  // At least this many commands, and the ticks asked for, whichever takes longer.
+  constexpr int kMinCommands = 1500;
+  for (int commands = 0;
+       (daemon.published_ticks() < target || commands < kMinCommands) && daemon.loop_running();
+       ++commands) {
     const int r = pick(rng);
-    if (r < 20) {
+    if (r < 10) {
       const json reply = daemon.handle({{"cmd", "enable"}});
       if (reply.value("ok", false)) ++enables;
-    } else if (r < 30) {
+    } else if (r < 16) {
+      if (daemon.handle({{"cmd", "track"}}).value("ok", false)) ++tracks;
+    } else if (r < 32) {
+      // A move anywhere in [-1, 1] rad, sometimes while another one runs (it continues from
+      // where the reference is).
+      const json to = {pick(rng) / 50.0 - 1.0, pick(rng) / 50.0 - 1.0};
+      if (daemon.handle({{"cmd", "move"}, {"to", to}}).value("ok", false)) ++moves;
+    } else if (r < 36) {
+      daemon.handle({{"cmd", "hold"}});
+    } else if (r < 42) {
       daemon.handle({{"cmd", "disable"}});
       ++disables;
-    } else if (r < 38) {
+    } else if (r < 46) {
       const json reply = daemon.handle({{"cmd", "estop"}});
       ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
       ASSERT_EQ(reply["state"], "faulted") << reply.dump();
       ++estops;
-    } else if (r < 55) {
+    } else if (r < 58) {
       daemon.handle({{"cmd", "reset"}});
       ++resets;
-    } else if (r < 80) {
+    } else if (r < 82) {
       const std::string before = daemon.handle({{"cmd", "status"}})["state"];
       ctracc::test::write_daemon_yaml(config, *configs[pick(rng) % 3]);
       const json reply = daemon.reload();
@@ -121,11 +136,13 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   EXPECT_GT(resets, 5);
   EXPECT_GT(reloads, 20);
   EXPECT_GT(disables, 5);
+  EXPECT_GT(moves, 20);
+  EXPECT_GT(tracks, 5);
   EXPECT_GT(faults_seen, 5);
   EXPECT_NE(summary.find("ctraccd stopped after"), std::string::npos) << summary;
-  std::cout << "soak: " << ticks << " ticks, " << enables << " enables, " << disables
-            << " disables, " << estops << " estops, " << resets << " resets, " << reloads
-            << " reloads, " << faults_seen << " faults seen\n"
+  std::cout << "soak: " << ticks << " ticks, " << enables << " enables, " << moves << " moves, "
+            << tracks << " tracks, " << disables << " disables, " << estops << " estops, " << resets
+            << " resets, " << reloads << " reloads, " << faults_seen << " faults seen\n"
             << summary << '\n';
   std::filesystem::remove_all(dir);
 }

@@ -23,6 +23,10 @@ struct DaemonYaml {
   int stale_feedback_ticks = 20;
   std::string feedback_stops_after_s;  ///< empty: never
   int telemetry_decimation = 1;
+  std::string disable_action;  ///< empty: the default (brake, the sim drives have brakes)
+  /// The plant's friction (80 N m Coulomb) and disturbance (10 N m); false: neither, the arm
+  /// only under gravity (and the nominal model's mass mismatch).
+  bool friction_and_disturbance = true;
   std::string extra_loop;  ///< more `loop:` lines, e.g. "  fifo_priority: 10\n"
 };
 
@@ -39,14 +43,15 @@ inline std::string daemon_yaml_text(const DaemonYaml& y) {
        "  fuzzy: {structure: single, kappa: 10, lambda_per_s: 0.03, gain: 20, theta_max: 1000}\n";
   t += "trajectory:\n  type: sinusoids\n  period_s: 6.283185307179586\n"
        "  approach: {max_velocity_rad_s: 2.0, max_acceleration_rad_s2: 4.0}\n";
-  t += "hal:\n  type: sim\n  sim:\n    urdf: " + urdf +
-       "two_link_paper.urdf\n"
-       "    friction: {coulomb_Nm: 80, viscous_Nms: 10, sign: smooth, smooth_velocity_rad_s: "
-       "0.05}\n"
-       "    disturbance:\n"
-       "      - {joint: 1, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 0}\n"
-       "      - {joint: 2, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 1.5707963267948966}\n"
-       "    substeps: 10\n";
+  t += "hal:\n  type: sim\n  sim:\n    urdf: " + urdf + "two_link_paper.urdf\n";
+  if (y.friction_and_disturbance) {
+    t += "    friction: {coulomb_Nm: 80, viscous_Nms: 10, sign: smooth, smooth_velocity_rad_s: "
+         "0.05}\n"
+         "    disturbance:\n"
+         "      - {joint: 1, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 0}\n"
+         "      - {joint: 2, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 1.5707963267948966}\n";
+  }
+  t += "    substeps: 10\n";
   if (!y.feedback_stops_after_s.empty())
     t += "    feedback_stops_after_s: " + y.feedback_stops_after_s + "\n";
   t += "safety:\n  tracking_error_limit_rad: " + std::to_string(y.tracking_error_limit_rad) +
@@ -54,6 +59,7 @@ inline std::string daemon_yaml_text(const DaemonYaml& y) {
        "\n  reaction: damping\n  damping_Nms: 5\n";
   if (!y.velocity_limit_rad_s.empty())
     t += "  velocity_limit_rad_s: " + y.velocity_limit_rad_s + "\n";
+  if (!y.disable_action.empty()) t += "  disable_action: " + y.disable_action + "\n";
   t += "telemetry:\n  decimation: " + std::to_string(y.telemetry_decimation) + "\n";
   return t;
 }

@@ -1,0 +1,274 @@
+// The motion interface as an application or an operator uses it, on the sim HAL (the paper's
+// arm under gravity, its nominal model off the true one): enable holds, move goes where it is
+// told in the time it is given, a move into a running move never makes the reference jump,
+// disable comes to rest and then brakes (or drops the torque where configured), SIGTERM while
+// moving comes to rest before the process ends, and senseless commands are refused with a
+// reason. Checked on the daemon's replies and on its telemetry log.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "../app/run_command.hpp"
+#include "daemon_process.hpp"
+#include "daemon_yaml.hpp"
+
+namespace {
+
+using ctracc::test::DaemonProcess;
+using ctracc::test::DaemonYaml;
+using nlohmann::json;
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir =
+      ::testing::TempDir() + "/ctraccd_motion_" + name + "_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// The telemetry log: t, then per joint qd, q, dqd, dq, tau, rho.
+struct Row {
+  double t;
+  double qd[2], q[2], dqd[2], dq[2], tau[2];
+};
+
+std::vector<Row> read_log(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::vector<double> v;
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(std::atof(c.c_str()));
+    if (v.size() < 13) continue;
+    Row r{};
+    r.t = v[0];
+    for (int j = 0; j < 2; ++j) {
+      r.qd[j] = v[1 + 6 * j];
+      r.q[j] = v[2 + 6 * j];
+      r.dqd[j] = v[3 + 6 * j];
+      r.dq[j] = v[4 + 6 * j];
+      r.tau[j] = v[5 + 6 * j];
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+struct Daemon {
+  Daemon(const std::string& name, const DaemonYaml& y)
+      : dir(temp_dir(name)),
+        process((ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y), dir + "/ctracc.yaml"),
+                dir) {}
+  std::string dir;
+  DaemonProcess process;
+  json request(const json& r) const { return process.request(r); }
+  json move(const json& to, double duration_s = 0.0) const {
+    json r = {{"cmd", "move"}, {"to", to}};
+    if (duration_s > 0.0) r["duration_s"] = duration_s;
+    return request(r);
+  }
+  double loop_time() const { return process.command("status")["loop_time_s"].get<double>(); }
+  std::vector<Row> stop_and_read_log() {
+    process.signal(SIGTERM);
+    EXPECT_EQ(process.wait_exit(60), 0) << process.file("stderr.txt");
+    return read_log(dir + "/log.csv");
+  }
+};
+
+TEST(DaemonMotion, EnableHoldsWhereTheArmIsUnderGravity) {
+  // The controller's nominal model is not the plant (masses, friction, a disturbance): the
+  // full law holds the position the arm had when enabled, within 1 mrad over 5 s (the arm
+  // only under gravity here: no friction, no disturbance).
+  DaemonYaml y;
+  y.friction_and_disturbance = false;
+  Daemon d("hold", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  const json reply = d.process.command("enable");
+  ASSERT_EQ(reply["state"], "holding") << reply.dump();
+  const double t_enable = d.loop_time();
+  std::this_thread::sleep_for(std::chrono::milliseconds(5600));
+  EXPECT_EQ(d.process.command("status")["state"], "holding");
+  const std::vector<Row> rows = d.stop_and_read_log();
+  const Row* first = nullptr;
+  double drift = 0.0, reference_moves = 0.0;
+  for (const Row& r : rows) {
+    if (r.t < t_enable + 0.3 || r.t > t_enable + 5.3) continue;
+    if (first == nullptr) first = &r;
+    for (int j = 0; j < 2; ++j) {
+      drift = std::max(drift, std::abs(r.q[j] - first->q[j]));
+      reference_moves = std::max(reference_moves, std::abs(r.qd[j] - first->qd[j]));
+    }
+  }
+  ASSERT_NE(first, nullptr);
+  EXPECT_EQ(reference_moves, 0.0);  // the reference stands still
+  EXPECT_LT(drift, 1e-3) << "rad over 5 s";
+}
+
+TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;  // the arm under gravity, the nominal model's mismatch
+  Daemon d("move", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  const json target = {0.3, -0.2};
+  const json reply = d.move(target, 1.5);
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["state"], "moving");
+  EXPECT_DOUBLE_EQ(reply["duration_s"].get<double>(), 1.5);
+  const double t_move = d.loop_time();
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  // Settled half a second later: at the target within 2 mrad.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const json held = d.process.command("status");
+  for (int j = 0; j < 2; ++j) EXPECT_NEAR(held["q"][j].get<double>(), target[j], 2e-3);
+  const std::vector<Row> rows = d.stop_and_read_log();
+  // The reference arrives 1.5 s after the move started (the status read that dated it came a
+  // little after the move: within 0.1 s), and rests there.
+  double arrived = -1.0;
+  for (const Row& r : rows) {
+    if (r.t < t_move - 0.2) continue;
+    const bool there = std::abs(r.qd[0] - 0.3) < 1e-9 && std::abs(r.qd[1] + 0.2) < 1e-9 &&
+                       r.dqd[0] == 0.0 && r.dqd[1] == 0.0;
+    if (there && arrived < 0.0) arrived = r.t;
+  }
+  ASSERT_GT(arrived, 0.0);
+  EXPECT_NEAR(arrived - t_move, 1.5, 0.1);
+}
+
+TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
+  DaemonYaml y;
+  Daemon d("blend", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  const double t_first_move = d.loop_time();
+  ASSERT_TRUE(d.move({0.9, 0.7}).value("ok", false));
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  ASSERT_EQ(d.process.command("status")["state"], "moving");
+  const json again = d.move({-0.5, 0.1});  // back, while the first move is at speed
+  ASSERT_TRUE(again.value("ok", false)) << again.dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_TRUE(d.process.command("hold").value("ok", false));  // and a stop into that one
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  // Up to here; after the stop, disabled, the logged reference is the measured position.
+  const double t_end = d.loop_time();
+  const std::vector<Row> rows = d.stop_and_read_log();
+  // Between logged ticks the reference moves no more than its velocity limit allows (4 rad/s,
+  // the URDF's) and its velocity changes no more than the acceleration limit (2 rad/s²) allows:
+  // position and velocity are continuous through both switches.
+  std::size_t checked = 0;
+  double worst_v = 0.0, worst_a = 0.0;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    // Disabled before: the reference is the measured position itself.
+    if (rows[k - 1].t < t_first_move || rows[k].t > t_end) continue;
+    const double dt = rows[k].t - rows[k - 1].t;
+    if (dt <= 0.0) continue;
+    for (int j = 0; j < 2; ++j) {
+      worst_v = std::max(worst_v, std::abs(rows[k].qd[j] - rows[k - 1].qd[j]) / dt);
+      worst_a = std::max(worst_a, std::abs(rows[k].dqd[j] - rows[k - 1].dqd[j]) / dt);
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 1000u);
+  EXPECT_LE(worst_v, 4.0 * 1.001);
+  EXPECT_LE(worst_a, 2.0 * 1.02);  // the discrete difference of a smooth velocity
+  EXPECT_GT(worst_v, 0.3);         // it did move
+}
+
+TEST(DaemonMotion, DisableBrakesTheArmAndZeroTorqueDropsIt) {
+  // Brakes (the default with the sim drives): at rest, the brakes close; the arm stays put.
+  // Zero torque: under gravity, with no friction to hold it, the arm falls.
+  for (const std::string action : {"brake", "zero_torque"}) {
+    DaemonYaml y;
+    y.disable_action = action;
+    y.friction_and_disturbance = false;
+    Daemon d("disable_" + action, y);
+    ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+    d.process.command("enable");
+    ASSERT_TRUE(d.move({0.6, 0.5}).value("ok", false));
+    ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    const json at_rest = d.process.command("status");
+    ASSERT_TRUE(d.process.command("disable").value("ok", false));
+    const json disabled =
+        d.process.wait_for([](const json& s) { return s.value("state", "") == "disabled"; }, 10);
+    ASSERT_EQ(disabled.value("state", ""), "disabled") << disabled.dump();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    const json later = d.process.command("status");
+    double moved = 0.0;
+    for (int j = 0; j < 2; ++j) {
+      moved =
+          std::max(moved, std::abs(later["q"][j].get<double>() - at_rest["q"][j].get<double>()));
+    }
+    if (action == "brake") {
+      EXPECT_LT(moved, 1e-3) << later.dump();  // where it came to rest, and stays
+      EXPECT_EQ(later["tau"][0].get<double>(), 0.0);
+    } else {
+      EXPECT_GT(moved, 0.05) << later.dump();  // under gravity, without brakes: it falls
+    }
+    d.stop_and_read_log();
+  }
+}
+
+TEST(DaemonMotion, SigtermWhileMovingComesToRestBeforeTheProcessEnds) {
+  Daemon d("sigterm_moving", DaemonYaml{});
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  d.process.command("enable");
+  ASSERT_TRUE(d.move({1.0, -0.8}, 4.0).value("ok", false));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(d.process.command("status")["state"], "moving");
+  const std::vector<Row> rows = d.stop_and_read_log();
+  ASSERT_GT(rows.size(), 100u);
+  EXPECT_NE(d.process.file("stdout.txt").find("fault: none"), std::string::npos)
+      << d.process.file("stdout.txt");
+  // It was moving, and the log ends at rest: the reference still, the arm still.
+  double fastest = 0.0;
+  for (const Row& r : rows) fastest = std::max(fastest, std::abs(r.dqd[0]));
+  EXPECT_GT(fastest, 0.2);
+  for (std::size_t k = rows.size() - 50; k < rows.size(); ++k) {
+    for (int j = 0; j < 2; ++j) {
+      EXPECT_EQ(rows[k].dqd[j], 0.0) << "t = " << rows[k].t;
+      EXPECT_LT(std::abs(rows[k].dq[j]), 1e-2) << "t = " << rows[k].t;
+    }
+  }
+}
+
+TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
+  Daemon d("refusals", DaemonYaml{});
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  EXPECT_EQ(d.move({0.1, 0.1})["error"], "cannot move while disabled (enable first)");
+  EXPECT_EQ(d.process.command("track")["error"], "cannot track while disabled (enable first)");
+  EXPECT_EQ(d.process.command("hold")["error"], "cannot hold while disabled");
+  d.process.command("enable");
+  EXPECT_EQ(d.process.command("enable")["error"], "cannot enable while holding");
+  EXPECT_EQ(d.move({0.1})["error"], "move: \"to\" must be a number or 2 numbers");
+  EXPECT_EQ(d.move({0.1, 4.0})["error"],
+            "move: joint 2 target 4 rad is outside the position limits [-3.14, 3.14]");
+  EXPECT_EQ(d.request({{"cmd", "move"}, {"to", {0.1, 0.1}}, {"max_velocity_rad_s", 9.0}})["error"],
+            "move: max_velocity_rad_s of joint 1 must be in (0, 4] (motion.max_velocity_rad_s)");
+  const json fast = d.move({1.5, -1.5}, 0.1);
+  EXPECT_NE(fast.value("error", "")
+                .find("would exceed motion.max_velocity_rad_s or "
+                      "motion.max_acceleration_rad_s2"),
+            std::string::npos)
+      << fast.dump();
+  EXPECT_EQ(d.process.command("status")["state"], "holding");  // nothing of that moved it
+  ASSERT_TRUE(d.move({0.8, 0.4}).value("ok", false));
+  EXPECT_EQ(d.process.command("track")["error"], "cannot track while moving (hold first)");
+  // Through ctraccctl: move, then its refusal of a malformed target.
+  const std::string ctl =
+      std::string(CTRACC_BINARY_DIR "/src/app/ctraccctl --socket ") + d.process.socket_path();
+  auto r = ctracc::test::run_command(ctl + " move --to 0.2,0.1 --max-velocity 1");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("move: ok, state moving, "), std::string::npos) << r.out;
+  r = ctracc::test::run_command(ctl + " move --to 0.2,nan");
+  EXPECT_EQ(r.status, 2) << r.out << r.err;
+  d.stop_and_read_log();
+}
+
+}  // namespace
