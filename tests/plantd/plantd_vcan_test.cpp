@@ -148,6 +148,16 @@ class Pair {
     return wait_status([&](const nlohmann::json& s) { return s.value("state", "") == state; },
                        timeout_s, last);
   }
+  // The drives powered and the loop commanding them: holding, moving (a move or the approach to
+  // a trajectory's start, which `--enable` plans first) or tracking.
+  bool wait_enabled(double timeout_s, nlohmann::json* last = nullptr) {
+    return wait_status(
+        [](const nlohmann::json& s) {
+          const std::string st = s.value("state", "");
+          return st == "holding" || st == "moving" || st == "tracking";
+        },
+        timeout_s, last);
+  }
 
   void dump() {
     std::cout << "---- " << dir_ << "\n";
@@ -279,7 +289,8 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesDriveFaultWithItsEmcyCode) {
 }
 
 // `ctraccctl reset` after a drive fault: the daemon resets the drive through the RPDO (fault
-// reset, then the power state machine), the guard stays clear, and `enable` tracks again.
+// reset, then the power state machine), the guard stays clear, `enable` holds the arm where it
+// is and `track` follows the trajectory again.
 TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   REQUIRE_VCAN();
   Pair pair("fault_reset");
@@ -296,6 +307,9 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   EXPECT_EQ(s.value("state", ""), "disabled") << s.dump();
   EXPECT_TRUE(s["fault"].is_null()) << s.dump();
   EXPECT_EQ(pair.ctl("enable"), 0);
+  ASSERT_TRUE(pair.wait_state("holding", 30.0, &s)) << s.dump();
+  EXPECT_EQ(pair.ctl("track"), 0);
+  // The approach to the trajectory's start (moving), then the trajectory.
   ASSERT_TRUE(pair.wait_state("tracking", 30.0, &s)) << s.dump();
   std::this_thread::sleep_for(std::chrono::seconds(1));
   s = pair.status();
@@ -335,7 +349,7 @@ TEST(PlantdVcan, Cia402DroppedRepliesAreRiddenThrough) {
   pair.start_plantd(kCia402, {"--drop-replies", "0.2@0.5", "--seed", "3"});
   ChildProcess& d = pair.start_daemon(kCia402, {"--enable", "--duration", "3"});
   nlohmann::json s;
-  ASSERT_TRUE(pair.wait_state("tracking", 30.0, &s)) << s.dump();
+  ASSERT_TRUE(pair.wait_enabled(30.0, &s)) << s.dump();
   EXPECT_EQ(d.wait_exit(40.0), 0) << d.err();
   EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
@@ -367,7 +381,7 @@ TEST(PlantdVcan, Cia402DrivesStopWhenTheDaemonDiesAndARestartResetsThem) {
   ASSERT_TRUE(pair.wait_status(
       [](const nlohmann::json& j) {
         const std::string st = j.value("state", "");
-        return st == "tracking" || st == "faulted";
+        return st == "holding" || st == "moving" || st == "tracking" || st == "faulted";
       },
       30.0, &s))
       << s.dump() << d2.err();
@@ -416,33 +430,78 @@ void capture(const std::string& config, const std::string& name) {
   ChildProcess dump({candump, "-ta", "-x", "vcan0"}, file, pair.dir() + "/candump.err");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its socket is bound
   pair.start_plantd(config);
-  ChildProcess& d = pair.start_daemon(config, {"--enable", "--duration", "1"});
+  ChildProcess& d = pair.start_daemon(config, {"--enable", "--duration", "3"});
   nlohmann::json s;
-  EXPECT_TRUE(pair.wait_state("tracking", 30.0, &s)) << s.dump();
-  EXPECT_EQ(d.wait_exit(30.0), 0) << d.err();
+  // The daemon enabled (holding, the approach to the trajectory's start, or tracking): whole
+  // ticks on the bus.
+  EXPECT_TRUE(pair.wait_enabled(30.0, &s)) << s.dump();
+  EXPECT_EQ(d.wait_exit(40.0), 0) << d.err();
+  EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   dump.signal(SIGINT);
   EXPECT_EQ(dump.wait_exit(5.0), 0) << dump.err();
   const std::vector<std::string> lines = capture_lines(file);
   std::cout << name << ": " << lines.size() << " frames in " << file << "\n";
   EXPECT_GT(lines.size(), 500u);
-  // A tick in the middle of the run.
+  // The middle half of the capture, away from the start-up and the stop.
+  const std::size_t from = lines.size() / 4, to = 3 * lines.size() / 4;
+  const auto count = [&](const std::string& id, const std::string& data_prefix) {
+    std::size_t n = 0;
+    for (std::size_t i = find_id(lines, from, id); i < to; i = find_id(lines, i + 1, id))
+      if (lines[i].find(data_prefix) != std::string::npos) ++n;
+    return n;
+  };
+  // The drives answer cyclically: most requests of the window have their answer in it. Not
+  // all: how far behind its request an answer comes, and whether the VM's candump keeps up, is
+  // timing (plantd, ctraccd and candump share the VM's CPU; a late wake-up puts an answer after
+  // the next request, docs/TESTING.md), so the exact ordering is checked on the ticks that came
+  // out whole, of which there must be some.
+  const auto agrees = [](std::size_t requests, std::size_t replies) {
+    return 2 * replies >= requests && replies <= requests + 2;
+  };
+  std::size_t ticks = 0, whole = 0;
   if (name == "cia402") {
-    const std::size_t sync = find_id(lines, lines.size() / 2, "080");
-    ASSERT_LT(sync, lines.size());
+    // In a tick the host writes both RPDOs (201h, 202h), then the SYNC (080h): the host's own
+    // order, in every tick. The drives answer the SYNC with TPDO1 and TPDO2 (181h, 281h, 182h,
+    // 282h).
+    for (std::size_t sync = find_id(lines, from, "080"); sync < to;
+         sync = find_id(lines, sync + 1, "080")) {
+      ++ticks;
+      const std::size_t before = sync >= 4 ? sync - 4 : 0;
+      EXPECT_LT(find_id(lines, before, "201"), sync)
+          << "RPDO of node 1 before the SYNC, line " << sync;
+      EXPECT_LT(find_id(lines, before, "202"), sync)
+          << "RPDO of node 2 before the SYNC, line " << sync;
+      const std::size_t next = find_id(lines, sync + 1, "080");
+      bool all = true;
+      for (const char* id : {"181", "281", "182", "282"})
+        all = all && find_id(lines, sync, id) < next;
+      if (all) ++whole;
+    }
     for (const char* id : {"181", "281", "182", "282"})
-      EXPECT_LT(find_id(lines, sync, id), find_id(lines, sync + 1, "080")) << id << " after SYNC";
-    EXPECT_LT(find_id(lines, sync - 4, "201"), sync);
-    EXPECT_LT(find_id(lines, sync - 4, "202"), sync);
+      EXPECT_PRED2(agrees, ticks, count(id, "]")) << id << " answers of " << ticks << " SYNCs";
     EXPECT_LT(find_id(lines, 0, "77F"), lines.size()) << "host heartbeat";
     EXPECT_LT(find_id(lines, 0, "701"), lines.size()) << "drive heartbeat";
   } else {
-    const std::size_t cmd = find_id(lines, lines.size() / 2, "001");
-    ASSERT_LT(cmd, lines.size());
-    const std::size_t reply = find_id(lines, cmd, "000");
-    ASSERT_LT(reply, lines.size());
-    EXPECT_NE(lines[reply].find("[6]  01 "), std::string::npos) << lines[reply];
+    // MIT: the host commands motor 1 (001h) and motor 2 (002h); each answers on 000h with its
+    // id in the first of six bytes.
+    for (std::size_t cmd = find_id(lines, from, "001"); cmd < to;
+         cmd = find_id(lines, cmd + 1, "001")) {
+      ++ticks;
+      const std::size_t next = find_id(lines, cmd + 1, "001");
+      std::size_t answers = 0;
+      for (std::size_t r = find_id(lines, cmd, "000"); r < next; r = find_id(lines, r + 1, "000"))
+        if (lines[r].find("[6]  01 ") != std::string::npos) ++answers;
+      if (find_id(lines, cmd, "002") < next && answers == 1) ++whole;
+    }
+    EXPECT_PRED2(agrees, ticks, count("002", "[8]")) << "commands to motor 2";
+    EXPECT_PRED2(agrees, ticks, count("000", "[6]  01 ")) << "answers of motor 1";
+    EXPECT_PRED2(agrees, ticks, count("000", "[6]  02 ")) << "answers of motor 2";
   }
+  std::cout << name << ": " << whole << " of " << ticks
+            << " ticks of the middle half answered before the next request\n";
+  EXPECT_GT(ticks, 100u);
+  EXPECT_GT(whole, 0u) << "no tick with its answers before the next request";
 }
 
 TEST(PlantdVcan, CandumpCapturesTicksOfBothProtocols) {
