@@ -15,6 +15,7 @@
 
 #include "ctracc/telemetry/telemetry_csv_reader.hpp"
 #include "ctracc/telemetry/telemetry_error.hpp"
+#include "file_size_limit.hpp"
 #include "test_files.hpp"
 
 namespace ctracc::telemetry {
@@ -213,12 +214,8 @@ TEST(CsvLogFile, APipeThatIsNotReadTimesOutInsteadOfBlocking) {
 // the daemon would): append() reports it, the first error is kept, nothing crashes.
 TEST(CsvLogFile, WriteErrorWhileLoggingIsKeptAndReported) {
   const std::string path = temp_path("too-large.csv");
-  rlimit saved{};
-  getrlimit(RLIMIT_FSIZE, &saved);
-  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
-  rlimit small = saved;
-  small.rlim_cur = 4096;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  testing::FileSizeLimit limit(4096);
+  ASSERT_TRUE(limit.active());
   bool failed = false;
   std::string message;
   {
@@ -239,8 +236,7 @@ TEST(CsvLogFile, WriteErrorWhileLoggingIsKeptAndReported) {
     EXPECT_GT(file.rows_lost(), 0u);
     EXPECT_EQ(file.rows_written() + file.rows_lost(), file.rows());
   }
-  setrlimit(RLIMIT_FSIZE, &saved);
-  std::signal(SIGXFSZ, old_handler);
+  limit.restore();
   EXPECT_TRUE(failed);
   EXPECT_EQ(message, path + ": write: File too large");
 }

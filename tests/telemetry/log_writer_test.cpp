@@ -23,6 +23,7 @@
 #include "ctracc/rt/rt_error.hpp"
 #include "ctracc/telemetry/telemetry_csv_reader.hpp"
 #include "ctracc/telemetry/telemetry_error.hpp"
+#include "file_size_limit.hpp"
 #include "test_files.hpp"
 
 namespace ctracc::telemetry {
@@ -219,12 +220,8 @@ TEST(LogWriter, InvalidOptionsAndPathsAreRefusedAtSetUp) {
 // Disk full while running (here: a file-size limit): the loop keeps pushing, the summary carries
 // the error and the count of records that could not be written.
 TEST(LogWriter, IoErrorWhileRunningIsReportedAtStop) {
-  rlimit saved{};
-  getrlimit(RLIMIT_FSIZE, &saved);
-  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
-  rlimit small = saved;
-  small.rlim_cur = 8192;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  testing::FileSizeLimit limit(8192);
+  ASSERT_TRUE(limit.active());
   LogWriterOptions options;
   options.path = temp_path("full.csv");
   options.file_buffer_bytes = 1024;
@@ -240,8 +237,7 @@ TEST(LogWriter, IoErrorWhileRunningIsReportedAtStop) {
     }
     summary = writer.stop();
   }
-  setrlimit(RLIMIT_FSIZE, &saved);
-  std::signal(SIGXFSZ, old_handler);
+  limit.restore();
   EXPECT_FALSE(summary.ok);
   EXPECT_EQ(summary.error, options.path + ": write: File too large");
   EXPECT_GT(summary.counters.write_failed, 0u);
@@ -302,12 +298,8 @@ bool eventually(Condition condition) {
 // writer thread logs it at once, then at most one summary per loss_report_period_s.
 TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   CapturedLog log;
-  rlimit saved{};
-  getrlimit(RLIMIT_FSIZE, &saved);
-  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
-  rlimit small = saved;
-  small.rlim_cur = 8192;
-  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  testing::FileSizeLimit limit(8192);
+  ASSERT_TRUE(limit.active());
   LogWriterOptions options;
   options.path = temp_path("full-live.csv");
   options.file_buffer_bytes = 1024;
@@ -343,8 +335,7 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   }
   const std::size_t while_running = log.lines().size();
   const LogSummary summary = writer.stop();
-  setrlimit(RLIMIT_FSIZE, &saved);
-  std::signal(SIGXFSZ, old_handler);
+  limit.restore();
   EXPECT_GE(while_running, 2u);
   EXPECT_LE(while_running, 7u);  // unlimited, it would be one line per lost batch: hundreds
   const std::vector<std::string> lines = log.lines();
