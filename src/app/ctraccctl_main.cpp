@@ -2,6 +2,7 @@
 // command line is parsed here; everything else is run_ctl_command() in control_client.cpp.
 
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <iostream>
 #include <string>
 
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
       {"enable", "power the drives and hold the arm where it is"},
       {"move", "move smoothly to --to q1,...,qn and hold there"},
       {"track", "approach the configured trajectory's start, then track it"},
+      {"play", "approach the start of FILE.csv (t,q1,...,qn), follow it, hold at its end"},
       {"hold", "decelerate within the limits and hold where the arm comes to rest"},
       {"disable", "come to rest, hold, then leave power (safety.disable_action)"},
       {"estop", "emergency stop: latch a fault and apply the fault reaction"},
@@ -38,7 +40,7 @@ int main(int argc, char** argv) {
       {"stats", "the statistics of status (--json: the reply object as is)"},
       {"dump", "the post-mortem records of the latched fault, as CSV"},
   };
-  std::string to, max_velocity, max_acceleration;
+  std::string to, max_velocity, max_acceleration, play_file;
   double duration_s = 0.0;
   for (const auto& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
@@ -61,6 +63,11 @@ int main(int argc, char** argv) {
       sub->add_option("--max-acceleration", max_acceleration,
                       "rad/s^2 (m/s^2): one value or one per joint, at most "
                       "motion.max_acceleration_rad_s2");
+    }
+    if (std::string(c.name) == "play") {
+      sub->add_option("FILE", play_file,
+                      "CSV of t (s, strictly increasing) and one position per joint, rad (m)")
+          ->required();
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
@@ -90,6 +97,16 @@ int main(int argc, char** argv) {
       std::cerr << "ctraccctl: move: " << e.what() << '\n';
       return kCtlExitUsage;
     }
+  }
+  if (invocation.command == "play") {
+    // The daemon reads the file; its working directory is not ours.
+    std::error_code ec;
+    const std::filesystem::path path = std::filesystem::absolute(play_file, ec);
+    if (ec) {
+      std::cerr << "ctraccctl: play: " << play_file << ": " << ec.message() << '\n';
+      return kCtlExitUsage;
+    }
+    invocation.arguments["file"] = path.lexically_normal().string();
   }
   return run_ctl_command(invocation, std::cout, std::cerr);
 }

@@ -16,11 +16,13 @@
 #include "ctracc/app/theta_store.hpp"
 #include "ctracc/app/vector_parsing.hpp"
 #include "ctracc/config/config_error.hpp"
+#include "ctracc/config/reference_limit_check.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/rt/monotonic_clock.hpp"
 #include "ctracc/rt/periodic_timer.hpp"
 #include "ctracc/sim/simulated_joint_bus.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
+#include "ctracc/traj/csv_reference.hpp"
 #include "ctracc/traj/hold_reference.hpp"
 
 namespace ctracc::app {
@@ -217,8 +219,15 @@ void Daemon::start() {
   if (config_.run.enable_on_start) {
     // Enable, then the configured trajectory through its approach, before the first tick.
     const Eigen::VectorXd q = cycle_->state().q;
-    auto motion = std::make_unique<traj::ApproachThenTrack>(
-        make_trajectory(config_.trajectory, config_.dof(), q), q, config_.trajectory.approach);
+    std::unique_ptr<traj::Reference> trajectory =
+        make_trajectory(config_.trajectory, config_.dof(), q);
+    if (const std::string problem = config::reference_limit_problem(config_, *trajectory);
+        !problem.empty()) {
+      throw hal::HalError("run.enable_on_start: the configured trajectory breaks a limit: " +
+                          problem);
+    }
+    auto motion = std::make_unique<traj::ApproachThenTrack>(std::move(trajectory), q,
+                                                            config_.trajectory.approach);
     MotionRequest request;
     request.kind = MotionRequest::Kind::kTrack;
     request.trajectory = motion.get();
@@ -410,37 +419,85 @@ nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
           {"duration_s", changes.motion_duration_s}};
 }
 
-nlohmann::json Daemon::track() {
-  const LoopView v = snapshot_.read();
+nlohmann::json Daemon::refuse_unless_holding(const LoopView& v, const char* name) const {
   if (!loop_running_.load()) return error_reply("the loop is not running");
-  if (v.state != DaemonState::kHolding) {
-    return error_reply(fmt::format("cannot track while {}{}", to_string(v.state),
-                                   v.state == DaemonState::kDisabled ? " (enable first)"
-                                   : v.state == DaemonState::kMoving ||
-                                           v.state == DaemonState::kTracking ||
-                                           v.state == DaemonState::kStopping
-                                       ? " (hold first)"
-                                       : ""));
-  }
+  if (v.state == DaemonState::kHolding) return nullptr;
+  return error_reply(fmt::format("cannot {} while {}{}", name, to_string(v.state),
+                                 v.state == DaemonState::kDisabled ? " (enable first)"
+                                 : v.state == DaemonState::kMoving ||
+                                         v.state == DaemonState::kTracking ||
+                                         v.state == DaemonState::kStopping
+                                     ? " (hold first)"
+                                     : ""));
+}
+
+nlohmann::json Daemon::start_trajectory(std::unique_ptr<traj::Reference> trajectory,
+                                        const LoopView& v, const char* name) {
+  // Every reference is checked before the loop may follow it; the guard's limits stay the
+  // second line of defence in the tick.
+  const std::string problem = config::reference_limit_problem(config_, *trajectory);
+  if (!problem.empty())
+    return error_reply(fmt::format("{}: the trajectory breaks a limit: {}", name, problem));
   // The approach starts where the arm is held: the published reference position.
   std::unique_ptr<traj::ApproachThenTrack> motion;
   try {
-    motion = std::make_unique<traj::ApproachThenTrack>(
-        make_trajectory(config_.trajectory, config_.dof(), v.qd), v.qd,
-        config_.trajectory.approach);
+    motion = std::make_unique<traj::ApproachThenTrack>(std::move(trajectory), v.qd,
+                                                       config_.trajectory.approach);
   } catch (const std::exception& e) {
-    return error_reply(std::string("cannot plan the approach: ") + e.what());
+    return error_reply(fmt::format("{}: cannot plan the approach: {}", name, e.what()));
   }
   MotionRequest request;
   request.kind = MotionRequest::Kind::kTrack;
   request.trajectory = motion.get();
   request.expected_start = v.qd;
-  nlohmann::json reply = start_motion(request, "track");
+  nlohmann::json reply = start_motion(request, name);
   if (reply.value("ok", false)) {
     trajectory_ = std::move(motion);  // the previous one is no longer sampled
     reply["approach_s"] = reply["duration_s"];
+    reply["trajectory_s"] = std::isfinite(trajectory_->trajectory().duration_s())
+                                ? nlohmann::json(trajectory_->trajectory().duration_s())
+                                : nlohmann::json();  // runs until hold, disable or a stop
     reply.erase("duration_s");
   }
+  return reply;
+}
+
+nlohmann::json Daemon::track() {
+  const LoopView v = snapshot_.read();
+  if (nlohmann::json refusal = refuse_unless_holding(v, "track"); !refusal.is_null())
+    return refusal;
+  std::unique_ptr<traj::Reference> trajectory;
+  try {
+    trajectory = make_trajectory(config_.trajectory, config_.dof(), v.qd);
+  } catch (const std::exception& e) {
+    return error_reply(std::string("track: ") + e.what());
+  }
+  return start_trajectory(std::move(trajectory), v, "track");
+}
+
+nlohmann::json Daemon::play(const nlohmann::json& request) {
+  const LoopView v = snapshot_.read();
+  if (!request.contains("file") || !request["file"].is_string())
+    return error_reply("play: \"file\" (the path of a CSV file of t,q1,...,qn) is required");
+  const std::string file = request["file"].get<std::string>();
+  // The daemon's working directory is not the client's: ctraccctl sends an absolute path.
+  if (file.empty() || file.front() != '/')
+    return error_reply(fmt::format("play: '{}': the path must be absolute", file));
+  if (nlohmann::json refusal = refuse_unless_holding(v, "play"); !refusal.is_null()) return refusal;
+  std::unique_ptr<traj::Reference> trajectory;
+  try {
+    traj::CsvReferenceOptions o;
+    o.path = file;
+    o.expected_dof = config_.dof();
+    // At rest at the first and the last row: the approach ends at rest there, and the hold
+    // that follows the last row starts without a velocity step.
+    o.end_condition = traj::SplineEnd::kClampedAtRest;
+    trajectory = std::make_unique<traj::CsvReference>(o);
+  } catch (const std::exception& e) {
+    return error_reply(std::string("play: ") + e.what());
+  }
+  nlohmann::json reply = start_trajectory(std::move(trajectory), v, "play");
+  if (reply.value("ok", false)) reply["file"] = file;
   return reply;
 }
 
@@ -712,11 +769,13 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
     if (cmd == "hold") return hold();
     if (cmd == "move") return move(request);
     if (cmd == "track") return track();
+    if (cmd == "play") return play(request);
     if (cmd == "disable") return command(kCommandDisable, "disable");
     if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
     return error_reply(fmt::format(
-        "unknown command '{}' (status, stats, enable, move, track, hold, disable, estop, reset, "
+        "unknown command '{}' (status, stats, enable, move, track, play, hold, disable, estop, "
+        "reset, "
         "reload, dump)",
         cmd));
   } catch (const std::exception& e) {

@@ -319,10 +319,15 @@ std::string render_command_reply(const std::string& command, const json& reply) 
   if (reply.contains("duration_s") && reply["duration_s"].is_number()) {
     out += fmt::format(", {:.2f} s", reply["duration_s"].get<double>());
   }
+  if (reply.contains("trajectory_s")) {
+    out += reply["trajectory_s"].is_number()
+               ? fmt::format(", then the trajectory {:.2f} s", reply["trajectory_s"].get<double>())
+               : std::string(", then the trajectory until hold, disable or a stop");
+  }
   if (reply.contains("config")) out += ", config " + value_text(reply["config"]);
   if (reply.contains("message")) out += ": " + value_text(reply["message"]);
-  return out + extra_fields(reply, {"ok", "command", "state", "approach_s", "duration_s", "config",
-                                    "message"});
+  return out + extra_fields(reply, {"ok", "command", "state", "approach_s", "duration_s",
+                                    "trajectory_s", "config", "message"});
 }
 
 std::size_t write_dump_csv(const json& reply, std::ostream& out) {

@@ -5,7 +5,9 @@ ctracc_module(config
     config_loader.cpp
     controller_section.cpp
     hal_section.cpp
-    safety_section.cpp motion_section.cpp
+    motion_section.cpp
+    reference_limit_check.cpp
+    safety_section.cpp
     trajectory_section.cpp
     value_text.cpp
     yaml_document.cpp

@@ -11,6 +11,7 @@
 
 #include "ctracc/config/config.hpp"
 #include "ctracc/config/config_error.hpp"
+#include "ctracc/config/reference_limit_check.hpp"
 #include "ctracc/telemetry/tick_record_layout.hpp"
 #include "sections.hpp"
 #include "value_text.hpp"
@@ -160,6 +161,26 @@ std::string control_socket_path_problem(const std::string& path) {
   return {};
 }
 
+// The approach to a trajectory's start is a reference like every other: within the motion
+// limits (docs/CONFIG.md, `motion`).
+static void check_approach_within_motion(const Config& c) {
+  const auto check = [&](const std::vector<double>& approach, const Eigen::VectorXd& motion,
+                         const char* key, const char* motion_key) {
+    for (Eigen::Index i = 0; i < motion.size(); ++i) {
+      const double a = approach.size() == 1 ? approach[0] : approach[static_cast<std::size_t>(i)];
+      if (a > motion[i]) {
+        throw ConfigError(c.file, std::string("trajectory.approach.") + key,
+                          fmt::format("joint {}: {:g} is above motion.{} ({:g})", i + 1, a,
+                                      motion_key, motion[i]));
+      }
+    }
+  };
+  check(c.trajectory.approach.max_velocity_rad_s, c.motion.max_velocity_rad_s, "max_velocity_rad_s",
+        "max_velocity_rad_s");
+  check(c.trajectory.approach.max_acceleration_rad_s2, c.motion.max_acceleration_rad_s2,
+        "max_acceleration_rad_s2", "max_acceleration_rad_s2");
+}
+
 Config load_config_file(const std::string& path) {
   Config c;
   c.file = path;
@@ -170,11 +191,19 @@ Config load_config_file(const std::string& path) {
   if (n == 0) throw ConfigError(path, "robot.urdf", "the chain has no moving joints");
   c.loop = read_loop(root.map("loop"));
   c.controller = detail::read_controller(root.map("controller"), n);
-  c.trajectory = detail::read_trajectory(root.map("trajectory"), n);
+  std::unique_ptr<traj::Reference> trajectory;
+  c.trajectory = detail::read_trajectory(root.map("trajectory"), n, &trajectory);
   c.hal = detail::read_hal(root.map("hal"), c);
   c.safety = detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type,
                                  c.hal.type == HalType::kSim && c.hal.sim.brake);
   c.motion = detail::read_motion(root.map("motion"), c.nominal);
+  check_approach_within_motion(c);
+  // The configured trajectory within the reference limits (ctraccd checks it again when it
+  // starts; a hold where the robot is has nothing to check).
+  if (trajectory) {
+    if (const std::string problem = reference_limit_problem(c, *trajectory); !problem.empty())
+      throw ConfigError(path, "trajectory", "breaks a limit: " + problem);
+  }
   c.telemetry = read_telemetry(root.map("telemetry"), n);
   c.control_socket = read_control_socket(root.map("control_socket"));
   c.state_dir = root.path_value("state_dir", c.state_dir);

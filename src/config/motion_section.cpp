@@ -10,6 +10,11 @@
 
 namespace ctracc::config::detail {
 
+// rad/s²: at least what the shipped configurations give their approach (4) and what the
+// paper's trajectory needs (2.235 rad/s² at its peak, Section 4). Set it to what the arm and
+// its load allow.
+constexpr double kDefaultMaxAcceleration = 4.0;
+
 MotionConfig read_motion(YamlMap m, const model::Chain& chain) {
   const auto n = static_cast<Eigen::Index>(chain.dof());
   MotionConfig c;
@@ -20,7 +25,7 @@ MotionConfig read_motion(YamlMap m, const model::Chain& chain) {
   }
   c.max_velocity_rad_s = m.vector("max_velocity_rad_s", n, velocity);
   c.max_acceleration_rad_s2 =
-      m.vector("max_acceleration_rad_s2", n, Eigen::VectorXd::Constant(n, 2.0));
+      m.vector("max_acceleration_rad_s2", n, Eigen::VectorXd::Constant(n, kDefaultMaxAcceleration));
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!(c.max_velocity_rad_s[i] > 0.0))
       m.fail("max_velocity_rad_s", fmt::format("joint {}: must be positive", i + 1));

@@ -4,9 +4,11 @@
 // value recorded) and checks what ctraccd checks when it starts with the section.
 
 #include <cstddef>
+#include <memory>
 #include <string>
 
 #include "ctracc/config/config.hpp"
+#include "ctracc/traj/reference.hpp"
 #include "yaml_reader.hpp"
 
 namespace ctracc::config::detail {
@@ -21,7 +23,9 @@ control::CtraccOptions read_controller(YamlMap m, std::size_t n);
 
 /// `trajectory` for `n` joints: the keys, then the reference built as ctraccd builds it (the CSV
 /// file parsed by traj::CsvReference) and the approach move to its start checked.
-TrajectoryConfig read_trajectory(YamlMap m, std::size_t n);
+/// `built`: the reference ctraccd will build of it (null for a hold where the robot is), for the
+/// checks that need the other sections (the reference limits).
+TrajectoryConfig read_trajectory(YamlMap m, std::size_t n, std::unique_ptr<traj::Reference>* built);
 
 /// `hal` (hal.sim, hal.socketcan, hal.plantd): the keys, then hal.sim's true robot loaded and
 /// its plant built as the sim HAL and ctracc-plantd build them.

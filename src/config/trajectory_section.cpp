@@ -119,7 +119,8 @@ std::unique_ptr<traj::Reference> build_reference(const TrajectoryConfig& t, std:
 
 }  // namespace
 
-TrajectoryConfig read_trajectory(YamlMap m, std::size_t n) {
+TrajectoryConfig read_trajectory(YamlMap m, std::size_t n,
+                                 std::unique_ptr<traj::Reference>* built) {
   TrajectoryConfig t;
   const auto index = static_cast<Eigen::Index>(n);
   const std::string type = m.choice("type", "sinusoids", {"sinusoids", "csv", "hold"});
@@ -165,7 +166,7 @@ TrajectoryConfig read_trajectory(YamlMap m, std::size_t n) {
   m.finish();
 
   // What ctraccd builds at start (with run.enable_on_start) or at the first enable.
-  const std::unique_ptr<traj::Reference> reference = build_reference(t, n, m);
+  std::unique_ptr<traj::Reference> reference = build_reference(t, n, m);
   if (reference) {
     traj::MoveBoundary start{Eigen::VectorXd(index), Eigen::VectorXd(index),
                              Eigen::VectorXd(index)};
@@ -178,6 +179,7 @@ TrajectoryConfig read_trajectory(YamlMap m, std::size_t n) {
       throw ConfigError(m.file(), approach.path(), e.what());
     }
   }
+  *built = std::move(reference);
   return t;
 }
 

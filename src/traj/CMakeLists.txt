@@ -7,6 +7,7 @@ ctracc_module(traj
     cubic_spline.cpp
     hold_reference.cpp
     quintic_move.cpp
+    reference_limits.cpp
     rest_quintic.cpp
     sinusoid_reference.cpp
   PUBLIC_DEPS Eigen3::Eigen)

@@ -86,6 +86,36 @@ TEST_F(StartChecks, CsvTrajectoryIsParsedAsTheDaemonParsesIt) {
   EXPECT_EQ(traj::CsvReference(o).duration_s(), 2.0);
 }
 
+// The approach is a reference like every other: its limits may not exceed motion's.
+TEST_F(StartChecks, TheApproachStaysWithinTheMotionLimits) {
+  EXPECT_EQ(error(two_link_yaml("trajectory:\n  approach: {max_acceleration_rad_s2: 5}\n")),
+            "trajectory.approach.max_acceleration_rad_s2: joint 1: 5 is above "
+            "motion.max_acceleration_rad_s2 (4)");
+  EXPECT_EQ(error(two_link_yaml("trajectory:\n  approach: {max_velocity_rad_s: [1, 2]}\n"
+                                "motion: {max_velocity_rad_s: [1, 1.5]}\n")),
+            "trajectory.approach.max_velocity_rad_s: joint 2: 2 is above "
+            "motion.max_velocity_rad_s (1.5)");
+  EXPECT_EQ(error(two_link_yaml("trajectory:\n  approach: {max_velocity_rad_s: 1.5}\n"
+                                "motion: {max_velocity_rad_s: [1.5, 1.5]}\n")),
+            "no error");
+}
+
+// The configured trajectory within the reference limits: the paper's qd1 = 0.5 cos t + 0.2 sin 3t
+// has q̈d1 = -0.5 cos t - 1.8 sin 3t, which peaks at 2.2349 rad/s² (t = 0.5086 s) and first
+// passes 2 at t = 0.339 s (sampled at the loop's 1 kHz).
+TEST_F(StartChecks, TheTrajectoryStaysWithinTheReferenceLimits) {
+  EXPECT_EQ(error(two_link_yaml("motion: {max_acceleration_rad_s2: [2, 4]}\n")),
+            "trajectory: breaks a limit: joint1 at t = 0.339 s: acceleration -2.00251 rad/s^2 "
+            "beyond the limit 2 rad/s^2 (motion.max_acceleration_rad_s2)");
+  EXPECT_EQ(error(two_link_yaml("motion: {max_acceleration_rad_s2: [2.234, 4]}\n")),
+            "trajectory: breaks a limit: joint1 at t = 0.499 s: acceleration -2.23413 rad/s^2 "
+            "beyond the limit 2.234 rad/s^2 (motion.max_acceleration_rad_s2)");
+  EXPECT_EQ(error(two_link_yaml("motion: {max_acceleration_rad_s2: [2.235, 4]}\n")), "no error");
+  EXPECT_NE(error(two_link_yaml("safety: {position_upper_rad: [3.14, 0.5]}\n"))
+                .find("trajectory: breaks a limit: joint2 at t = "),
+            std::string::npos);
+}
+
 TEST_F(StartChecks, TheApproachMustReachTheTrajectorysStart) {
   // The paper's qd1 starts at 0.6 rad/s.
   EXPECT_EQ(error(two_link_yaml("trajectory:\n  approach: {max_velocity_rad_s: 0.5}\n")),

@@ -159,7 +159,8 @@ TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
   const double t_end = d.loop_time();
   const std::vector<Row> rows = d.stop_and_read_log();
   // Between logged ticks the reference moves no more than its velocity limit allows (4 rad/s,
-  // the URDF's) and its velocity changes no more than the acceleration limit (2 rad/s²) allows:
+  // the URDF's) and its velocity changes no more than the acceleration limit (4 rad/s², the
+  // default of motion.max_acceleration_rad_s2) allows:
   // position and velocity are continuous through both switches.
   std::size_t checked = 0;
   double worst_v = 0.0, worst_a = 0.0;
@@ -176,7 +177,7 @@ TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
   }
   EXPECT_GT(checked, 1000u);
   EXPECT_LE(worst_v, 4.0 * 1.001);
-  EXPECT_LE(worst_a, 2.0 * 1.02);  // the discrete difference of a smooth velocity
+  EXPECT_LE(worst_a, 4.0 * 1.02);  // the discrete difference of a smooth velocity
   EXPECT_GT(worst_v, 0.3);         // it did move
 }
 
@@ -268,6 +269,118 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
   EXPECT_NE(r.out.find("move: ok, state moving, "), std::string::npos) << r.out;
   r = ctracc::test::run_command(ctl + " move --to 0.2,nan");
   EXPECT_EQ(r.status, 2) << r.out << r.err;
+  d.stop_and_read_log();
+}
+
+// A file of t,q1,q2: a smooth excursion of 2 s from (0.2, -0.1) to (0.5, 0.1). play approaches
+// its first row from the held position, follows it (the reference is the file's spline, at
+// rest at the first and last rows), then holds at the last row.
+std::string write_excursion(const std::string& path, double speed_factor) {
+  std::ofstream out(path);
+  out << "t,q1,q2\n";
+  for (int k = 0; k <= 40; ++k) {
+    const double t = 0.05 * k / speed_factor;
+    const double s = 0.5 * (1.0 - std::cos(M_PI * k / 40.0));  // 0 -> 1, at rest at both ends
+    out << t << ',' << 0.2 + 0.3 * s << ',' << -0.1 + 0.2 * s << '\n';
+  }
+  return path;
+}
+
+TEST(DaemonMotion, PlayFollowsAFileThenHoldsAtItsLastRow) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;
+  Daemon d("play", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  const std::string file = write_excursion(d.dir + "/excursion.csv", 1.0);
+  EXPECT_EQ(d.request({{"cmd", "play"}, {"file", file}})["error"],
+            "cannot play while disabled (enable first)");
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  const json reply = d.request({{"cmd", "play"}, {"file", file}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["state"], "moving");  // the approach to the first row
+  EXPECT_DOUBLE_EQ(reply["trajectory_s"].get<double>(), 2.0);
+  EXPECT_EQ(reply["file"], file);
+  const double approach_s = reply["approach_s"].get<double>();
+  EXPECT_GT(approach_s, 0.0);
+  ASSERT_TRUE(d.process.wait_for_state("tracking", 10 + approach_s));
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const json held = d.process.command("status");
+  // The reference rests at the last row exactly; the arm within 2 mrad of it.
+  EXPECT_NEAR(held["qd"][0].get<double>(), 0.5, 1e-12);
+  EXPECT_NEAR(held["qd"][1].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(held["q"][0].get<double>(), 0.5, 2e-3);
+  EXPECT_NEAR(held["q"][1].get<double>(), 0.1, 2e-3);
+  const std::vector<Row> rows = d.stop_and_read_log();
+  // On the telemetry: the reference passed through the middle row (t = 1 s of the file:
+  // s = 0.5, q = (0.35, 0)) with the spline's velocity there, and never jumped.
+  bool through_middle = false;
+  double largest_step = 0.0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    if (std::abs(rows[i].qd[0] - 0.35) < 2e-3 && std::abs(rows[i].qd[1]) < 2e-3) {
+      through_middle = true;
+      // dq/dt of q1 = 0.3 s(t) at the middle: 0.3 * (π / 4) rad/s (s = (1 - cos(πt/2)) / 2).
+      EXPECT_NEAR(rows[i].dqd[0], 0.3 * M_PI / 4.0, 0.01);
+    }
+    for (int j = 0; j < 2; ++j)
+      largest_step = std::max(largest_step, std::abs(rows[i].qd[j] - rows[i - 1].qd[j]));
+  }
+  EXPECT_TRUE(through_middle);
+  // At most |dqd| · (a tick and the missed periods a loaded machine adds): well under 1 mrad at
+  // the file's 0.24 rad/s (a jump to the file's start would be 0.2 rad or more).
+  EXPECT_LT(largest_step, 5e-3);
+}
+
+TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
+  Daemon d("play_refusals", DaemonYaml{});
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  const auto play = [&](const std::string& file) {
+    return d.request({{"cmd", "play"}, {"file", file}}).value("error", "");
+  };
+  EXPECT_EQ(d.request({{"cmd", "play"}})["error"],
+            "play: \"file\" (the path of a CSV file of t,q1,...,qn) is required");
+  EXPECT_EQ(play("relative.csv"), "play: 'relative.csv': the path must be absolute");
+  const std::string missing = d.dir + "/missing.csv";
+  EXPECT_NE(play(missing).find(missing), std::string::npos) << play(missing);
+  const std::string three = d.dir + "/three_joints.csv";
+  std::ofstream(three) << "0,0,0,0\n1,0.1,0.1,0.1\n";
+  EXPECT_NE(play(three).find(three), std::string::npos) << play(three);
+  const std::string back = d.dir + "/time_back.csv";
+  std::ofstream(back) << "0,0,0\n1,0.1,0.1\n0.5,0.2,0.2\n";
+  EXPECT_NE(play(back).find(back + ":3"), std::string::npos) << play(back);
+  // The same excursion 20 times faster: 0.3 rad in 0.1 s, 148 rad/s^2 at its start (the
+  // spline's), far beyond motion.max_acceleration_rad_s2 (4): refused before anything moves,
+  // naming the joint, the time, the quantity and the key. (Velocity and each bound have their
+  // closed-form tests in test_traj_reference_limits.)
+  const std::string fast = write_excursion(d.dir + "/fast.csv", 20.0);
+  EXPECT_EQ(play(fast),
+            "play: the trajectory breaks a limit: joint1 at t = 0 s: acceleration 147.727 "
+            "rad/s^2 beyond the limit 4 rad/s^2 (motion.max_acceleration_rad_s2)");
+  // Slow, but to 3.3 rad: beyond the position limit 3.14 near its end.
+  const std::string far = d.dir + "/far.csv";
+  std::ofstream(far) << "0,0,0\n10,0,3.3\n";
+  const std::string beyond = play(far);
+  EXPECT_EQ(beyond.rfind("play: the trajectory breaks a limit: joint2 at t = ", 0), 0u) << beyond;
+  EXPECT_NE(beyond.find(" s: position 3.14"), std::string::npos) << beyond;
+  EXPECT_NE(beyond.find("rad beyond the limit 3.14 rad (safety.position_lower_rad/"
+                        "position_upper_rad)"),
+            std::string::npos)
+      << beyond;
+  const json status = d.process.command("status");
+  EXPECT_EQ(status["state"], "holding");  // nothing of that moved it
+  // Through ctraccctl, with a path relative to its own working directory.
+  const std::string file = write_excursion(d.dir + "/ok.csv", 1.0);
+  const std::string ctl = std::string("cd ") + d.dir + " && " +
+                          CTRACC_BINARY_DIR "/src/app/ctraccctl --socket " +
+                          d.process.socket_path();
+  const auto r = ctracc::test::run_command(ctl + " play ok.csv");
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("play: ok, state moving, approach move "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("then the trajectory 2.00 s, file " +
+                       std::filesystem::path(file).lexically_normal().string()),
+            std::string::npos)
+      << r.out;
   d.stop_and_read_log();
 }
 

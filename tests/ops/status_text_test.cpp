@@ -123,6 +123,14 @@ TEST(StatusText, CommandReplies) {
   EXPECT_EQ(render_command_reply("enable", json::parse(R"({"ok":true,"state":"approach",
                                                           "approach_s":2.5})")),
             "enable: ok, state approach, approach move 2.50 s");
+  EXPECT_EQ(render_command_reply("play", json::parse(R"({"ok":true,"state":"moving",
+                                  "approach_s":1.25,"trajectory_s":4.0,"file":"/tmp/a.csv"})")),
+            "play: ok, state moving, approach move 1.25 s, then the trajectory 4.00 s, "
+            "file /tmp/a.csv");
+  EXPECT_EQ(render_command_reply("track", json::parse(R"({"ok":true,"state":"moving",
+                                  "approach_s":0.5,"trajectory_s":null})")),
+            "track: ok, state moving, approach move 0.50 s, then the trajectory until hold, "
+            "disable or a stop");
   EXPECT_EQ(render_command_reply("reload", json::parse(R"({"ok":true,"command":"reload",
                                                           "config":"/etc/ctracc/ctracc.yaml"})")),
             "reload: ok, config /etc/ctracc/ctracc.yaml");

@@ -91,6 +91,13 @@ class Daemon final : public ControlHandler {
   nlohmann::json enable();
   nlohmann::json hold();
   nlohmann::json track();
+  nlohmann::json play(const nlohmann::json& request);
+  // The refusal of a trajectory command outside holding (null when holding).
+  nlohmann::json refuse_unless_holding(const LoopView& v, const char* name) const;
+  // Checks `trajectory` against the reference limits, plans its approach from the held
+  // position and hands both to the loop (track, play).
+  nlohmann::json start_trajectory(std::unique_ptr<traj::Reference> trajectory, const LoopView& v,
+                                  const char* name);
   nlohmann::json move(const nlohmann::json& request);
   /// Hands `request` to the loop and says what became of it.
   nlohmann::json start_motion(MotionRequest& request, const char* name);
