@@ -13,6 +13,7 @@
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/config/reference_limit_check.hpp"
 #include "ctracc/telemetry/tick_record_layout.hpp"
+#include "ctracc/traj/trajectory_error.hpp"
 #include "sections.hpp"
 #include "value_text.hpp"
 #include "yaml_document.hpp"
@@ -201,8 +202,13 @@ Config load_config_file(const std::string& path) {
   // The configured trajectory within the reference limits (ctraccd checks it again when it
   // starts; a hold where the robot is has nothing to check).
   if (trajectory) {
-    if (const std::string problem = reference_limit_problem(c, *trajectory); !problem.empty())
-      throw ConfigError(path, "trajectory", "breaks a limit: " + problem);
+    std::string problem;
+    try {
+      problem = reference_limit_problem(c, *trajectory);
+    } catch (const traj::TrajectoryError& e) {  // e.g. a horizon too long to sample
+      throw ConfigError(path, "trajectory", e.what());
+    }
+    if (!problem.empty()) throw ConfigError(path, "trajectory", "breaks a limit: " + problem);
   }
   c.telemetry = read_telemetry(root.map("telemetry"), n);
   c.control_socket = read_control_socket(root.map("control_socket"));

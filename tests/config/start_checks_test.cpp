@@ -111,6 +111,10 @@ TEST_F(StartChecks, TheTrajectoryStaysWithinTheReferenceLimits) {
             "trajectory: breaks a limit: joint1 at t = 0.499 s: acceleration -2.23413 rad/s^2 "
             "beyond the limit 2.234 rad/s^2 (motion.max_acceleration_rad_s2)");
   EXPECT_EQ(error(two_link_yaml("motion: {max_acceleration_rad_s2: [2.235, 4]}\n")), "no error");
+  // A period too long to sample at the loop's rate is a configuration error too.
+  EXPECT_EQ(error(two_link_yaml("trajectory: {period_s: 1e9}\n")),
+            "trajectory: reference limits: a horizon of 1000000000.000000 s at a step of "
+            "0.001000 s is more than 10^8 samples");
   EXPECT_NE(error(two_link_yaml("safety: {position_upper_rad: [3.14, 0.5]}\n"))
                 .find("trajectory: breaks a limit: joint2 at t = "),
             std::string::npos);
