@@ -18,6 +18,7 @@ option(CTRACC_BUILD_BENCH "Build the benchmarks (needs Google Benchmark and KDL)
 
 include(GNUInstallDirs)
 include(cmake/CtraccBuildFlags.cmake)
+include(cmake/BuildInfo.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)

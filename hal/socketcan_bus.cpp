@@ -58,6 +58,24 @@ std::uint16_t heartbeat_ms(double s) {
   return static_cast<std::uint16_t>(std::clamp<long>(ms, 1, 65535));
 }
 
+// Where "disable operation" (transition 5) leads, or the state a drive is in until it has
+// done it (605Ch = 1 slows down in Operation enabled first).
+bool leaves_operation(ds::State s) noexcept {
+  return s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled;
+}
+
+// One step of the power state machine toward Operation enabled (powered) or toward Switched on
+// (unpowered: the drive is configured and ready, the power stage off, the brake closed).
+std::uint16_t controlword_toward(ds::State s, std::uint16_t previous, bool allow_fault_reset,
+                                 bool powered) noexcept {
+  if (!powered) {
+    if (s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled)
+      return ds::cw::kDisableOperation;                              // 5 (or stay)
+    if (s == ds::State::kReadyToSwitchOn) return ds::cw::kSwitchOn;  // 3, not on to 4
+  }
+  return ds::next_controlword(s, previous, allow_fault_reset);
+}
+
 }  // namespace
 
 const char* to_string(DriveProtocol protocol) noexcept {
@@ -98,6 +116,10 @@ struct SocketCanBus::Joint {
   bool restarted = false, not_operational = false, boot_seen = false;
   // request_fault_reset(): on the way back to Operation Enabled until this time (0 = not).
   std::int64_t recover_until_ns = 0;
+  // request_power(): false = held in Switched on (disable operation), its brake closed.
+  bool powered = true;
+  // The way back to Operation enabled may reset a fault (request_fault_reset), or not (power on).
+  bool reset_allowed = true;
   std::int64_t last_heartbeat_ns = 0;
   bool position_fresh = false, velocity_fresh = false, torque_fresh = false;
   std::int64_t position_stamp_ns = 0;
@@ -647,6 +669,18 @@ void SocketCanBus::start_cia402(Joint& j) {
       }
     }
   }
+  if (c.quick_stop_option_code) {
+    sdo(j,
+        co::sdo_download(ds::kQuickStopOptionCode, 0,
+                         static_cast<std::uint16_t>(*c.quick_stop_option_code), 2),
+        "quick stop option code 605Ah");
+  }
+  if (c.disable_operation_option_code) {
+    sdo(j,
+        co::sdo_download(ds::kDisableOperationOptionCode, 0,
+                         static_cast<std::uint16_t>(*c.disable_operation_option_code), 2),
+        "disable operation option code 605Ch");
+  }
   // No torque before the drive is enabled.
   sdo(j, co::sdo_download(ds::kTargetTorqueIndex, 0, 0, 2), "target torque 0");
   nmt(co::NmtCommand::kStart);
@@ -681,6 +715,7 @@ void SocketCanBus::start_cia402(Joint& j) {
     last = next;
   }
   j.controlword = ds::cw::kEnableOperation;
+  j.powered = true;
   const auto mode = static_cast<std::int8_t>(
       sdo(j, co::sdo_upload(ds::kModesOfOperationDisplayIndex, 0), "modes of operation display"));
   if (mode != ds::kModeCyclicSynchronousTorque) {
@@ -850,18 +885,23 @@ BusStatus SocketCanBus::read(JointState& state) noexcept {
       const std::uint16_t sw = j.values.statusword;
       bool recovering = false;
       if (j.recover_until_ns != 0) {
-        const bool back =
-            j.emcy_code == 0 && ds::state_from_statusword(sw) == ds::State::kOperationEnabled;
+        // Back: in Operation enabled, or (unpowered) in Switched on with the brake closed.
+        const ds::State st = ds::state_from_statusword(sw);
+        const bool back = j.emcy_code == 0 && (st == ds::State::kOperationEnabled ||
+                                               (!j.powered && st == ds::State::kSwitchedOn));
         // A reboot, a lost heartbeat or NMT state other than Operational cannot be recovered
         // through the RPDO: reported at once.
-        const bool unrecoverable = j.restarted || heartbeat_lost || j.not_operational;
+        // A power-on (request_power) does not reset faults: a drive in Fault is reported.
+        const bool unrecoverable =
+            j.restarted || heartbeat_lost || j.not_operational ||
+            (!j.reset_allowed && (j.emcy_code != 0 || (sw & ds::sw::kFault) != 0));
         if (!back && !unrecoverable && now < j.recover_until_ns) {
           recovering = true;  // on its way: the old fault is not reported again
         } else {
           // Back in operation, or given up (then it reports its fault again): the cyclic
           // controlword is the usual one again.
           j.recover_until_ns = 0;
-          j.controlword = ds::cw::kEnableOperation;
+          j.controlword = j.powered ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
         }
       }
       if (recovering) {
@@ -876,7 +916,10 @@ BusStatus SocketCanBus::read(JointState& state) noexcept {
         code = kDriveFaultHeartbeatLost;
       } else if (j.not_operational) {
         code = kDriveFaultNotOperational;
-      } else if (ds::state_from_statusword(sw) != ds::State::kOperationEnabled) {
+      } else if (ds::state_from_statusword(sw) != ds::State::kOperationEnabled &&
+                 !(!j.powered && leaves_operation(ds::state_from_statusword(sw)))) {
+        // Unpowered (request_power(false)), the drive is in Switched on or still in
+        // Operation enabled on its way there (605Ch = 1 slows down first): both as asked.
         code = kDriveFaultNotEnabled;
       }
     } else if (j.position_fresh) {
@@ -911,12 +954,13 @@ BusStatus SocketCanBus::write(const Eigen::Ref<const Eigen::VectorXd>& tau) noex
       ds::ObjectValues v;
       if (j.recover_until_ns != 0) {
         // One step of the power state machine per tick, from the last statusword: fault reset
-        // (15), shutdown (2), switch on (3), enable operation (4); no torque on the way.
-        j.controlword = ds::next_controlword(ds::state_from_statusword(j.values.statusword),
-                                             j.controlword, true);
+        // (15, only after request_fault_reset), shutdown (2), switch on (3), enable operation
+        // (4); no torque on the way.
+        j.controlword = controlword_toward(ds::state_from_statusword(j.values.statusword),
+                                           j.controlword, j.reset_allowed, j.powered);
       }
       v.controlword = j.controlword;
-      v.target_torque = j.recover_until_ns != 0 ? 0 : j.scaling.torque_per_mille(t);
+      v.target_torque = j.recover_until_ns != 0 || !j.powered ? 0 : j.scaling.torque_per_mille(t);
       for (std::size_t p = 0; p < j.n_rpdo; ++p) {
         tx_[n] = ds::encode_pdo(j.rpdo[p], v);
         tx_[n++].interface = iface;
@@ -992,9 +1036,31 @@ bool SocketCanBus::request_fault_reset() noexcept {
     if (j.o.protocol != DriveProtocol::kCia402) continue;
     if (j.restarted || j.not_operational) continue;
     j.recover_until_ns = until;
+    j.reset_allowed = true;
     any = true;
   }
   return any;
+}
+
+bool SocketCanBus::request_power(bool on) noexcept {
+  if (!started_) return false;
+  for (const auto& jp : joints_)
+    if (jp->o.protocol != DriveProtocol::kCia402) return false;
+  const std::int64_t until = clock_() + to_ns(options_.enable_timeout_s);
+  for (auto& jp : joints_) {
+    Joint& j = *jp;
+    if (j.powered == on) continue;
+    j.powered = on;
+    if (on) {
+      // Switched on -> Operation enabled (transition 4), by the power state machine from
+      // wherever the drive is; a drive in Fault stays there (a fault needs `reset`).
+      j.recover_until_ns = until;
+      j.reset_allowed = false;
+    } else if (j.recover_until_ns == 0) {
+      j.controlword = ds::cw::kDisableOperation;  // transition 5; 605Ch says how
+    }  // else: a fault reset on its way now ends in Switched on (controlword_toward)
+  }
+  return true;
 }
 
 void SocketCanBus::stop() noexcept {

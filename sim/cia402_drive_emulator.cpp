@@ -151,6 +151,8 @@ void Cia402DriveEmulator::reset_application() noexcept {
   error_code_ = 0;
   controlword_ = 0;
   mode_ = kModeNone;
+  quick_stop_option_ = 2;
+  disable_operation_option_ = 1;
   target_torque_ = 0;
   rated_mNm_ = options_.rated_torque_mNm;
   pending_ = {};
@@ -445,6 +447,10 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
       return var(static_cast<std::uint16_t>(target_torque_), kU16);
     case ds::kMotorRatedTorque:
       return var(rated_mNm_, kU32);
+    case ds::kQuickStopOptionCode:
+      return var(static_cast<std::uint16_t>(quick_stop_option_), kU16);
+    case ds::kDisableOperationOptionCode:
+      return var(static_cast<std::uint16_t>(disable_operation_option_), kU16);
     case 0x6077:
       return var(static_cast<std::uint16_t>(torque_actual_), kU16);
     default:
@@ -533,6 +539,20 @@ std::uint32_t Cia402DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t s
       if (value == 0) return co::kAbortValueTooLow;
       rated_mNm_ = value;
       return 0;
+    case ds::kQuickStopOptionCode: {
+      if (!var(kU16)) return abort;
+      const auto code = static_cast<std::int16_t>(value);
+      if (code > 8) return co::kAbortValueRange;  // 0..8 defined, negative manufacturer's
+      quick_stop_option_ = code;
+      return 0;
+    }
+    case ds::kDisableOperationOptionCode: {
+      if (!var(kU16)) return abort;
+      const auto code = static_cast<std::int16_t>(value);
+      if (code > 1) return co::kAbortValueRange;  // 0..1 defined, negative manufacturer's
+      disable_operation_option_ = code;
+      return 0;
+    }
     default:
       return co::kAbortNoObject;
   }

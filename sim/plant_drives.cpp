@@ -43,6 +43,10 @@ struct PlantDrives::Joint final : DriveFrameSink {
   double counts_per_rad = 0.0, velocity_units_per_rad_s = 0.0;
   std::unique_ptr<Cia402DriveEmulator> cia;
   std::unique_ptr<MitActuatorEmulator> mit;
+  // Holding brake (CiA 402 joints, settings.brakes).
+  std::int64_t power_off_since_ns = 0;  // 0: the power stage is on
+  bool brake_closed = false;
+  double brake_q = 0.0;  // where the brake holds the joint, rad
 
   void emit(const hal::can::CanFrame& frame, Kind kind) noexcept override {
     owner->queue(*this, frame, kind);
@@ -144,6 +148,8 @@ PlantDrives::PlantDrives(Plant plant, Options options)
   tau_ = Eigen::VectorXd::Zero(size);
   q_meas_ = Eigen::VectorXd::Zero(size);
   dq_meas_ = Eigen::VectorXd::Zero(size);
+  q_hold_ = Eigen::VectorXd::Zero(size);
+  dq_hold_ = Eigen::VectorXd::Zero(size);
   queue_.reserve(options_.queue_capacity);
   events_.resize(std::max<std::size_t>(options_.event_capacity, 1));
 }
@@ -197,8 +203,55 @@ void PlantDrives::integrate_to(std::int64_t now_ns) noexcept {
       record(-1, PlantEvent::kIntegrationFailed, DriveEvent::kBootUp, 0);
       return;
     }
+    hold_braked_joints();
   }
   ++counters_.integrations;
+  update_brakes(now_ns);  // from here on, per the drives' power state now
+}
+
+void PlantDrives::update_brakes(std::int64_t now_ns) noexcept {
+  if (!options_.settings.brakes) return;
+  for (auto& jp : joints_) {
+    Joint& j = *jp;
+    if (!j.cia) continue;
+    const ds::State s = j.cia->power_state();
+    const bool powered = s == ds::State::kOperationEnabled || s == ds::State::kQuickStopActive;
+    if (powered) {
+      j.power_off_since_ns = 0;
+      if (j.brake_closed) {
+        j.brake_closed = false;
+        record(static_cast<int>(j.index), PlantEvent::kBrakeOpened, DriveEvent::kBootUp, 0);
+      }
+      continue;
+    }
+    if (j.power_off_since_ns == 0) j.power_off_since_ns = now_ns;
+    if (!j.brake_closed && static_cast<double>(now_ns - j.power_off_since_ns) * 1e-9 >=
+                               options_.settings.brake_delay_s) {
+      j.brake_closed = true;
+      j.brake_q = plant_.q()[static_cast<Eigen::Index>(j.index)];
+      record(static_cast<int>(j.index), PlantEvent::kBrakeClosed, DriveEvent::kBootUp,
+             static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(j.brake_q * 1e6))));
+      hold_braked_joints();
+    }
+  }
+}
+
+void PlantDrives::hold_braked_joints() noexcept {
+  if (!options_.settings.brakes) return;
+  bool any = false;
+  for (const auto& jp : joints_) any = any || jp->brake_closed;
+  if (!any) return;
+  // A closed brake is a rigid lock: the joint keeps its position and has no velocity; the
+  // other joints move on from the same instant.
+  q_hold_ = plant_.q();
+  dq_hold_ = plant_.dq();
+  for (const auto& jp : joints_) {
+    if (!jp->brake_closed) continue;
+    const auto k = static_cast<Eigen::Index>(jp->index);
+    q_hold_[k] = jp->brake_q;
+    dq_hold_[k] = 0.0;
+  }
+  plant_.reset(q_hold_, dq_hold_, plant_.time());
 }
 
 void PlantDrives::refresh_torque(Joint& j) noexcept {
@@ -432,6 +485,11 @@ std::string PlantDrives::describe(const Event& e) const {
       return "injected: every drive stops transmitting";
     case PlantEvent::kIntegrationFailed:
       return "the plant's dynamics failed (singular or non-finite); its state is kept";
+    case PlantEvent::kBrakeClosed:
+      return fmt::format("{}: brake closed at q = {:.4f} rad", who,
+                         static_cast<std::int32_t>(e.value) * 1e-6);
+    case PlantEvent::kBrakeOpened:
+      return fmt::format("{}: brake opened", who);
     case PlantEvent::kDrive:
       break;
   }

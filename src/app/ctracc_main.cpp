@@ -5,11 +5,13 @@
 #include <iostream>
 
 #include "ctracc/app/analysis_commands.hpp"
+#include "ctracc/app/build_info.hpp"
 #include "ctracc/app/model_command.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctracc: offline tools of the CTRACC joint-servo controller"};
+  app.set_version_flag("--version", version_text("ctracc"), "print the version and git revision");
   app.require_subcommand(1);
 
   ModelCommandArgs model_args;

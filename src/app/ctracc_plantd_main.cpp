@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "ctracc/app/build_info.hpp"
 #include "ctracc/app/plantd_process.hpp"
 
 int main(int argc, char** argv) {
@@ -11,6 +12,8 @@ int main(int argc, char** argv) {
   CLI::App app{
       "ctracc-plantd: emulates the CiA 402 / MIT drives of hal.socketcan on CAN interfaces, "
       "with the simulated plant of hal.sim behind them (docs/CONFIG.md, hal.plantd)"};
+  app.set_version_flag("--version", version_text("ctracc-plantd"),
+                       "print the version and git revision");
   PlantdOptions options;
   double duration = 0.0;
   app.add_option("--config", options.config_path, "YAML configuration (the daemon's)")->required();

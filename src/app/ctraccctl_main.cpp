@@ -6,6 +6,7 @@
 #include <iostream>
 #include <string>
 
+#include "ctracc/app/build_info.hpp"
 #include "ctracc/app/control_client.hpp"
 #include "ctracc/app/seconds_option.hpp"
 #include "ctracc/app/vector_parsing.hpp"
@@ -14,6 +15,8 @@ int main(int argc, char** argv) {
   using namespace ctracc::app;
   CtlInvocation invocation;
   CLI::App app{"ctraccctl: control a running ctraccd through its control socket"};
+  app.set_version_flag("--version", version_text("ctraccctl"),
+                       "print the version and git revision");
   app.require_subcommand(1, 1);
   app.add_option("--socket", invocation.client.socket_path, "control socket of the daemon")
       ->capture_default_str();

@@ -4,12 +4,14 @@
 #include <iostream>
 #include <string>
 
+#include "ctracc/app/build_info.hpp"
 #include "ctracc/app/daemon_process.hpp"
 #include "ctracc/app/seconds_option.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctraccd: real-time CTRACC joint-servo controller daemon"};
+  app.set_version_flag("--version", version_text("ctraccd"), "print the version and git revision");
   DaemonOptions options;
   std::string check_path;
   double duration = 0.0;

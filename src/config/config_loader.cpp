@@ -195,8 +195,14 @@ Config load_config_file(const std::string& path) {
   std::unique_ptr<traj::Reference> trajectory;
   c.trajectory = detail::read_trajectory(root.map("trajectory"), n, &trajectory);
   c.hal = detail::read_hal(root.map("hal"), c);
-  c.safety = detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type,
-                                 c.hal.type == HalType::kSim && c.hal.sim.brake);
+  // Who can leave power through brakes: the sim drives when they have them; CiA 402 drives
+  // (disable operation, their brakes close); not MIT actuators.
+  bool all_cia402 = !c.hal.socketcan.joints.empty();
+  for (const hal::SocketCanJointOptions& j : c.hal.socketcan.joints)
+    all_cia402 = all_cia402 && j.protocol == hal::DriveProtocol::kCia402;
+  const bool can_brake = c.hal.type == HalType::kSim ? c.hal.sim.brake : all_cia402;
+  c.safety =
+      detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type, can_brake);
   c.motion = detail::read_motion(root.map("motion"), c.nominal);
   check_approach_within_motion(c);
   // The configured trajectory within the reference limits (ctraccd checks it again when it

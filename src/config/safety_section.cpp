@@ -99,8 +99,8 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
            hal == HalType::kSim
                ? "brake: hal.sim.brake is false (the simulated drives have no brakes); use ramp "
                  "or zero_torque"
-               : "brake: the drives of hal.socketcan cannot be told to brake yet; use ramp or "
-                 "zero_torque");
+               : "brake: an MIT actuator has no holding brake to close (only CiA 402 drives "
+                 "leave operation with their brakes); use ramp or zero_torque");
   }
   s.disable_action = action == "brake"         ? safety::DisableAction::kBrake
                      : action == "zero_torque" ? safety::DisableAction::kZeroTorque

@@ -157,6 +157,16 @@ hal::Cia402Options read_cia402(YamlMap c, const hal::Cia402Options& fb) {
       c.number_in("host_heartbeat_timeout_s", fb.host_heartbeat_timeout_s, 0.0, 65.535);
   o.consumer_subindex =
       static_cast<std::uint8_t>(c.integer_in("consumer_subindex", fb.consumer_subindex, 1, 127));
+  // 605Ah / 605Ch (INTEGER16): CiA 402-2 defines 0..8 and 0..1, negative codes are the
+  // manufacturer's. Written at start unless write_option_codes is false (a drive without
+  // 605Ch, an optional object, would abort the download).
+  const bool write = c.boolean("write_option_codes", fb.quick_stop_option_code.has_value());
+  const auto quick = static_cast<std::int16_t>(
+      c.integer_in("quick_stop_option_code", fb.quick_stop_option_code.value_or(2), -32768, 8));
+  const auto disable = static_cast<std::int16_t>(c.integer_in(
+      "disable_operation_option_code", fb.disable_operation_option_code.value_or(1), -32768, 1));
+  o.quick_stop_option_code = write ? std::optional<std::int16_t>(quick) : std::nullopt;
+  o.disable_operation_option_code = write ? std::optional<std::int16_t>(disable) : std::nullopt;
   c.finish();
   return o;
 }
@@ -299,6 +309,10 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
 
   hal::SocketCanJointOptions defaults;
   defaults.interface = o.interfaces.empty() ? "can0" : o.interfaces.front().name;
+  // Written at start by default: a quick stop on the quick stop ramp, a disable that slows down
+  // on the slow down ramp before the power stage goes off (and the brake closes).
+  defaults.cia402.quick_stop_option_code = 2;
+  defaults.cia402.disable_operation_option_code = 1;
   defaults = read_joint(m.map("joint_defaults"), defaults, true);
 
   const YAML::Node joints = m.node("joints");
@@ -365,6 +379,8 @@ sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {
   }
   s.rated_torque_Nm.assign(rated.data(), rated.data() + index);
   s.mit_timeout_s = m.number_in("mit_timeout_s", s.mit_timeout_s, 0.0, 60.0);
+  s.brakes = m.boolean("brakes", s.brakes);
+  s.brake_delay_s = m.number_in("brake_delay_s", s.brake_delay_s, 0.0, 10.0);
 
   YamlMap f = m.map("faults");
   sim::InjectedFaults& x = s.faults;

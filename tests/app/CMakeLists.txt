@@ -10,3 +10,6 @@ ctracc_add_test(test_app_simulated_robot SOURCES simulated_robot_test.cpp LIBS c
 ctracc_add_test(test_app_daemon_state_machine SOURCES daemon_state_machine_test.cpp
                 LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_reload_plan SOURCES reload_plan_test.cpp LIBS ctracc::app LABELS unit)
+ctracc_add_test(test_app_version SOURCES version_test.cpp LIBS ctracc::app LABELS unit)
+target_compile_definitions(test_app_version PRIVATE CTRACC_EXPECTED_VERSION="${PROJECT_VERSION}")
+add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd)

@@ -10,12 +10,41 @@
 #include <cstdlib>
 #include <functional>
 #include <random>
-#include <regex>
 
 #include "config_test_support.hpp"
 
 namespace ctracc::config::test {
 namespace {
+
+// Where the numbers of a line are, as [-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)? finds them scanning
+// left to right (std::regex is not used: gcc 12 warns inside <regex> at -O1 with the sanitizers).
+std::vector<std::pair<std::size_t, std::size_t>> number_spans(const std::string& l) {
+  const auto digits = [&](std::size_t from) {
+    std::size_t k = from;
+    while (k < l.size() && l[k] >= '0' && l[k] <= '9') ++k;
+    return k - from;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> spans;
+  for (std::size_t i = 0; i < l.size();) {
+    std::size_t j = i + ((l[i] == '-' || l[i] == '+') ? 1 : 0);
+    const std::size_t whole = digits(j);
+    j += whole;
+    if (j < l.size() && l[j] == '.' && digits(j + 1) > 0) {
+      j += 1 + digits(j + 1);
+    } else if (whole == 0) {
+      ++i;
+      continue;
+    }
+    if (j < l.size() && (l[j] == 'e' || l[j] == 'E')) {
+      const std::size_t sign = j + 1 < l.size() && (l[j + 1] == '-' || l[j + 1] == '+') ? 1 : 0;
+      const std::size_t exponent = digits(j + 1 + sign);
+      if (exponent > 0) j += 1 + sign + exponent;
+    }
+    spans.emplace_back(i, j - i);
+    i = j;
+  }
+  return spans;
+}
 
 std::vector<std::string> split_lines(const std::string& text) {
   std::vector<std::string> lines;
@@ -92,14 +121,8 @@ class Mutator {
         break;
       case 3:
       case 4: {  // replace a number
-        static const std::regex kNumber(R"([-+]?[0-9]*\.?[0-9]+([eE][-+]?[0-9]+)?)");
         std::string& l = lines[at];
-        std::vector<std::pair<std::size_t, std::size_t>> spans;
-        for (auto it = std::sregex_iterator(l.begin(), l.end(), kNumber);
-             it != std::sregex_iterator(); ++it) {
-          spans.emplace_back(static_cast<std::size_t>(it->position()),
-                             static_cast<std::size_t>(it->length()));
-        }
+        const std::vector<std::pair<std::size_t, std::size_t>> spans = number_spans(l);
         if (spans.empty()) break;
         const auto [pos, len] =
             spans[static_cast<std::size_t>(below(static_cast<int>(spans.size())))];

@@ -260,6 +260,9 @@ class FakeBus : public can::MemoryTransport::Peer {
       case 0x1016:
         if (m.subindex >= 1 && m.subindex <= 4) d.consumer[m.subindex - 1] = m.value;
         break;
+      case 0x605A:  // quick stop option code
+      case 0x605C:  // disable operation option code
+        break;
       default:
         if (m.index < 0x1400 || m.index > 0x1A03) {
           reply(co::sdo_abort(m.index, m.subindex, co::kAbortNoObject));

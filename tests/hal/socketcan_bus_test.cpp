@@ -630,5 +630,74 @@ TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
   refuses(o, "no interface 'can7'");
 }
 
+// Power off and on through the RPDO (request_power): "disable operation" 0007h (transition 5)
+// with zero torque, the drive in Switched on reported as no fault; then the power state machine
+// back to Operation enabled with no torque on the way. 605Ah / 605Ch are written at start as
+// configured, with the bytes of an expedited 2-byte download (CiA 301: 2Bh, index LE, sub).
+TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
+  SocketCanBus::Options o;
+  o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
+  o.joints[0].cia402.quick_stop_option_code = 2;
+  o.joints[0].cia402.disable_operation_option_code = 1;
+  Rig rig(o);
+  rig.add_drive(1);
+  rig.add_drive(2);
+  EXPECT_FALSE(rig.bus->request_power(false));  // not started
+  rig.bus->start();
+  const auto& writes = rig.fake.drives[0].writes;
+  const auto written = [&](std::uint16_t index) {
+    for (const auto& w : writes)
+      if (w.index == index) return static_cast<long>(w.value);
+    return -1L;
+  };
+  EXPECT_EQ(written(0x605A), 2);
+  EXPECT_EQ(written(0x605C), 1);
+  EXPECT_TRUE(
+      test_support::same_frame(co::encode_sdo_request(1, co::sdo_download(0x605C, 0, 1, 2)),
+                               literal(0x601, {0x2B, 0x5C, 0x60, 0x00, 0x01, 0x00, 0x00, 0x00})));
+  for (const auto& w : rig.fake.drives[1].writes) EXPECT_NE(w.index, 0x605C) << "not configured";
+
+  JointState s(2);
+  const Eigen::VectorXd tau = Eigen::Vector2d(0.5, 0.5);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
+  test::NoAllocationScope scope;
+  EXPECT_TRUE(rig.bus->request_power(false));
+  for (int t = 0; t < 5; ++t) {
+    EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk) << "tick " << t;
+    EXPECT_EQ(s.drive_fault[0], 0u);
+    EXPECT_EQ(rig.fake.drives[0].target_torque, 0) << "no torque while unpowered";
+  }
+  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kSwitchedOn);
+  EXPECT_EQ(rig.fake.drives[1].sm.state(), ds::State::kSwitchedOn);
+  EXPECT_TRUE(rig.bus->request_power(true));
+  int ticks = 0;
+  for (; ticks < 10 && rig.fake.drives[0].target_torque == 0; ++ticks) {
+    EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk) << "tick " << ticks;
+    EXPECT_EQ(s.drive_fault[0], 0u);
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_LE(ticks, 4);
+  EXPECT_NE(rig.fake.drives[0].target_torque, 0);
+
+  // A drive in Fault is not walked back by a power-on (that takes `reset`): reported at once.
+  EXPECT_TRUE(rig.bus->request_power(false));
+  rig.tick(s, tau);
+  rig.fake.fault(rig.fake.drives[1], 0x2310);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
+  EXPECT_TRUE(rig.bus->request_power(true));
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
+  EXPECT_EQ(s.drive_fault[1], 0x2310u);
+}
+
+TEST(SocketCanBus, AnMitJointCannotLeavePowerThroughBrakes) {
+  Rig rig(two_cia_one_mit());
+  rig.add_drive(1);
+  rig.add_drive(2);
+  rig.add_motor(3);
+  rig.bus->start();
+  EXPECT_FALSE(rig.bus->request_power(false));
+}
+
 }  // namespace
 }  // namespace ctracc::hal

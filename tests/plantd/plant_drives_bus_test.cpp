@@ -521,5 +521,92 @@ TEST(PlantDrivesBus, ATickThroughHostAndEmulationAllocatesNothing) {
   EXPECT_GT(rig.drives->counters().replies_delayed, 0u);
 }
 
+// Leaving power through the brakes (hal.socketcan with safety.disable_action: brake): the host
+// writes 605Ah/605Ch at start; request_power(false) takes both drives from Operation enabled to
+// Switched on (disable operation) with zero torque and no fault reported; their brakes close
+// after the configured delay and hold the arm under gravity; request_power(true) walks them
+// back to Operation enabled, the brakes open and the torque flows again. Without brakes the
+// same arm falls.
+double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.brakes = brakes;
+  s.brake_delay_s = 0.02;
+  std::vector<hal::SocketCanJointOptions> joints = two_cia402();
+  for (auto& j : joints) {
+    j.cia402.quick_stop_option_code = 2;
+    j.cia402.disable_operation_option_code = 0;
+  }
+  static std::unique_ptr<PlantRig> rig;
+  rig = std::make_unique<PlantRig>(joints, s, paper_plant({0.5, -0.5}));
+  rig->start_and_freeze();
+  EXPECT_EQ(rig->drives->cia402(0)->quick_stop_option_code(), 2);
+  EXPECT_EQ(rig->drives->cia402(1)->disable_operation_option_code(), 0);
+  const Eigen::VectorXd tau = Eigen::Vector2d(1.0, 0.5);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(rig->tick(tau), BusStatus::kOk);
+  {
+    NoAllocationScope scope;
+    EXPECT_TRUE(rig->bus->request_power(false));
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  double q_at_close = 0.0, worst = 0.0;
+  for (int k = 0; k < 125; ++k) {  // 0.5 s
+    EXPECT_EQ(rig->tick(tau), BusStatus::kOk) << "tick " << k;
+    EXPECT_EQ(rig->state.drive_fault[0], 0u);
+    EXPECT_EQ(rig->state.drive_fault[1], 0u);
+    if (k >= 2) {
+      EXPECT_EQ(rig->drives->cia402(0)->power_state(), ds::State::kSwitchedOn) << k;
+      EXPECT_EQ(rig->drives->torque_Nm()[0], 0.0);
+    }
+    // Past the brake delay (20 ms) and the statusword's way: measure from tick 10 on.
+    if (k == 10) q_at_close = rig->drives->plant().q()[0];
+    if (k > 10) worst = std::max(worst, std::abs(rig->drives->plant().q()[0] - q_at_close));
+  }
+  if (keep != nullptr) *keep = rig.get();
+  return worst;
+}
+
+TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
+  PlantRig* rig = nullptr;
+  EXPECT_EQ(fall_after_power_off(true, &rig), 0.0) << "a closed brake holds the joint exactly";
+  ASSERT_NE(rig, nullptr);
+  // Power on: Switched on -> Operation enabled (transition 4), zero torque until then.
+  EXPECT_TRUE(rig->bus->request_power(true));
+  const Eigen::VectorXd tau = Eigen::Vector2d(1.0, 0.5);
+  int ticks_to_operation = -1;
+  for (int t = 0; t < 20; ++t) {
+    EXPECT_EQ(rig->tick(tau), BusStatus::kOk) << t;
+    if (ticks_to_operation < 0 &&
+        rig->drives->cia402(0)->power_state() == ds::State::kOperationEnabled &&
+        rig->drives->cia402(1)->power_state() == ds::State::kOperationEnabled) {
+      ticks_to_operation = t;
+    }
+  }
+  EXPECT_GE(ticks_to_operation, 0);
+  EXPECT_LE(ticks_to_operation, 4);
+  EXPECT_NE(rig->drives->torque_Nm()[0], 0.0);  // the torque flows, the brake open
+  // The plant's log: each brake closed once and opened once.
+  std::vector<sim::PlantDrives::Event> events(256);
+  const std::size_t n = rig->drives->take_events(events);
+  int closed = 0, opened = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (events[i].kind == sim::PlantEvent::kBrakeClosed) ++closed;
+    if (events[i].kind == sim::PlantEvent::kBrakeOpened) ++opened;
+  }
+  EXPECT_EQ(closed, 2);
+  EXPECT_EQ(opened, 2);
+  // A bus with an MIT joint cannot leave power through brakes.
+  PlantRig mixed({cia402_joint("a", 1), mit_joint("b", 2)}, settings_with_rated(),
+                 paper_plant({0.1, 0.1}));
+  mixed.start_and_freeze();
+  EXPECT_FALSE(mixed.bus->request_power(false));
+}
+
+TEST(PlantDrivesBus, WithoutBrakesTheUnpoweredArmFalls) {
+  // The paper's arm from (0.5, -0.5) under gravity, no torque: joint 1 swings by far more than
+  // 0.05 rad in half a second.
+  EXPECT_GT(fall_after_power_off(false), 0.05);
+}
+
 }  // namespace
+
 }  // namespace ctracc::test

@@ -37,6 +37,7 @@ const std::string kApp = CTRACC_BINARY_DIR "/src/app/";
 const std::string kFixtures = CTRACC_SOURCE_DIR "/tests/fixtures/config/";
 const std::string kCia402 = kFixtures + "socketcan_cia402.yaml";
 const std::string kMit = kFixtures + "socketcan_mit.yaml";
+const std::string kCia402Brakes = kFixtures + "socketcan_cia402_brakes.yaml";
 
 bool have_vcan0() {
   return ChildProcess::read_text("/sys/class/net/vcan0/type").rfind("280", 0) == 0;  // ARPHRD_CAN
@@ -400,6 +401,55 @@ TEST(PlantdVcan, Cia402DrivesStopWhenTheDaemonDiesAndARestartResetsThem) {
         << log;
   }
   std::cout << log;
+}
+
+// The motion interface over CiA 402 with holding brakes: the daemon starts disabled with the
+// drives in Switched on and their brakes closed; `enable` brings them to Operation enabled
+// (brakes open) and holds; `move` goes to the target; `disable` comes to rest, holds while the
+// drives leave operation ("disable operation", 605Ch) and their brakes close, and the arm then
+// stays where it was under gravity, unpowered.
+TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
+  REQUIRE_VCAN();
+  Pair pair("motion");
+  ChildProcess& p = pair.start_plantd(kCia402Brakes);
+  ChildProcess& d = pair.start_daemon(kCia402Brakes, {});
+  nlohmann::json s;
+  ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
+  EXPECT_TRUE(p.wait_for_err("joint1 (node 1 on vcan0): brake closed", 10.0)) << p.err();
+  EXPECT_TRUE(p.wait_for_err("joint2 (node 2 on vcan0): brake closed", 10.0)) << p.err();
+  EXPECT_EQ(pair.ctl("enable"), 0);
+  ASSERT_TRUE(pair.wait_state("holding", 10.0, &s)) << s.dump();
+  EXPECT_TRUE(p.wait_for_err("joint1 (node 1 on vcan0): brake opened", 10.0)) << p.err();
+  EXPECT_EQ(pair.ctl("move --to 0.3,-0.2 --duration 2"), 0);
+  ASSERT_TRUE(pair.wait_state("moving", 10.0, &s)) << s.dump();
+  ASSERT_TRUE(pair.wait_state("holding", 30.0, &s)) << s.dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  s = pair.status();
+  // Friction and the disturbance of the plant, and the VM's stalls, against the law at 250 Hz.
+  EXPECT_NEAR(s["q"][0].get<double>(), 0.3, 0.05) << s.dump();
+  EXPECT_NEAR(s["q"][1].get<double>(), -0.2, 0.05) << s.dump();
+  EXPECT_TRUE(s["fault"].is_null()) << s.dump();
+  const std::size_t before_disable = p.err().size();
+  EXPECT_EQ(pair.ctl("disable"), 0);
+  ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
+  EXPECT_TRUE(s["fault"].is_null()) << s.dump();
+  EXPECT_TRUE(p.wait_for_err("joint1 (node 1 on vcan0): brake closed", 10.0, before_disable))
+      << p.err();
+  EXPECT_TRUE(p.wait_for_err("joint2 (node 2 on vcan0): brake closed", 10.0, before_disable))
+      << p.err();
+  const std::string after = p.err().substr(before_disable);
+  EXPECT_NE(after.find("joint1 (node 1 on vcan0): Switched on"), std::string::npos) << after;
+  // Unpowered under gravity, held by the brakes: still there a second later.
+  const nlohmann::json braked = pair.status();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const nlohmann::json later = pair.status();
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(later["q"][j].get<double>(), braked["q"][j].get<double>(), 1e-3) << later.dump();
+  }
+  EXPECT_EQ(d.terminate(15.0), 0) << d.err();
+  EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
+  EXPECT_EQ(pair.plantd().terminate(5.0), 0);
+  std::cout << d.out() << p.err();
 }
 
 // candump beside the pair (docs/PROTOCOLS.md, "Annotated capture"): one capture per protocol

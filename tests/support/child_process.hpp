@@ -80,12 +80,14 @@ class ChildProcess {
   std::string out() const { return read_text(out_); }
   std::string err() const { return read_text(err_); }
   /// Waits until stderr contains `text`; false after `timeout_s` or when the process ended.
-  bool wait_for_err(const std::string& text, double timeout_s) {
+  /// Waits until `text` appears in stderr at or after byte `from` (what came before, e.g. the
+  /// same line for an earlier event, does not count).
+  bool wait_for_err(const std::string& text, double timeout_s, std::size_t from = 0) {
     const auto deadline =
         std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < deadline) {
-      if (err().find(text) != std::string::npos) return true;
-      if (!running()) return err().find(text) != std::string::npos;
+      if (err().find(text, from) != std::string::npos) return true;
+      if (!running()) return err().find(text, from) != std::string::npos;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     return false;

@@ -114,6 +114,7 @@ endif()
 if(TARGET test_plantd_vcan)
   set(CTRACC_PLANTD_VCAN_FILES ctracc-plantd ctraccd ctraccctl
       ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_cia402.yaml
+      ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_cia402_brakes.yaml
       ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_mit.yaml
       ${PROJECT_SOURCE_DIR}/config/urdf/two_link_paper.urdf
       ${PROJECT_SOURCE_DIR}/config/urdf/two_link_paper_nominal.urdf)
@@ -127,6 +128,12 @@ if(TARGET test_plantd_vcan)
     COMMAND test_plantd_vcan
             --gtest_filter=PlantdVcan.MitDriveFault*:PlantdVcan.*Dropped*:PlantdVcan.*DaemonDies*
     FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
+  # The motion interface through the CiA 402 power state machine: enable, move, disable with
+  # the emulated drives' brakes.
+  ctracc_add_vcan_test(vcan_plantd_motion
+    COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*
+    FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
+  set_tests_properties(vcan_plantd_motion PROPERTIES PROCESSORS 2)
   # candump beside the pair: the captures of docs/PROTOCOLS.md land in <build>/tests/vcan/
   # plantd-capture/candump_{cia402,mit}.log.
   if(CTRACC_CANDUMP)

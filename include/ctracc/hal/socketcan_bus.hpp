@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,10 @@ struct Cia402Options {
   /// written). The drive stops (its heartbeat-loss reaction) when the host stops producing.
   double host_heartbeat_timeout_s = 0.3;
   std::uint8_t consumer_subindex = 1;
+  /// Written to 605Ah / 605Ch at start when set (protocol/cia402_objects.hpp for the codes):
+  /// what the drive does on Quick stop, and on leaving Operation enabled (request_power(false)).
+  std::optional<std::int16_t> quick_stop_option_code;
+  std::optional<std::int16_t> disable_operation_option_code;
 };
 
 /// MIT actuator settings of one joint.
@@ -116,6 +121,13 @@ class SocketCanBus final : public JointBus {
   /// Operational or lost its heartbeat (those need start() again), nor for MIT actuators:
   /// false when no joint can be recovered this way.
   bool request_fault_reset() noexcept override;
+  /// CiA 402 joints only (false when the bus has an MIT joint: MIT actuators have no brake).
+  /// false: every drive gets "disable operation" (transition 5, Operation enabled -> Switched
+  /// on: the drive does what 605Ch says and closes its holding brake) and target torque 0 from
+  /// the next write(); a drive in Switched on is then not a fault. true: the power state
+  /// machine back to Operation enabled, one step per tick, zero torque on the way; a drive not
+  /// back within enable_timeout_s reports "not enabled" again.
+  bool request_power(bool on) noexcept override;
 
   /// Worst-case bus load per interface for these options (what start() checks).
   static std::vector<BusLoadCheck> estimate_bus_load(const Options& options);

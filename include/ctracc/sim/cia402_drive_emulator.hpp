@@ -92,6 +92,9 @@ class Cia402DriveEmulator {
   std::uint16_t statusword() const noexcept { return sm_.statusword(); }
   std::uint16_t error_code() const noexcept { return error_code_; }
   std::int8_t mode_display() const noexcept { return mode_; }
+  /// 605Ah and 605Ch as the host wrote them (power-on: 2 and 1, CiA 402-2's defaults).
+  std::int16_t quick_stop_option_code() const noexcept { return quick_stop_option_; }
+  std::int16_t disable_operation_option_code() const noexcept { return disable_operation_option_; }
   std::uint32_t rated_torque_mNm() const noexcept { return rated_mNm_; }
   std::uint16_t producer_heartbeat_ms() const noexcept { return producer_ms_; }
   /// 1016h:sub (1..4): host node << 16 | time in ms.
@@ -156,6 +159,8 @@ class Cia402DriveEmulator {
   std::uint16_t error_code_ = 0;
   std::uint16_t controlword_ = 0;
   std::int8_t mode_ = kModeNone;
+  std::int16_t quick_stop_option_ = 2;
+  std::int16_t disable_operation_option_ = 1;
   std::int16_t target_torque_ = 0;
   std::uint32_t rated_mNm_ = 0;
   std::int32_t position_ = 0, velocity_ = 0;

@@ -59,6 +59,12 @@ struct DriveEmulatorSettings {
   /// MIT actuators: with no command for this long in motor mode, the torque goes to zero (the
   /// actuator firmware's CAN timeout); 0 = never.
   double mit_timeout_s = 0.1;
+  /// The CiA 402 joints have holding brakes: a drive that has left Operation enabled (and not
+  /// for Quick stop active, which still brakes electrically) closes its brake after
+  /// brake_delay_s, and the joint then stands still whatever the torques; it opens again at
+  /// once when the drive is back in Operation enabled. MIT joints have none.
+  bool brakes = false;
+  double brake_delay_s = 0.0;
   InjectedFaults faults;
 };
 

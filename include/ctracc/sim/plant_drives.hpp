@@ -57,6 +57,8 @@ enum class PlantEvent : std::uint8_t {
   kFaultInjected,      ///< injected: the joint's drive faulted (value = error code)
   kStopBegins,         ///< injected: no drive transmits anything from now on
   kIntegrationFailed,  ///< the plant's dynamics failed (singular, non-finite); state kept
+  kBrakeClosed,        ///< the joint's holding brake closed (value: position, µrad, as int32)
+  kBrakeOpened,        ///< the joint's holding brake opened
 };
 
 struct PlantDrivesEvent {
@@ -146,14 +148,19 @@ class PlantDrives {
   void queue(const Joint& j, const hal::can::CanFrame& frame, DriveFrameSink::Kind kind) noexcept;
   void record(int joint, PlantEvent kind, DriveEvent drive_event, std::uint32_t value) noexcept;
   void refresh_torque(Joint& j) noexcept;
+  // Brakes (DriveEmulatorSettings::brakes): closes and opens them per the drives' power state
+  // at now_ns, and holds the joints whose brake is closed where it closed.
+  void update_brakes(std::int64_t now_ns) noexcept;
+  void hold_braked_joints() noexcept;
 
   Plant plant_;
   Options options_;
   std::vector<std::unique_ptr<Joint>> joints_;
   Eigen::VectorXd tau_, q_meas_, dq_meas_;
-  std::int64_t now_ns_ = 0;    // time of the call being handled
-  std::int64_t plant_ns_ = 0;  // the instant the plant's state belongs to
-  std::int64_t t0_ns_ = 0;     // cyclic start (0 = not yet)
+  Eigen::VectorXd q_hold_, dq_hold_;  // preallocated for hold_braked_joints()
+  std::int64_t now_ns_ = 0;           // time of the call being handled
+  std::int64_t plant_ns_ = 0;         // the instant the plant's state belongs to
+  std::int64_t t0_ns_ = 0;            // cyclic start (0 = not yet)
   bool drop_on_ = false, delay_on_ = false, silence_on_ = false, fault_done_ = false,
        stop_on_ = false;
   std::mt19937_64 rng_;

@@ -47,6 +47,15 @@ inline constexpr std::uint16_t kModesOfOperation = 0x6060;  ///< INTEGER8
 inline constexpr std::uint16_t kModesOfOperationDisplayIndex = 0x6061;
 inline constexpr std::uint16_t kTargetTorqueIndex = 0x6071;
 inline constexpr std::uint16_t kMotorRatedTorque = 0x6076;  ///< UNSIGNED32, mN·m
+/// Quick stop option code, INTEGER16 (CiA 402-2 §8.4.1): what Quick stop does. 0 disable the
+/// drive function; 1 slow down on the slow down ramp, 2 on the quick stop ramp, 3 at the current
+/// limit, 4 at the voltage limit, then Switch on disabled; 5..8 the same but stay in Quick stop
+/// active; negative: manufacturer-specific.
+inline constexpr std::uint16_t kQuickStopOptionCode = 0x605A;
+/// Disable operation option code, INTEGER16 (CiA 402-2 §8.4.3): what transition 5 (Operation
+/// enabled -> Switched on) does. 0 disable the drive function (the motor coasts, a holding
+/// brake closes); 1 slow down on the slow down ramp, then disable; negative: manufacturer.
+inline constexpr std::uint16_t kDisableOperationOptionCode = 0x605C;
 inline constexpr std::uint16_t kDeviceProfile402 = 402;
 inline constexpr std::int8_t kModeCyclicSynchronousTorque = 10;  ///< CiA 402 mode "cst"
 
