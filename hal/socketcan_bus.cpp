@@ -692,7 +692,8 @@ void SocketCanBus::start_cia402(Joint& j) {
     const auto sw =
         static_cast<std::uint16_t>(sdo(j, co::sdo_upload(ds::kStatuswordIndex, 0), "statusword"));
     const ds::State s = ds::state_from_statusword(sw);
-    if (s == ds::State::kOperationEnabled) break;
+    if (s == (options_.enable_at_start ? ds::State::kOperationEnabled : ds::State::kSwitchedOn))
+      break;
     if (s == ds::State::kFault && !c.fault_reset) {
       std::uint32_t code = 0;
       try {
@@ -706,16 +707,17 @@ void SocketCanBus::start_cia402(Joint& j) {
     if (clock_() >= deadline) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%g s", options_.enable_timeout_s);
-      throw HalError(at + ": not in Operation enabled after " + buf + " (state " +
-                     ds::to_string(s) + ", statusword " + hex(sw, 4) + ")");
+      throw HalError(at + ": not in " +
+                     (options_.enable_at_start ? "Operation enabled" : "Switched on") + " after " +
+                     buf + " (state " + ds::to_string(s) + ", statusword " + hex(sw, 4) + ")");
     }
-    const std::uint16_t next = ds::next_controlword(s, last, c.fault_reset);
+    const std::uint16_t next = controlword_toward(s, last, c.fault_reset, options_.enable_at_start);
     sdo(j, co::sdo_download(ds::kControlwordIndex, 0, next, 2), "controlword");
     if (next == last) pump(2'000'000);  // the drive is busy (not ready, fault reaction): wait
     last = next;
   }
-  j.controlword = ds::cw::kEnableOperation;
-  j.powered = true;
+  j.powered = options_.enable_at_start;
+  j.controlword = j.powered ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
   const auto mode = static_cast<std::int8_t>(
       sdo(j, co::sdo_upload(ds::kModesOfOperationDisplayIndex, 0), "modes of operation display"));
   if (mode != ds::kModeCyclicSynchronousTorque) {

@@ -46,7 +46,8 @@ struct PlantDrives::Joint final : DriveFrameSink {
   // Holding brake (CiA 402 joints, settings.brakes).
   std::int64_t power_off_since_ns = 0;  // 0: the power stage is on
   bool brake_closed = false;
-  double brake_q = 0.0;  // where the brake holds the joint, rad
+  bool ever_powered = false;  // in operation at least once since power-on
+  double brake_q = 0.0;       // where the brake holds the joint, rad
 
   void emit(const hal::can::CanFrame& frame, Kind kind) noexcept override {
     owner->queue(*this, frame, kind);
@@ -184,6 +185,7 @@ void PlantDrives::power_on(std::int64_t now_ns) noexcept {
   for (auto& j : joints_) {
     if (j->cia) j->cia->power_on(now_ns, *j);
   }
+  update_brakes(now_ns);  // unpowered at power-on: the brakes are closed from the start
 }
 
 void PlantDrives::integrate_to(std::int64_t now_ns) noexcept {
@@ -218,6 +220,7 @@ void PlantDrives::update_brakes(std::int64_t now_ns) noexcept {
     const bool powered = s == ds::State::kOperationEnabled || s == ds::State::kQuickStopActive;
     if (powered) {
       j.power_off_since_ns = 0;
+      j.ever_powered = true;
       if (j.brake_closed) {
         j.brake_closed = false;
         record(static_cast<int>(j.index), PlantEvent::kBrakeOpened, DriveEvent::kBootUp, 0);
@@ -225,10 +228,13 @@ void PlantDrives::update_brakes(std::int64_t now_ns) noexcept {
       continue;
     }
     if (j.power_off_since_ns == 0) j.power_off_since_ns = now_ns;
-    if (!j.brake_closed && static_cast<double>(now_ns - j.power_off_since_ns) * 1e-9 >=
-                               options_.settings.brake_delay_s) {
+    // A drive that has not been in operation since power-on has its brake closed from the
+    // start (an unpowered brake is closed); later ones close brake_delay_s after leaving.
+    const double delay_s = j.ever_powered ? options_.settings.brake_delay_s : 0.0;
+    if (!j.brake_closed && static_cast<double>(now_ns - j.power_off_since_ns) * 1e-9 >= delay_s) {
       j.brake_closed = true;
       j.brake_q = plant_.q()[static_cast<Eigen::Index>(j.index)];
+      tau_[static_cast<Eigen::Index>(j.index)] = 0.0;  // the power stage off behind the brake
       record(static_cast<int>(j.index), PlantEvent::kBrakeClosed, DriveEvent::kBootUp,
              static_cast<std::uint32_t>(static_cast<std::int32_t>(std::lround(j.brake_q * 1e6))));
       hold_braked_joints();
@@ -256,6 +262,13 @@ void PlantDrives::hold_braked_joints() noexcept {
 
 void PlantDrives::refresh_torque(Joint& j) noexcept {
   const auto k = static_cast<Eigen::Index>(j.index);
+  if (j.cia && options_.settings.brakes && !j.brake_closed &&
+      j.cia->power_state() == ds::State::kSwitchedOn) {
+    // "Disable operation" with a holding brake: the drive keeps its last torque while the brake
+    // closes (brake_delay_s), and only then switches the power stage off (update_brakes), so
+    // the arm does not drop in between.
+    return;
+  }
   tau_[k] = j.cia ? j.scaling.torque_Nm(j.cia->applied_torque_per_mille())
                   : j.scaling.mit_torque_Nm(j.mit->torque_Nm());
 }

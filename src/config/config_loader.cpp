@@ -203,6 +203,8 @@ Config load_config_file(const std::string& path) {
   const bool can_brake = c.hal.type == HalType::kSim ? c.hal.sim.brake : all_cia402;
   c.safety =
       detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type, can_brake);
+  // With brakes the drives start unpowered, their brakes closed, until `enable`.
+  c.hal.socketcan.enable_at_start = c.safety.disable_action != safety::DisableAction::kBrake;
   c.motion = detail::read_motion(root.map("motion"), c.nominal);
   check_approach_within_motion(c);
   // The configured trajectory within the reference limits (ctraccd checks it again when it

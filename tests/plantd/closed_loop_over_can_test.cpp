@@ -76,6 +76,11 @@ Tracking over_can(const config::Config& c, double seconds) {
   o.response_timeout_s = 0.05;
   hal::SocketCanBus bus(o, std::move(transport), &rig_now);
   bus.start();
+  // With brakes (safety.disable_action: brake) the drives start unpowered; the daemon's
+  // `enable` powers them, as here.
+  if (!o.enable_at_start) {
+    EXPECT_TRUE(bus.request_power(true));
+  }
   freeze_clock();
   const double dt = 1.0 / c.loop.rate_hz;
   Tracking t = track(

@@ -555,7 +555,14 @@ double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
     EXPECT_EQ(rig->state.drive_fault[1], 0u);
     if (k >= 2) {
       EXPECT_EQ(rig->drives->cia402(0)->power_state(), ds::State::kSwitchedOn) << k;
-      EXPECT_EQ(rig->drives->torque_Nm()[0], 0.0);
+    }
+    // With brakes the drive keeps its torque until the brake is closed (20 ms), then none;
+    // without, the power stage is off at once.
+    if (k >= (brakes ? 8 : 2)) {
+      EXPECT_EQ(rig->drives->torque_Nm()[0], 0.0) << k;
+    }
+    if (brakes && k == 2) {
+      EXPECT_NE(rig->drives->torque_Nm()[0], 0.0) << "held while closing";
     }
     // Past the brake delay (20 ms) and the statusword's way: measure from tick 10 on.
     if (k == 10) q_at_close = rig->drives->plant().q()[0];
@@ -584,7 +591,8 @@ TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
   EXPECT_GE(ticks_to_operation, 0);
   EXPECT_LE(ticks_to_operation, 4);
   EXPECT_NE(rig->drives->torque_Nm()[0], 0.0);  // the torque flows, the brake open
-  // The plant's log: each brake closed once and opened once.
+  // The plant's log: each brake closed at power-on (unpowered), opened at the start's enable,
+  // closed at the power-off and opened at the power-on.
   std::vector<sim::PlantDrives::Event> events(256);
   const std::size_t n = rig->drives->take_events(events);
   int closed = 0, opened = 0;
@@ -592,8 +600,8 @@ TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
     if (events[i].kind == sim::PlantEvent::kBrakeClosed) ++closed;
     if (events[i].kind == sim::PlantEvent::kBrakeOpened) ++opened;
   }
-  EXPECT_EQ(closed, 2);
-  EXPECT_EQ(opened, 2);
+  EXPECT_EQ(closed, 4);
+  EXPECT_EQ(opened, 4);
   // A bus with an MIT joint cannot leave power through brakes.
   PlantRig mixed({cia402_joint("a", 1), mit_joint("b", 2)}, settings_with_rated(),
                  paper_plant({0.1, 0.1}));

@@ -429,6 +429,7 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
   EXPECT_NEAR(s["q"][0].get<double>(), 0.3, 0.05) << s.dump();
   EXPECT_NEAR(s["q"][1].get<double>(), -0.2, 0.05) << s.dump();
   EXPECT_TRUE(s["fault"].is_null()) << s.dump();
+  const nlohmann::json held = s;  // where the law holds the arm
   const std::size_t before_disable = p.err().size();
   EXPECT_EQ(pair.ctl("disable"), 0);
   ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
@@ -439,6 +440,18 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
       << p.err();
   const std::string after = p.err().substr(before_disable);
   EXPECT_NE(after.find("joint1 (node 1 on vcan0): Switched on"), std::string::npos) << after;
+  // The drives held their torque until the brakes were closed: the brakes hold the arm near
+  // where the law held it (plantd logs where each closed). Measured in the VM: within 12 mrad
+  // (the drives keep the last torque of the tick before "disable operation" for the 50 ms the
+  // brakes take, while the VM's stalls shift when they see it).
+  for (int j = 0; j < 2; ++j) {
+    const std::string tag = j == 0 ? "joint1 (node 1 on vcan0): brake closed at q = "
+                                   : "joint2 (node 2 on vcan0): brake closed at q = ";
+    const std::size_t at = after.find(tag);
+    ASSERT_NE(at, std::string::npos) << after;
+    const double closed_at = std::atof(after.c_str() + at + tag.size());
+    EXPECT_NEAR(closed_at, held["q"][j].get<double>(), 0.03) << after;
+  }
   // Unpowered under gravity, held by the brakes: still there a second later.
   const nlohmann::json braked = pair.status();
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));

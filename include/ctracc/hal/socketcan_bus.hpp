@@ -87,6 +87,10 @@ struct SocketCanBusOptions {
   double host_heartbeat_period_s = 0.05;  ///< 0: no heartbeat (then no consumer timeouts)
   double response_timeout_s = 0.5;        ///< every SDO answer, boot-up, first feedback, MIT reply
   double enable_timeout_s = 2.0;          ///< power state machine to Operation Enabled, per drive
+  /// false: start() takes CiA 402 drives only to Switched on (configured, power stage off, their
+  /// brakes closed) and they stay unpowered until request_power(true); with brakes, an arm
+  /// that is enabled at start with zero torque would fall while the daemon starts.
+  bool enable_at_start = true;
   int receive_buffer_bytes = 256 * 1024;
   bool kernel_timestamps = true;
 };

@@ -62,7 +62,9 @@ struct DriveEmulatorSettings {
   /// The CiA 402 joints have holding brakes: a drive that has left Operation enabled (and not
   /// for Quick stop active, which still brakes electrically) closes its brake after
   /// brake_delay_s, and the joint then stands still whatever the torques; it opens again at
-  /// once when the drive is back in Operation enabled. MIT joints have none.
+  /// once when the drive is back in Operation enabled. Leaving by "disable operation" (to
+  /// Switched on), the drive keeps its last torque until the brake is closed; by a fault, the
+  /// power stage is off at once. MIT joints have none.
   bool brakes = false;
   double brake_delay_s = 0.0;
   InjectedFaults faults;
