@@ -19,30 +19,24 @@ if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
       string(APPEND CTRACC_GIT_REVISION "-dirty")
     endif()
   endif()
-  execute_process(COMMAND "${GIT_EXECUTABLE}" rev-parse --git-path HEAD
-                  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
-                  OUTPUT_VARIABLE head_file OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  execute_process(COMMAND "${GIT_EXECUTABLE}" symbolic-ref -q HEAD
-                  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
-                  OUTPUT_VARIABLE head_ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  foreach(f "${head_file}")
+  # CMake configures again when this git file (HEAD, or the branch ref HEAD names) changes.
+  function(ctracc_configure_depends_on_git_path name)
+    execute_process(COMMAND "${GIT_EXECUTABLE}" rev-parse --git-path "${name}"
+                    WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+                    OUTPUT_VARIABLE f OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
     if(f AND NOT IS_ABSOLUTE "${f}")
       set(f "${PROJECT_SOURCE_DIR}/${f}")
     endif()
     if(f AND EXISTS "${f}")
-      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${f}")
+      set_property(DIRECTORY "${PROJECT_SOURCE_DIR}" APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${f}")
     endif()
-  endforeach()
+  endfunction()
+  ctracc_configure_depends_on_git_path(HEAD)
+  execute_process(COMMAND "${GIT_EXECUTABLE}" symbolic-ref -q HEAD
+                  WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
+                  OUTPUT_VARIABLE head_ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
   if(head_ref)
-    execute_process(COMMAND "${GIT_EXECUTABLE}" rev-parse --git-path "${head_ref}"
-                    WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}"
-                    OUTPUT_VARIABLE ref_file OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-    if(ref_file AND NOT IS_ABSOLUTE "${ref_file}")
-      set(ref_file "${PROJECT_SOURCE_DIR}/${ref_file}")
-    endif()
-    if(ref_file AND EXISTS "${ref_file}")
-      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${ref_file}")
-    endif()
+    ctracc_configure_depends_on_git_path("${head_ref}")
   endif()
 endif()
 configure_file("${PROJECT_SOURCE_DIR}/src/app/build_info.cpp.in"
