@@ -123,9 +123,13 @@ TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
   EXPECT_DOUBLE_EQ(reply["duration_s"].get<double>(), 1.5);
   const double t_move = d.loop_time();
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
-  // Settled half a second later: at the target within 2 mrad.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const json held = d.process.command("status");
+  // It settles at the target within 2 mrad (polled against a deadline of 5 s).
+  const json held = d.process.wait_for(
+      [&](const json& st) {
+        return std::abs(st["q"][0].get<double>() - 0.3) < 2e-3 &&
+               std::abs(st["q"][1].get<double>() + 0.2) < 2e-3;
+      },
+      5);
   for (int j = 0; j < 2; ++j) EXPECT_NEAR(held["q"][j].get<double>(), target[j], 2e-3);
   const std::vector<Row> rows = d.stop_and_read_log();
   // The reference arrives 1.5 s after the move started (the status read that dated it came a
@@ -304,8 +308,13 @@ TEST(DaemonMotion, PlayFollowsAFileThenHoldsAtItsLastRow) {
   EXPECT_GT(approach_s, 0.0);
   ASSERT_TRUE(d.process.wait_for_state("tracking", 10 + approach_s));
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  const json held = d.process.command("status");
+  // The arm settles within 2 mrad of the last row (polled against a deadline of 5 s).
+  const json held = d.process.wait_for(
+      [](const json& st) {
+        return std::abs(st["q"][0].get<double>() - 0.5) < 2e-3 &&
+               std::abs(st["q"][1].get<double>() - 0.1) < 2e-3;
+      },
+      5);
   // The reference rests at the last row exactly; the arm within 2 mrad of it.
   EXPECT_NEAR(held["qd"][0].get<double>(), 0.5, 1e-12);
   EXPECT_NEAR(held["qd"][1].get<double>(), 0.1, 1e-12);

@@ -543,11 +543,9 @@ double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
   EXPECT_EQ(rig->drives->cia402(1)->disable_operation_option_code(), 0);
   const Eigen::VectorXd tau = Eigen::Vector2d(1.0, 0.5);
   for (int k = 0; k < 5; ++k) EXPECT_EQ(rig->tick(tau), BusStatus::kOk);
-  {
-    NoAllocationScope scope;
-    EXPECT_TRUE(rig->bus->request_power(false));
-    EXPECT_EQ(scope.allocations(), 0u);
-  }
+  // The power-off, the brakes closing and holding: host and emulation allocate nothing.
+  NoAllocationScope scope;
+  EXPECT_TRUE(rig->bus->request_power(false));
   double q_at_close = 0.0, worst = 0.0;
   for (int k = 0; k < 125; ++k) {  // 0.5 s
     EXPECT_EQ(rig->tick(tau), BusStatus::kOk) << "tick " << k;
@@ -568,6 +566,7 @@ double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
     if (k == 10) q_at_close = rig->drives->plant().q()[0];
     if (k > 10) worst = std::max(worst, std::abs(rig->drives->plant().q()[0] - q_at_close));
   }
+  EXPECT_EQ(scope.allocations(), 0u);
   if (keep != nullptr) *keep = rig.get();
   return worst;
 }

@@ -423,9 +423,14 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
   EXPECT_EQ(pair.ctl("move --to 0.3,-0.2 --duration 2"), 0);
   ASSERT_TRUE(pair.wait_state("moving", 10.0, &s)) << s.dump();
   ASSERT_TRUE(pair.wait_state("holding", 30.0, &s)) << s.dump();
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  s = pair.status();
-  // Friction and the disturbance of the plant, and the VM's stalls, against the law at 250 Hz.
+  // Settled at the target (polled against a deadline; the VM stalls now and then).
+  pair.wait_status(
+      [](const nlohmann::json& st) {
+        return std::abs(st["q"][0].get<double>() - 0.3) < 0.05 &&
+               std::abs(st["q"][1].get<double>() + 0.2) < 0.05;
+      },
+      10.0, &s);
+  // The law at 250 Hz on the VM: within 0.05 rad.
   EXPECT_NEAR(s["q"][0].get<double>(), 0.3, 0.05) << s.dump();
   EXPECT_NEAR(s["q"][1].get<double>(), -0.2, 0.05) << s.dump();
   EXPECT_TRUE(s["fault"].is_null()) << s.dump();
