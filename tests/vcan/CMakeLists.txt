@@ -7,6 +7,11 @@ set(CTRACC_VCAN_RUN ${PROJECT_SOURCE_DIR}/scripts/vcan/run CACHE INTERNAL "vcan 
 # One initramfs cache per build tree; entries are keyed by content, so a rebuilt binary makes a
 # new payload and everything else is reused.
 set(CTRACC_VCAN_CACHE ${PROJECT_BINARY_DIR}/vcan-cache CACHE INTERNAL "vcan initramfs cache")
+# The VM's clock counts guest instructions (scripts/vcan/run --icount): what the tests inside
+# measure (staleness, heartbeats, the loop's period) then does not depend on how loaded the
+# host is. Without it a busy CI host stalls the VM for tens of ms and the closed loop over CAN
+# goes unstable on emulation artefacts. "off" gives the VM the host's clock.
+set(CTRACC_VCAN_ICOUNT 0 CACHE STRING "scripts/vcan/run --icount for the vcan tests (0..10 or off)")
 
 # ctracc_add_vcan_test(<name> COMMAND <target-or-program> [args...]
 #                      [FILES <target-or-path>...] [ENV NAME=VALUE...] [OUT <dir>...]
@@ -53,7 +58,7 @@ function(ctracc_add_vcan_test name)
   endforeach()
 
   set(args --cpus ${V_CPUS} --memory ${V_MEMORY} --timeout ${V_TIMEOUT}
-      --interfaces ${V_INTERFACES} --cache-dir ${CTRACC_VCAN_CACHE})
+      --interfaces ${V_INTERFACES} --cache-dir ${CTRACC_VCAN_CACHE} --icount ${CTRACC_VCAN_ICOUNT})
   if(V_MODULES)
     list(APPEND args --modules ${V_MODULES})
   endif()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The contract of scripts/vcan/run, checked from the outside (natively or in the VM alike):
 # exit status, stdout and stderr kept apart, arguments and --env passed unchanged, the working
-# directory kept, --out copied back byte for byte, --timeout -> 124, a set-up failure -> 125.
+# directory kept, --out copied back byte for byte, --timeout -> 124, a set-up failure -> 125,
+# --icount: the guest's clock jumps over idle time.
 # usage: run_contract.sh RUNNER [CACHE_DIR]
 set -uo pipefail
 runner=${1:?usage: run_contract.sh RUNNER [CACHE_DIR]}
@@ -74,7 +75,23 @@ expect "bad --timeout refused" 125 "$?"
 "$runner" "${cache[@]}" -- /nonexistent/program >/dev/null 2>missing.txt
 expect "missing command refused" 125 "$?"
 
-# 5. The runner never fails inside itself (its ERR trap would say "internal error").
+"$runner" "${cache[@]}" --icount 11 -- /bin/true >/dev/null 2>>usage.txt
+expect "--icount beyond 10 refused" 125 "$?"
+"$runner" "${cache[@]}" --mode vm --icount 0 --accel kvm -- /bin/true >/dev/null 2>>usage.txt
+expect "--icount with KVM refused" 125 "$?"
+expect "--icount refusals say why" 2 "$(grep -c -e "expected 0..10 or off" -e "needs TCG" usage.txt)"
+
+# 5. On the counting clock (--icount) the guest's idle time costs no wall time: 30 s of guest
+# sleep, boot included, end well within 30 s of the host's clock (measured: 14.5 s).
+start=$(date +%s)
+"$runner" "${cache[@]}" --mode vm --icount 0 -- /bin/sh -c 'sleep 30; cut -d. -f1 /proc/uptime' \
+  >icount.txt 2>>stderr.txt
+expect "--icount run exit status" 0 "$?"
+elapsed=$(($(date +%s) - start))
+expect "guest slept 30 s" yes "$( (($(cat icount.txt) >= 30)) && echo yes)"
+expect "in less wall time than that" yes "$( ((elapsed < 28)) && echo yes || echo "no: $elapsed s")"
+
+# 6. The runner never fails inside itself (its ERR trap would say "internal error").
 expect "no internal errors" "" "$(cat stderr.txt timeout.txt setup.txt usage.txt missing.txt | grep 'internal error')"
 
 echo "run contract: $failures failure(s)"
