@@ -51,7 +51,10 @@ inline std::string daemon_yaml_text(const DaemonYaml& y) {
          "      - {joint: 1, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 0}\n"
          "      - {joint: 2, amplitude_Nm: 10, omega_rad_s: 1, phase_rad: 1.5707963267948966}\n";
   }
-  t += "    substeps: 10\n";
+  // 4 RK4 steps per 1 ms tick, not 10: the same tracking to 0.05 % in Ep, and 2.5 times less
+  // plant work, which the sanitizer builds need to keep 1 kHz (docs/TESTING.md, "The plant in
+  // the process tests").
+  t += "    substeps: 4\n";
   if (!y.feedback_stops_after_s.empty())
     t += "    feedback_stops_after_s: " + y.feedback_stops_after_s + "\n";
   t += "safety:\n  tracking_error_limit_rad: " + std::to_string(y.tracking_error_limit_rad) +
