@@ -1,4 +1,4 @@
-# ctracc_hal: the hardware boundary (DESIGN.md, module table): the JointBus interface, the CAN
+# ctracc_hal: the hardware boundary (docs/ARCHITECTURE.md, "Modules"): the JointBus interface, the CAN
 # link (hal/can), the drive protocols (hal/protocol) and the SocketCAN joint bus.
 set(CTRACC_HAL_SOURCES
   bus_load.cpp

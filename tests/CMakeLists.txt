@@ -33,6 +33,10 @@ ctracc_add_test(test_allocation_counter SOURCES support/allocation_counter_test.
 # Style: every C++ file formatted by the committed .clang-format.
 add_test(NAME format_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
 set_tests_properties(format_check PROPERTIES LABELS "unit;no_sanitizer")
+# Comments and build files cite only what a clone contains (no design notes kept outside it, no
+# issue numbers, no docs/ page that does not exist).
+add_test(NAME citation_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-citations)
+set_tests_properties(citation_check PROPERTIES LABELS "unit;no_sanitizer")
 
 foreach(dir model control traj rt telemetry safety hal sim config app ops integration plantd vcan)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)

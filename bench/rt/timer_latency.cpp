@@ -1,5 +1,5 @@
 // Wake-latency measurement of rt::PeriodicTimer, to run beside cyclictest with the same interval
-// and priority (issue 4 "Benchmarks"):
+// and priority (docs/BENCHMARKS.md):
 //   bench_rt_timer_latency [--rate HZ] [--seconds S] [--priority P] [--cpu N] [--no-mlock]
 //   cyclictest -m -p P -a N -i <1e6/HZ> -l <HZ*S> -h 2000 -q
 // Prints one JSON object: the scheduling set-up results and the latency statistics in µs.

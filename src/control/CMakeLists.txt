@@ -1,4 +1,4 @@
-# ctracc_control: see DESIGN.md (module table)
+# ctracc_control: the CTRACC law and its parts (docs/ARCHITECTURE.md, "Modules")
 ctracc_module(control
   SOURCES
     adaptive_fuzzy_bound.cpp

@@ -1,4 +1,4 @@
-# ctracc_rt: loop timing, scheduling set-up, SPSC ring, latency statistics (DESIGN.md module table).
+# ctracc_rt: loop timing, scheduling set-up, SPSC ring, latency statistics (docs/ARCHITECTURE.md, "Modules").
 ctracc_module(rt
   SOURCES
     latency_histogram.cpp

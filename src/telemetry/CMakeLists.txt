@@ -1,5 +1,5 @@
 # ctracc_telemetry: tick record layout, CSV log writer thread and reader, eq. (24) metrics
-# (DESIGN.md module table).
+# (docs/ARCHITECTURE.md, "Modules").
 ctracc_module(telemetry
   SOURCES
     csv_log_file.cpp

@@ -1,5 +1,5 @@
 # ctracc_traj: desired trajectories (paper sinusoids, CSV through a spline, hold, approach move)
-# (DESIGN.md module table).
+# (docs/ARCHITECTURE.md, "Modules").
 ctracc_module(traj
   SOURCES
     approach_then_track.cpp

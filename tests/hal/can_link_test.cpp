@@ -77,8 +77,9 @@ INSTANTIATE_TEST_SUITE_P(
                   {0, 0, 0, 0, 0, 0, 0, 0},
                   kEventRestarted,
                   LinkState::kErrorActive},
-        // candump -e of can-utils issue #525: "20000025 [8] 00 40 00 00 00 00 00 00 ERRORFRAME
-        // tx-timeout controller-problem{back-to-error-active} no-acknowledgement-on-tx".
+        // candump -e output of an error frame (as can-utils prints it): "20000025 [8] 00 40 00 00
+        // 00 00 00 00 ERRORFRAME tx-timeout controller-problem{back-to-error-active}
+        // no-acknowledgement-on-tx".
         ErrorCase{"tx-timeout+back-to-active+no-ack 20000025 00 40",
                   0x025,
                   {0, 0x40, 0, 0, 0, 0, 0, 0},

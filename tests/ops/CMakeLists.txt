@@ -1,4 +1,4 @@
-# Operation of the daemon (issue 4 "Operation", "systemd"): control socket, ctraccctl, systemd
+# Operation of the daemon (docs/OPERATIONS.md): control socket, ctraccctl, systemd
 # notification, Θ persistence, the unit file and the install rules.
 ctracc_add_test(test_ops_control_socket_server SOURCES control_socket_server_test.cpp
                 LIBS ctracc::app nlohmann_json::nlohmann_json Threads::Threads LABELS unit)

@@ -1,6 +1,6 @@
 // systemd/ctraccd.service and systemd/ctracc.sysusers.conf: checked by systemd's own tools
-// (systemd-analyze verify and security, systemd-sysusers), and against the settings issue 4
-// asks for.
+// (systemd-analyze verify and security, systemd-sysusers), and against the hardening that
+// docs/OPERATIONS.md describes.
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,5 +1,5 @@
 #pragma once
-// One tick of the servo loop, the only hot path (DESIGN.md "Data flow of one tick"):
+// One tick of the servo loop, the only hot path (docs/ARCHITECTURE.md, "The tick"):
 //   read -> reference -> control -> safety -> write -> telemetry push.
 // The same object runs in the daemon's real-time loop and in `ctracc sim` (faster than real
 // time on the simulated plant), so the offline results are the daemon's behaviour.

@@ -1,6 +1,6 @@
 #pragma once
 // Persistence of the adaptive parameters Θ (one vector per fuzzy rule base, eq. (10) of the
-// paper) in the daemon's state directory (issue 4 "Operation"; docs/OPERATIONS.md, "State
+// paper) in the daemon's state directory (docs/OPERATIONS.md, "State
 // directory"): saved on stop, restored at start when the controller's rule-base layout is the one
 // they were learned with. A restored Θ starts the adaptive term where the last run left it
 // instead of at theta_initial.

@@ -1,5 +1,5 @@
 #pragma once
-// The hardware boundary (DESIGN.md "The hardware boundary"): one interface for every backend
+// The hardware boundary (docs/ARCHITECTURE.md, "Modules": hal): one interface for every backend
 // (in-process simulated plant, SocketCAN drives). Lifecycle calls are kept apart from the
 // cyclic read()/write(), which are real-time safe and report through status codes.
 

@@ -1,6 +1,6 @@
 #pragma once
 // Preallocated scratch space for the recursive algorithms: constructing it allocates, using it
-// never does (DESIGN.md "Real-time rules").
+// never does (docs/ARCHITECTURE.md, "Real-time rules").
 
 #include <Eigen/Core>
 #include <Eigen/StdVector>

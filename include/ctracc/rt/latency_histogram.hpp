@@ -1,7 +1,7 @@
 #pragma once
-// Preallocated latency histogram (issue 4 "Loop": wake latency and compute time measured every
-// tick into preallocated histograms, p50/p99/p99.9/max). One writer (the loop thread) records;
-// any other thread takes a consistent snapshot without a lock.
+// Preallocated latency histogram (docs/ARCHITECTURE.md, "Real-time rules": wake latency and compute
+// time measured every tick into preallocated histograms, p50/p99/p99.9/max). One writer (the loop
+// thread) records; any other thread takes a consistent snapshot without a lock.
 //
 // Concurrency: a sequence lock built from atomics only (H.-J. Boehm, "Can seqlocks get along with
 // programming language memory models?", MSPC 2012). The writer makes the sequence odd, updates

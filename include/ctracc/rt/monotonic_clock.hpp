@@ -1,5 +1,6 @@
 #pragma once
-// CLOCK_MONOTONIC in integer nanoseconds (DESIGN.md: deadlines are absolute on CLOCK_MONOTONIC).
+// CLOCK_MONOTONIC in integer nanoseconds (docs/ARCHITECTURE.md, "Real-time rules": deadlines are
+// absolute).
 
 #include <cstdint>
 #include <ctime>

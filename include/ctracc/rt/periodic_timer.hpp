@@ -1,9 +1,10 @@
 #pragma once
-// Loop timing (issue 4 "Loop"): absolute deadlines d_k = d_0 + k P on CLOCK_MONOTONIC, slept to
-// with clock_nanosleep(TIMER_ABSTIME). Deadlines lie on one fixed grid for the whole run, so
-// neither wake latency nor a late tick shifts later ticks (no drift). A deadline already in the
-// past when the loop asks for it is missed: the timer skips forward by whole periods to the first
-// grid deadline still in the future and counts the skipped ones as overruns.
+// Loop timing (docs/ARCHITECTURE.md, "Real-time rules"): absolute deadlines d_k = d_0 + k P on
+// CLOCK_MONOTONIC, slept to with clock_nanosleep(TIMER_ABSTIME). Deadlines lie on one fixed grid
+// for the whole run, so neither wake latency nor a late tick shifts later ticks (no drift). A
+// deadline already in the past when the loop asks for it is missed: the timer skips forward by
+// whole periods to the first grid deadline still in the future and counts the skipped ones as
+// overruns.
 
 #include <cstdint>
 
@@ -11,7 +12,8 @@ namespace ctracc::rt {
 
 /// Options of PeriodicTimer.
 struct PeriodicTimerOptions {
-  double rate_hz = 1000.0;  ///< loop rate; accepted kMinRateHz..kMaxRateHz (issue 4)
+  double rate_hz =
+      1000.0;  ///< loop rate; accepted kMinRateHz..kMaxRateHz (docs/CONFIG.md, loop.rate_hz)
 };
 
 /// What one wait() observed.

@@ -1,8 +1,8 @@
 #pragma once
 // A pthread for the loop, created with a chosen stack size and configured from inside (name,
 // CPU affinity, SCHED_FIFO, stack pre-fault) before its body runs. Settings the OS refuses are
-// reported, not fatal (DESIGN.md: say so once and run on). mlockall is process-wide: call
-// lock_memory() (scheduling.hpp) before starting the thread.
+// reported, not fatal (docs/ARCHITECTURE.md, "Real-time rules": said once, and the daemon runs on).
+// mlockall is process-wide: call lock_memory() (scheduling.hpp) before starting the thread.
 
 #include <pthread.h>
 

@@ -1,9 +1,9 @@
 #pragma once
-// Scheduling set-up of the loop thread (DESIGN.md "Real-time rules": SCHED_FIFO priority, CPU
-// affinity and mlockall come from config; where the OS refuses one, the daemon says so once and
-// runs on). Not real-time: call these before the loop starts. None of them throws: each returns a
-// SetupResult carrying the errno and a one-line message that names the setting, the OS's reason
-// and how to grant it, for the caller to log once.
+// Scheduling set-up of the loop thread (docs/ARCHITECTURE.md, "Real-time rules": SCHED_FIFO
+// priority, CPU affinity and mlockall come from config; where the OS refuses one, the daemon says
+// so once and runs on). Not real-time: call these before the loop starts. None of them throws: each
+// returns a SetupResult carrying the errno and a one-line message that names the setting, the OS's
+// reason and how to grant it, for the caller to log once.
 
 #include <pthread.h>
 

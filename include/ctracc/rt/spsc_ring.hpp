@@ -1,8 +1,8 @@
 #pragma once
-// Lock-free single-producer single-consumer ring of fixed-size records (DESIGN.md data flow:
-// "telemetry ring push (lock-free SPSC)"). The record size is chosen at construction because the
-// number of joints is a runtime value: a record is `record_size` consecutive elements of T, e.g.
-// SpscRing<double> with record_size = 1 + 6 n for a telemetry tick. All storage is allocated
+// Lock-free single-producer single-consumer ring of fixed-size records (docs/ARCHITECTURE.md, "The
+// tick": "telemetry ring push (lock-free SPSC)"). The record size is chosen at construction because
+// the number of joints is a runtime value: a record is `record_size` consecutive elements of T,
+// e.g. SpscRing<double> with record_size = 1 + 6 n for a telemetry tick. All storage is allocated
 // (and touched) by the constructor; push and pop never allocate, lock, block or throw.
 //
 // Overflow policy: a push into a full ring fails, returns false and is counted. Nothing is ever

@@ -1,8 +1,8 @@
 #pragma once
-// The safety layer every torque passes (DESIGN.md "safety": must not be bypassed). It saturates
-// torques at the effort limits, checks the feedback and the command every tick, latches the
-// first fault with its cause and joint, applies the configured reaction from then on, and keeps a
-// post-mortem ring of the last ticks, frozen at the moment a fault latches.
+// The safety layer every torque passes (docs/ARCHITECTURE.md, "Modules": safety must not be
+// bypassed). It saturates torques at the effort limits, checks the feedback and the command every
+// tick, latches the first fault with its cause and joint, applies the configured reaction from then
+// on, and keeps a post-mortem ring of the last ticks, frozen at the moment a fault latches.
 //
 // The limits it enforces (GuardLimits) can be swapped at a tick boundary; what it has observed
 // (the latch, the staleness origin, the streaks, the rings) belongs to the Guard and survives

@@ -1,14 +1,14 @@
 #pragma once
-// Telemetry from the loop to disk (issue 4 "Telemetry"): the loop thread pushes one record per
-// tick into a lock-free SPSC ring (rt-safe, never blocks); a writer thread pops the records and
-// appends them to the CSV log. Decimation (log every k-th tick) is applied on the push side, so
-// the ring and the writer only carry the ticks that are logged. A full ring refuses the record
-// and counts a drop; a write that fails (ENOSPC, EIO, EPIPE, EFBIG, a short write) counts every
-// record it kept from the file: nothing is lost silently. Losses are counted live (counters()),
-// and the writer thread logs them (spdlog warn: the first at once, then at most one summary line
-// per loss_report_period_s). stop() joins the writer, drains what is left, flushes (and
-// optionally fsyncs) the file: the log is complete up to the last accepted record, unless an I/O
-// error stopped the writing (the file then ends at the error, perhaps with a row cut short).
+// Telemetry from the loop to disk (docs/ARCHITECTURE.md, "The tick"): the loop thread pushes one
+// record per tick into a lock-free SPSC ring (rt-safe, never blocks); a writer thread pops the
+// records and appends them to the CSV log. Decimation (log every k-th tick) is applied on the push
+// side, so the ring and the writer only carry the ticks that are logged. A full ring refuses the
+// record and counts a drop; a write that fails (ENOSPC, EIO, EPIPE, EFBIG, a short write) counts
+// every record it kept from the file: nothing is lost silently. Losses are counted live
+// (counters()), and the writer thread logs them (spdlog warn: the first at once, then at most one
+// summary line per loss_report_period_s). stop() joins the writer, drains what is left, flushes
+// (and optionally fsyncs) the file: the log is complete up to the last accepted record, unless an
+// I/O error stopped the writing (the file then ends at the error, perhaps with a row cut short).
 
 #include <Eigen/Core>
 #include <atomic>

@@ -1,7 +1,7 @@
 #pragma once
 // The telemetry record of one tick: the columns of the CSV log of `ctraccd` and `ctracc sim`
-// (issue 3 "Tools": time, qd, q, q̇d, q̇, τ, ρ per joint) and the record the loop pushes into the
-// telemetry ring. For n joints a record is 1 + 6 n doubles, in this order:
+// (docs/CONFIG.md, telemetry.log_path: time, qd, q, q̇d, q̇, τ, ρ per joint) and the record
+// the loop pushes into the telemetry ring. For n joints a record is 1 + 6 n doubles, in this order:
 //
 //   index      column   quantity                                   unit
 //   0          t        time                                       s

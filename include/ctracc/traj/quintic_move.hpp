@@ -1,7 +1,7 @@
 #pragma once
-// The smooth approach move (issue 4 "Trajectories"): per joint a quintic polynomial from a start
-// state (position, velocity, acceleration) to a goal state in a common duration T, so that all
-// joints arrive together. Rest to rest it is the minimum-jerk profile
+// The smooth approach move (docs/ARCHITECTURE.md, "Limits on every reference"): per joint a quintic
+// polynomial from a start state (position, velocity, acceleration) to a goal state in a common
+// duration T, so that all joints arrive together. Rest to rest it is the minimum-jerk profile
 //   q(s) = q0 + Δ (10 s³ − 15 s⁴ + 6 s⁵),  s = t / T,
 // whose peak velocity is 15/8 · Δ/T (at s = 1/2) and peak acceleration 10/√3 · Δ/T²
 // (at s = 1/2 ∓ √3/6); T is then the closed-form minimum over the joints

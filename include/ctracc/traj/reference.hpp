@@ -1,7 +1,7 @@
 #pragma once
-// The desired trajectory of the loop (DESIGN.md data flow: traj::Reference::sample(t) -> qd, dqd,
-// ddqd). Implementations: SinusoidReference (the paper's qd), CsvReference (a file of time and
-// positions through a C² spline), HoldReference, QuinticMove (the approach move) and
+// The desired trajectory of the loop (docs/ARCHITECTURE.md, "The tick": traj::Reference::sample(t)
+// -> qd, dqd, ddqd). Implementations: SinusoidReference (the paper's qd), CsvReference (a file of
+// time and positions through a C² spline), HoldReference, QuinticMove (the approach move) and
 // ApproachThenTrack (approach, then a trajectory whose time starts at 0 after it).
 
 #include <Eigen/Core>
