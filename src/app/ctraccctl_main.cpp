@@ -34,7 +34,9 @@ int main(int argc, char** argv) {
       {"enable", "power the drives and hold the arm where it is"},
       {"move", "move smoothly to --to q1,...,qn and hold there"},
       {"track", "approach the configured trajectory's start, then track it"},
-      {"play", "approach the start of FILE.csv (t,q1,...,qn), follow it, hold at its end"},
+      {"play",
+       "approach the start of FILE.csv (t,q1,...,qn), follow it, hold at its end (--loop: "
+       "repeat it until hold, disable or a stop)"},
       {"hold", "decelerate within the limits and hold where the arm comes to rest"},
       {"disable", "come to rest, hold, then leave power (safety.disable_action)"},
       {"estop", "emergency stop: latch a fault and apply the fault reaction"},
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
   };
   std::string to, max_velocity, max_acceleration, play_file;
   double duration_s = 0.0;
+  bool play_loop = false;
   for (const auto& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     sub->add_flag("--json", invocation.json, "print the daemon's reply as one JSON object");
@@ -71,6 +74,9 @@ int main(int argc, char** argv) {
       sub->add_option("FILE", play_file,
                       "CSV of t (s, strictly increasing) and one position per joint, rad (m)")
           ->required();
+      sub->add_flag("--loop", play_loop,
+                    "repeat the file for ever (its last row must repeat its first; the spline "
+                    "is periodic, so velocity and acceleration are continuous across the wrap)");
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
@@ -110,6 +116,7 @@ int main(int argc, char** argv) {
       return kCtlExitUsage;
     }
     invocation.arguments["file"] = path.lexically_normal().string();
+    if (play_loop) invocation.arguments["loop"] = true;
   }
   return run_ctl_command(invocation, std::cout, std::cerr);
 }

@@ -366,9 +366,7 @@ std::string Daemon::stop() {
 }
 
 bool Daemon::hand_over(LoopChanges& changes) {
-  // The loop takes it at its next tick; give it a generous 50 periods (and 50 ms).
-  const auto timeout = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(50 * period_s_ + 0.05));
+  const auto timeout = reply_deadline() - std::chrono::steady_clock::now();
   return loop_->hand_over().offer_and_wait(&changes, timeout, [this] {
     return loop_running_.load();
   }) == rt::HandOverResult::kApplied;
@@ -413,6 +411,8 @@ nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
   }
   if (changes.motion_refusal != MotionRefusal::kNone)
     return error_reply(std::string(name) + ": " + to_string(changes.motion_refusal));
+  // As for commands: a status after this reply shows the motion (not the state before it).
+  await_published_tick(reply_deadline());
   return {{"ok", true},
           {"command", name},
           {"state", to_string(changes.state_after)},
@@ -483,12 +483,16 @@ nlohmann::json Daemon::play(const nlohmann::json& request) {
   // The daemon's working directory is not the client's: ctraccctl sends an absolute path.
   if (file.empty() || file.front() != '/')
     return error_reply(fmt::format("play: '{}': the path must be absolute", file));
+  if (request.contains("loop") && !request["loop"].is_boolean())
+    return error_reply("play: \"loop\" must be true or false");
+  const bool loop = request.value("loop", false);
   if (nlohmann::json refusal = refuse_unless_holding(v, "play"); !refusal.is_null()) return refusal;
   std::unique_ptr<traj::Reference> trajectory;
   try {
     traj::CsvReferenceOptions o;
     o.path = file;
     o.expected_dof = config_.dof();
+    o.loop = loop;  // a periodic spline: the first row's state follows the last row's
     // At rest at the first and the last row: the approach ends at rest there, and the hold
     // that follows the last row starts without a velocity step.
     o.end_condition = traj::SplineEnd::kClampedAtRest;
@@ -497,7 +501,10 @@ nlohmann::json Daemon::play(const nlohmann::json& request) {
     return error_reply(std::string("play: ") + e.what());
   }
   nlohmann::json reply = start_trajectory(std::move(trajectory), v, "play");
-  if (reply.value("ok", false)) reply["file"] = file;
+  if (reply.value("ok", false)) {
+    reply["file"] = file;
+    reply["loop"] = loop;
+  }
   return reply;
 }
 
@@ -580,18 +587,30 @@ nlohmann::json Daemon::command(LoopCommand c, const char* name) {
   loop_->post(c);
   // Wait until the loop has consumed it and published a tick after it, so that the reply shows
   // its effect.
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(50 * period_s_ + 0.05);
+  const auto deadline = reply_deadline();
   while ((loop_->pending_commands() & c) != 0 && loop_running_.load() &&
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
+  await_published_tick(deadline);
+  return {{"ok", true}, {"command", name}, {"state", to_string(snapshot_.read().state)}};
+}
+
+std::chrono::steady_clock::time_point Daemon::reply_deadline() const {
+  // The loop takes a change at its next tick; give it a generous 50 periods (and 50 ms).
+  return std::chrono::steady_clock::now() +
+         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+             std::chrono::duration<double>(50 * period_s_ + 0.05));
+}
+
+void Daemon::await_published_tick(std::chrono::steady_clock::time_point deadline) const {
+  // The loop publishes its snapshot at the end of the tick that applied a change; a tick
+  // published after this call has begun includes it, so a status read after the reply sees it.
   const std::uint64_t seen = snapshot_.tick();
   while (snapshot_.tick() == seen && loop_running_.load() &&
          std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
-  return {{"ok", true}, {"command", name}, {"state", to_string(snapshot_.read().state)}};
 }
 
 nlohmann::json Daemon::reload() noexcept {

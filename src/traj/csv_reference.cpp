@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <sstream>
 #include <string_view>
@@ -55,8 +56,9 @@ CsvReference::CsvReference(const Options& options)
 CsvReference::CsvReference(std::istream& in, const std::string& source, const Options& options)
     : CsvReference(load(in, source, options)) {}
 
-CsvReference::CsvReference(CubicSpline spline, Eigen::VectorXd first, Eigen::VectorXd last)
-    : spline_(std::move(spline)), first_(std::move(first)), last_(std::move(last)) {}
+CsvReference::CsvReference(CubicSpline spline, Eigen::VectorXd first, Eigen::VectorXd last,
+                           bool loop)
+    : spline_(std::move(spline)), first_(std::move(first)), last_(std::move(last)), loop_(loop) {}
 
 CsvReference CsvReference::load(std::istream& in, const std::string& source,
                                 const Options& options) {
@@ -137,23 +139,56 @@ CsvReference CsvReference::load(std::istream& in, const std::string& source,
              std::to_string(options.expected_dof) + " joints");
   }
   const auto rows = static_cast<Eigen::Index>(times.size());
-  const Eigen::MatrixXd values =
+  Eigen::MatrixXd values =
       Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
           positions.data(), rows, static_cast<Eigen::Index>(dof));
+  if (options.loop) {
+    if (rows < 3) {
+      throw TrajectoryError(source + ": " + std::to_string(rows) +
+                            " data rows, a looped trajectory needs at least 3");
+    }
+    for (Eigen::Index j = 0; j < values.cols(); ++j) {
+      if (!(std::abs(values(rows - 1, j) - values(0, j)) <= kLoopClosureRad)) {
+        std::ostringstream msg;
+        msg.precision(17);
+        msg << "a looped trajectory must end where it starts: joint " << j + 1 << " is "
+            << values(rows - 1, j) << " on this last row and " << values(0, j)
+            << " on the first (line " << first_data_line << ")";
+        fail(source, previous_line, msg.str());
+      }
+    }
+    values.row(rows - 1) = values.row(0);  // exactly closed for the periodic spline
+  }
   Eigen::VectorXd first = values.row(0).transpose();
   Eigen::VectorXd last = values.row(rows - 1).transpose();
+  const SplineEnd end = options.loop ? SplineEnd::kPeriodic : options.end_condition;
   try {
-    return CsvReference(CubicSpline(std::move(times), values, options.end_condition),
-                        std::move(first), std::move(last));
+    return CsvReference(CubicSpline(std::move(times), values, end), std::move(first),
+                        std::move(last), options.loop);
   } catch (const TrajectoryError& e) {
     throw TrajectoryError(source + ": " + e.what());
   }
 }
 
+double CsvReference::duration_s() const noexcept {
+  return loop_ ? std::numeric_limits<double>::infinity() : spline_.t_end() - spline_.t_begin();
+}
+
+std::optional<double> CsvReference::period_s() const noexcept {
+  if (!loop_) return std::nullopt;
+  return spline_.t_end() - spline_.t_begin();
+}
+
 void CsvReference::sample(double t_s, Eigen::Ref<Eigen::VectorXd> qd,
                           Eigen::Ref<Eigen::VectorXd> dqd,
                           Eigen::Ref<Eigen::VectorXd> ddqd) const noexcept {
-  if (t_s < 0.0 || t_s > duration_s()) {
+  if (loop_ && t_s >= 0.0 && std::isfinite(t_s)) {
+    // One period of the periodic spline, whatever the number of periods behind.
+    const double span = spline_.t_end() - spline_.t_begin();
+    spline_.evaluate(spline_.t_begin() + std::fmod(t_s, span), qd, dqd, ddqd);
+    return;
+  }
+  if (!(t_s >= 0.0 && t_s <= duration_s())) {
     qd = t_s < 0.0 ? first_ : last_;  // hold at rest beyond the ends
     dqd.setZero();
     ddqd.setZero();

@@ -26,6 +26,9 @@ namespace {
 //                            = 2 (h_1² δ_0 − h_0² δ_1), and its mirror image at knot N−2
 //   not-a-knot (N = 3):    p''' = 0 on both segments (the parabola): s_0 + s_1 = 2 δ_0, s_1 + s_2 =
 //   2 δ_1 not-a-knot (N = 2):    as natural (the line).
+//   periodic (y_{N−1} = y_0): knot 0 is an interior knot whose left neighbour is knot N−2 (the
+//                            wrap): h_0 s_{N−2} + 2 (h_{N−2} + h_0) s_0 + h_{N−2} s_1
+//                            = 3 (h_0 δ_{N−2} + h_{N−2} δ_0);   s_{N−1} − s_0 = 0
 Eigen::MatrixXd solve_slopes(const std::vector<double>& t, const Eigen::MatrixXd& y,
                              SplineEnd end) {
   const auto n = static_cast<Eigen::Index>(t.size());
@@ -48,7 +51,15 @@ Eigen::MatrixXd solve_slopes(const std::vector<double>& t, const Eigen::MatrixXd
     rhs.row(i) = 3.0 * (H(i) * delta.row(i - 1) + H(i - 1) * delta.row(i));
   }
   const Eigen::Index last = n - 1;
-  if (end == SplineEnd::kClampedAtRest) {
+  if (end == SplineEnd::kPeriodic) {
+    const Eigen::Index wrap = last - 1;   // the knot before the last, left of knot 0
+    entries.emplace_back(0, wrap, H(0));  // with N = 3, wrap = 1: added to the entry below
+    entries.emplace_back(0, 0, 2.0 * (H(wrap) + H(0)));
+    entries.emplace_back(0, 1, H(wrap));
+    rhs.row(0) = 3.0 * (H(0) * delta.row(wrap) + H(wrap) * delta.row(0));
+    entries.emplace_back(last, last, 1.0);
+    entries.emplace_back(last, 0, -1.0);
+  } else if (end == SplineEnd::kClampedAtRest) {
     entries.emplace_back(0, 0, 1.0);
     entries.emplace_back(last, last, 1.0);
   } else if (end == SplineEnd::kNatural || n == 2) {
@@ -119,6 +130,22 @@ CubicSpline::CubicSpline(std::vector<double> knots, const Eigen::MatrixXd& value
   }
   if (!values.allFinite()) {
     throw TrajectoryError("spline: a value is not finite");
+  }
+  if (end == SplineEnd::kPeriodic) {
+    if (knots_.size() < 3) {
+      throw TrajectoryError("spline: a periodic spline needs at least 3 knots, got " +
+                            std::to_string(knots_.size()));
+    }
+    const auto last = values.rows() - 1;
+    for (Eigen::Index c = 0; c < values.cols(); ++c) {
+      if (values(last, c) != values(0, c)) {
+        std::ostringstream msg;
+        msg.precision(17);
+        msg << "spline: periodic, but channel " << c + 1 << " ends at " << values(last, c)
+            << ", not at its first value " << values(0, c);
+        throw TrajectoryError(msg.str());
+      }
+    }
   }
   const Eigen::MatrixXd slopes = solve_slopes(knots_, values, end);
   const std::size_t segments = knots_.size() - 1;

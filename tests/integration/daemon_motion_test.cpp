@@ -121,6 +121,8 @@ TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
   ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
   EXPECT_EQ(reply["state"], "moving");
   EXPECT_DOUBLE_EQ(reply["duration_s"].get<double>(), 1.5);
+  // A status read after the reply shows the move (the reply waits for the loop to publish it).
+  EXPECT_EQ(d.process.command("status")["state"], "moving");
   const double t_move = d.loop_time();
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
   // It settles at the target within 2 mrad (polled against a deadline of 5 s).
@@ -335,9 +337,77 @@ TEST(DaemonMotion, PlayFollowsAFileThenHoldsAtItsLastRow) {
       largest_step = std::max(largest_step, std::abs(rows[i].qd[j] - rows[i - 1].qd[j]));
   }
   EXPECT_TRUE(through_middle);
-  // At most |dqd| · (a tick and the missed periods a loaded machine adds): well under 1 mrad at
-  // the file's 0.24 rad/s (a jump to the file's start would be 0.2 rad or more).
-  EXPECT_LT(largest_step, 5e-3);
+  // At most |dqd| · (a tick and the missed periods a loaded machine adds): the approach runs at
+  // up to 2 rad/s, so 20 mrad allows a 10 ms stall (ASan builds saw 5.5 mrad); a jump to the
+  // file's start would be 0.2 rad or more.
+  EXPECT_LT(largest_step, 0.02);
+}
+
+// One period (1 s, 20 rows and the first again) of q1 = 0.3 + 0.05 sin(2π t), q2 = 0.05 cos(2π t).
+std::string write_loop(const std::string& path) {
+  std::ofstream out(path);
+  out.precision(17);
+  out << "t,q1,q2\n";
+  for (int k = 0; k <= 20; ++k) {
+    const double phase = 2.0 * M_PI * (k % 20) / 20.0;
+    out << 0.05 * k << ',' << 0.3 + 0.05 * std::sin(phase) << ',' << 0.05 * std::cos(phase) << '\n';
+  }
+  return path;
+}
+
+TEST(DaemonMotion, PlayLoopRepeatsAFileUntilHold) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;
+  Daemon d("play_loop", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  const std::string file = write_loop(d.dir + "/loop.csv");
+  EXPECT_EQ(d.request({{"cmd", "play"}, {"file", file}, {"loop", "yes"}})["error"],
+            "play: \"loop\" must be true or false");
+  const std::string open = write_excursion(d.dir + "/open.csv", 1.0);
+  EXPECT_NE(d.request({{"cmd", "play"}, {"file", open}, {"loop", true}})
+                .value("error", "")
+                .find(open + ":42: a looped trajectory must end where it starts: joint 1"),
+            std::string::npos);
+  const json reply = d.request({{"cmd", "play"}, {"file", file}, {"loop", true}});
+  ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_TRUE(reply["trajectory_s"].is_null()) << reply.dump();  // no end: until hold
+  EXPECT_EQ(reply["loop"], true);
+  ASSERT_TRUE(d.process.wait_for_state("tracking", 10 + reply["approach_s"].get<double>()));
+  const double tracking_from = d.loop_time();
+  // Three periods on, the file has been played three times and the daemon still tracks it (it
+  // would hold after one period without the loop).
+  const json later = d.process.wait_for(
+      [&](const json& st) { return st["loop_time_s"].get<double>() > tracking_from + 3.0; }, 10);
+  EXPECT_EQ(later["state"], "tracking") << later.dump();
+  EXPECT_EQ(d.process.command("hold")["ok"], true);
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  const std::vector<Row> rows = d.stop_and_read_log();
+  // On the telemetry: q1's reference went up through 0.3 once per period (at every wrap), stayed
+  // within the file's range, and neither it nor its velocity jumped at a wrap (a clamped, not
+  // periodic, end would step the velocity by 0.05 · 2π = 0.31 rad/s there).
+  std::vector<std::size_t> upward;  // rows where q1's reference went up through 0.3
+  double largest_step = 0.0, largest_velocity_step = 0.0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    if (rows[i - 1].qd[0] < 0.3 - 1e-4 && rows[i].qd[0] >= 0.3 - 1e-4) upward.push_back(i);
+    for (int j = 0; j < 2; ++j) {
+      largest_step = std::max(largest_step, std::abs(rows[i].qd[j] - rows[i - 1].qd[j]));
+      largest_velocity_step =
+          std::max(largest_velocity_step, std::abs(rows[i].dqd[j] - rows[i - 1].dqd[j]));
+    }
+  }
+  ASSERT_GE(upward.size(), 3u) << "upward crossings of q1 = 0.3";
+  // Between the first and the last crossing, whole periods of the file: never above its 0.35 (the
+  // approach before and the deceleration of hold after may be).
+  double highest = 0.0;
+  for (std::size_t i = upward.front(); i < upward.back(); ++i)
+    highest = std::max(highest, rows[i].qd[0]);
+  EXPECT_LT(highest, 0.35 + 1e-3);
+  EXPECT_GT(highest, 0.35 - 1e-3);
+  EXPECT_LT(largest_step, 0.02);  // as in PlayFollowsAFileThenHoldsAtItsLastRow
+  // At most 4 rad/s^2 (the approach's limit): 4 mrad/s per 1 ms tick, 40 mrad/s over a 10 ms
+  // stall; the wrap of a clamped spline would step by 310 mrad/s.
+  EXPECT_LT(largest_velocity_step, 0.1);
 }
 
 TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {

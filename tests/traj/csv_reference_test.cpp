@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -124,6 +125,74 @@ TEST(CsvReference, ErrorsNameFileAndLine) {
                  "/nonexistent/traj.csv: cannot open the trajectory file: No such file or "
                  "directory");
   }
+}
+
+// A looped file: one period of q1 = 0.2 sin(2π t / 0.8), q2 = −0.1 + 0.1 cos(2π t / 0.8) sampled
+// at 17 rows from t = 1 s. The reference repeats it (the same state one period later, any
+// number of periods on), has no end, and follows the sinusoids closely (a spline through 16
+// samples per period).
+TEST(CsvReference, ALoopedFileRepeatsWithItsPeriod) {
+  const double period = 0.8, omega = 2.0 * M_PI / period;
+  std::ostringstream text;
+  text.precision(17);
+  text << "t,q1,q2\n";
+  for (int i = 0; i <= 16; ++i) {
+    const double t = period * i / 16.0;
+    const double q1 = i == 16 ? 0.0 : 0.2 * std::sin(omega * t);
+    const double q2 = i == 16 ? 0.0 : -0.1 + 0.1 * std::cos(omega * t);
+    text << 1.0 + t << "," << q1 << "," << q2 << "\n";
+  }
+  CsvReferenceOptions options;
+  options.loop = true;
+  std::istringstream in(text.str());
+  const CsvReference ref(in, "loop.csv", options);
+  EXPECT_TRUE(ref.looped());
+  EXPECT_TRUE(std::isinf(ref.duration_s()));
+  ASSERT_TRUE(ref.period_s().has_value());
+  EXPECT_DOUBLE_EQ(*ref.period_s(), period);
+  Eigen::VectorXd q(2), dq(2), ddq(2), qk(2), dqk(2), ddqk(2);
+  for (double t = 0.0; t < period; t += 0.013) {
+    ref.sample(t, q, dq, ddq);
+    EXPECT_NEAR(q[0], 0.2 * std::sin(omega * t), 2e-4) << t;
+    EXPECT_NEAR(dq[0], 0.2 * omega * std::cos(omega * t), 5e-3) << t;
+    EXPECT_NEAR(q[1], -0.1 + 0.1 * std::cos(omega * t), 2e-4) << t;
+    for (int k : {1, 2, 7, 1000}) {
+      ref.sample(t + k * period, qk, dqk, ddqk);
+      for (int j = 0; j < 2; ++j) {
+        EXPECT_NEAR(qk[j], q[j], 1e-9) << t << " + " << k << " periods";
+        EXPECT_NEAR(dqk[j], dq[j], 1e-7) << t << " + " << k << " periods";
+        EXPECT_NEAR(ddqk[j], ddq[j], 1e-5) << t << " + " << k << " periods";
+      }
+    }
+  }
+  // Across the wrap the velocity does not jump (it would by 0.2 ω·2 with a clamped end).
+  ref.sample(period - 1e-7, q, dq, ddq);
+  ref.sample(period + 1e-7, qk, dqk, ddqk);
+  EXPECT_NEAR(dqk[0], dq[0], 1e-4);
+  EXPECT_NEAR(dq[0], 0.2 * omega, 5e-3);
+}
+
+TEST(CsvReference, ALoopedFileMustEndWhereItStarts) {
+  CsvReferenceOptions options;
+  options.loop = true;
+  const auto error = [&](const std::string& text) {
+    std::istringstream in(text);
+    try {
+      CsvReference ref(in, "loop.csv", options);
+    } catch (const TrajectoryError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  EXPECT_EQ(error("t,q1,q2\n0,0.1,0.2\n# middle\n0.5,0.3,0.2\n1,0.1,0.25\n"),
+            "loop.csv:5: a looped trajectory must end where it starts: joint 2 is 0.25 on this "
+            "last row and 0.20000000000000001 on the first (line 2)");
+  EXPECT_EQ(error("0,0.1\n1,0.1\n"), "loop.csv: 2 data rows, a looped trajectory needs at least 3");
+  EXPECT_EQ(error("0,0.1\n0.5,0.2\n1,0.1\n"), "(no error)");
+  EXPECT_EQ(error("0,0.1\n0.5,0.2\n1,0.1000000000001\n"), "(no error)");  // within 1e-9
+  // Without loop the same open file is an ordinary trajectory.
+  options.loop = false;
+  EXPECT_EQ(error("t,q1,q2\n0,0.1,0.2\n0.5,0.3,0.2\n1,0.1,0.25\n"), "(no error)");
 }
 
 TEST(CsvReference, SampleDoesNotAllocate) {

@@ -173,6 +173,77 @@ TEST(CubicSpline, BadKnotsAreRefused) {
   EXPECT_THROW(CubicSpline({0.0, 1.0, 2.0}, three, SplineEnd::kNatural), TrajectoryError);
 }
 
+// Closed form: on uniform knots t_i = i h over one period of sin(ω t), the periodic system is
+// circulant, s_{i−1} + 4 s_i + s_{i+1} = 3 (y_{i+1} − y_{i−1}) / h, and s_i = A cos(ω t_i)
+// solves it with A = 3 sin(ω h) / (h (2 + cos(ω h))). Not-a-knot or natural ends would not
+// give this (their end rows differ), so this checks the wrap rows.
+TEST(CubicSpline, PeriodicSlopesMatchTheCirculantClosedForm) {
+  for (int segments : {2, 3, 8, 25}) {
+    const double period = 1.7, omega = 2.0 * M_PI / period, h = period / segments;
+    std::vector<double> knots;
+    Eigen::MatrixXd values(segments + 1, 2);
+    for (int i = 0; i <= segments; ++i) {
+      knots.push_back(i * h);
+      values(i, 0) = std::sin(omega * i * h);
+      values(i, 1) = 0.3 - 0.2 * std::cos(omega * i * h);
+    }
+    values(segments, 0) = values(0, 0);  // sin(2π) is not exactly 0 in floating point
+    values(segments, 1) = values(0, 1);
+    const CubicSpline spline(knots, values, SplineEnd::kPeriodic);
+    const double a = 3.0 * std::sin(omega * h) / (h * (2.0 + std::cos(omega * h)));
+    const Eigen::VectorXd s0 = spline.knot_slopes(0), s1 = spline.knot_slopes(1);
+    for (int i = 0; i <= segments; ++i) {
+      EXPECT_NEAR(s0[i], a * std::cos(omega * i * h), 1e-11) << segments << " segments, knot " << i;
+      EXPECT_NEAR(s1[i], 0.2 * a * std::sin(omega * i * h), 1e-11) << segments << " segments";
+    }
+    if (segments == 25) {  // and converges to the derivative: A → ω as h → 0
+      EXPECT_NEAR(a, omega, 2e-3 * omega);
+    }
+  }
+}
+
+TEST(CubicSpline, PeriodicIsTwiceContinuouslyDifferentiableAcrossTheWrap) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> knots{0.3};
+  for (int i = 0; i < 12; ++i) knots.push_back(knots.back() + 0.05 + 0.3 * (u(rng) + 1.0));
+  Eigen::MatrixXd values(static_cast<Eigen::Index>(knots.size()), 3);
+  for (Eigen::Index i = 0; i < values.rows(); ++i) {
+    for (Eigen::Index c = 0; c < 3; ++c) values(i, c) = u(rng);
+  }
+  values.row(values.rows() - 1) = values.row(0);
+  const CubicSpline spline(knots, values, SplineEnd::kPeriodic);
+  Eigen::VectorXd v0(3), d0(3), dd0(3), v1(3), d1(3), dd1(3);
+  spline.evaluate(knots.front(), v0, d0, dd0);
+  spline.evaluate(knots.back(), v1, d1, dd1);  // the end of the last segment
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(v1[c], v0[c], 1e-12);
+    EXPECT_NEAR(d1[c], d0[c], 1e-10 * (1 + std::abs(d0[c]))) << "slope, channel " << c;
+    EXPECT_NEAR(dd1[c], dd0[c], 1e-9 * (1 + std::abs(dd0[c]))) << "curvature, channel " << c;
+  }
+  // A jump at the wrap would not be caught above if the spline were clamped: it is not at rest.
+  EXPECT_GT(d0.cwiseAbs().maxCoeff(), 0.1);
+}
+
+TEST(CubicSpline, PeriodicRefusesOpenEndsAndTooFewKnots) {
+  Eigen::MatrixXd open(3, 2);
+  open << 0.0, 1.0, 0.5, 2.0, 0.0, 1.5;
+  try {
+    CubicSpline spline({0.0, 1.0, 2.0}, open, SplineEnd::kPeriodic);
+    FAIL();
+  } catch (const TrajectoryError& e) {
+    EXPECT_STREQ(e.what(), "spline: periodic, but channel 2 ends at 1.5, not at its first value 1");
+  }
+  Eigen::MatrixXd two(2, 1);
+  two << 0.0, 0.0;
+  try {
+    CubicSpline spline({0.0, 1.0}, two, SplineEnd::kPeriodic);
+    FAIL();
+  } catch (const TrajectoryError& e) {
+    EXPECT_STREQ(e.what(), "spline: a periodic spline needs at least 3 knots, got 2");
+  }
+}
+
 TEST(CubicSpline, EvaluateDoesNotAllocate) {
   std::vector<double> knots;
   for (int i = 0; i < 1000; ++i) {

@@ -4,6 +4,7 @@
 // talks to the rest only through the hand-over slot, the command mailbox and the snapshots.
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -104,6 +105,12 @@ class Daemon final : public ControlHandler {
   nlohmann::json command(LoopCommand c, const char* name);
   /// Offers `changes` to the loop and waits until it has applied them (true) or withdraws them.
   bool hand_over(LoopChanges& changes);
+  /// Returns once the loop has published another tick than the one published at the call: so a
+  /// change the loop applied before the call is in the snapshot (or at `deadline`, or when the
+  /// loop stops).
+  void await_published_tick(std::chrono::steady_clock::time_point deadline) const;
+  /// How long a request waits for the loop: 50 periods and 50 ms from now.
+  std::chrono::steady_clock::time_point reply_deadline() const;
   /// Waits until the loop has ended, at most `timeout_s` of wall time.
   bool wait_for_loop_end(double timeout_s) const;
 

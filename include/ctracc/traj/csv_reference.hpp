@@ -12,10 +12,13 @@
 // accelerations come from a C² cubic spline through the positions (cubic_spline.hpp; not-a-knot by
 // default). Before the first row the reference holds the first position, after the last row the
 // last position, both with zero velocity and acceleration (use SplineEnd::kClampedAtRest for a
-// trajectory whose velocity is continuous into that hold).
+// trajectory whose velocity is continuous into that hold). With `loop`, the file is one period:
+// its last row repeats its first, the spline is periodic (C² across the wrap) and the reference
+// repeats it for ever.
 
 #include <cstddef>
 #include <istream>
+#include <optional>
 #include <string>
 
 #include "ctracc/traj/cubic_spline.hpp"
@@ -28,7 +31,14 @@ struct CsvReferenceOptions {
   std::string path;  ///< the CSV file
   SplineEnd end_condition = SplineEnd::kNotAKnot;
   std::size_t expected_dof = 0;  ///< joints the robot has; 0 = take from the file
+  /// Repeat the file for ever: its last row's positions must equal its first's (within
+  /// kLoopClosureRad); end_condition is then ignored (SplineEnd::kPeriodic).
+  bool loop = false;
 };
+
+/// How far the last row of a looped file may be from its first, rad (m): a file written with
+/// the same numbers at both ends, not a closure the spline would have to bridge.
+inline constexpr double kLoopClosureRad = 1e-9;
 
 /// Spline through the rows of a CSV file.
 class CsvReference final : public Reference {
@@ -45,20 +55,24 @@ class CsvReference final : public Reference {
   std::size_t dof() const noexcept override { return spline_.channels(); }
   void sample(double t_s, Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> dqd,
               Eigen::Ref<Eigen::VectorXd> ddqd) const noexcept override;  // rt-safe
-  /// Time of the last row minus time of the first.
-  double duration_s() const noexcept override { return spline_.t_end() - spline_.t_begin(); }
+  /// Time of the last row minus time of the first; +inf when looped.
+  double duration_s() const noexcept override;
+  /// Looped: the file's span (t of the last row minus t of the first).
+  std::optional<double> period_s() const noexcept override;
+  bool looped() const noexcept { return loop_; }
 
   const CubicSpline& spline() const noexcept { return spline_; }
   /// Time of the first row in the file (the reference's t = 0), s.
   double file_start_time_s() const noexcept { return spline_.t_begin(); }
 
  private:
-  CsvReference(CubicSpline spline, Eigen::VectorXd first, Eigen::VectorXd last);
+  CsvReference(CubicSpline spline, Eigen::VectorXd first, Eigen::VectorXd last, bool loop);
   static CsvReference load(std::istream& in, const std::string& source, const Options& options);
 
   CubicSpline spline_;
   Eigen::VectorXd first_;
   Eigen::VectorXd last_;
+  bool loop_ = false;
 };
 
 }  // namespace ctracc::traj

@@ -10,6 +10,9 @@
 //   exactly (with 3 knots: the parabola through them; with 2: the line).
 // - kNatural: zero second derivative at both ends; reproduces lines.
 // - kClampedAtRest: zero slope at both ends (starts and ends at rest).
+// - kPeriodic: the last value equals the first (required), and slope and curvature at the last
+//   knot equal those at the first, so that the spline repeated with period t_end − t_begin is C²
+//   across the wrap too (at least 3 knots).
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -17,13 +20,14 @@
 
 namespace ctracc::traj {
 
-enum class SplineEnd { kNotAKnot, kNatural, kClampedAtRest };
+enum class SplineEnd { kNotAKnot, kNatural, kClampedAtRest, kPeriodic };
 
 /// C² cubic spline of several channels over shared knots.
 class CubicSpline {
  public:
   /// `knots`: strictly increasing times (at least 2); `values`: knots × channels. Throws
-  /// TrajectoryError when the knots are too few or not strictly increasing, or sizes differ.
+  /// TrajectoryError when the knots are too few or not strictly increasing, or sizes differ;
+  /// kPeriodic also when there are fewer than 3 knots or a last value differs from its first.
   CubicSpline(std::vector<double> knots, const Eigen::MatrixXd& values, SplineEnd end);
 
   std::size_t channels() const noexcept { return channels_; }
