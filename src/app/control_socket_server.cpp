@@ -134,6 +134,10 @@ std::string control_reply_line(ControlHandler& handler, const std::string& line,
       request = nlohmann::json::parse(line);
     } catch (const nlohmann::json::parse_error& e) {
       return error_line("request is not JSON: " + parse_error_text(e.what()));
+    } catch (const nlohmann::json::out_of_range& e) {
+      // A number beyond double (1e400) is valid JSON text that nlohmann refuses with its own
+      // exception type: the request is refused as malformed, not as an internal error.
+      return error_line("request is not JSON: " + parse_error_text(e.what()));
     }
     if (!request.is_object()) {
       return error_line(std::string("request is not a JSON object but ") + request.type_name());

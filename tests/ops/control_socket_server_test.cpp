@@ -108,6 +108,9 @@ TEST_F(ControlSocketServerTest, MalformedRequestsGetAnErrorAndTheConnectionStays
       {"{\"command\": \"status\"}\n", "request has no \"cmd\""},
       {"{\"cmd\": 3}\n", "\"cmd\" is not a string"},
       {"{\"cmd\": \"a\xff\"}\n", "request is not JSON"},  // invalid UTF-8
+      // Valid JSON text, but beyond double: malformed, not an internal error (a fuzz finding).
+      {"{\"cmd\": \"status\", \"n\": 1e400}\n",
+       "request is not JSON: number overflow parsing '1e400'"},
   };
   for (const auto& [request, expected] : cases) {
     const json reply = reply_of(client, request);
