@@ -4,7 +4,8 @@
 // too heavy per input; it only looks at the string "cmd", which reaches it unchanged here).
 // Properties: the reply is one line of JSON, an object with a boolean "ok"; the handler is asked
 // exactly when the line is an object with a string "cmd" (`malformed` says the same); a refusal
-// carries a one-line "error" without nlohmann's raw exception text ("[json.exception...").
+// carries a one-line "error" without nlohmann's raw exception text ("[json.exception...")
+// unless the request itself holds that text (a parse error quotes the bytes where it stopped).
 #include <cstddef>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -59,7 +60,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     CTRACC_FUZZ_CHECK(parsed.contains("error") && parsed["error"].is_string());
     const std::string error = parsed["error"].get<std::string>();
     CTRACC_FUZZ_CHECK(!error.empty());
-    CTRACC_FUZZ_CHECK(error.find("[json.exception") == std::string::npos);
+    CTRACC_FUZZ_CHECK(error.find("[json.exception") == std::string::npos ||
+                      line.find("[json.exception") != std::string::npos);
   }
   if (handler.calls == 1 && handler.last_reply.is_object() && handler.last_reply.contains("ok") &&
       handler.last_reply["ok"].is_boolean()) {
