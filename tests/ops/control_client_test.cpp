@@ -12,8 +12,10 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
 #include <thread>
 
 #include "../app/run_command.hpp"
@@ -34,7 +36,10 @@ class FakeDaemon : public ControlHandler {
  public:
   json handle(const json& request) noexcept override {
     const std::string cmd = request.at("cmd").get<std::string>();
-    last_cmd = cmd;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      last_cmd_ = cmd;
+    }
     if (cmd == "status" || cmd == "stats") {
       return json::parse(R"({"ok": true, "state": "tracking", "ticks": 1000, "fault": null,
         "latency": {"wake_ns": {"p50": 5000, "p99": 9000, "p999": 12000, "max": 20000,
@@ -56,7 +61,20 @@ class FakeDaemon : public ControlHandler {
     }
     return {{"ok", true}, {"command", cmd}, {"state", "disabled"}};
   }
-  std::string last_cmd;
+  /// The last command handled. The server thread writes it; the test reads it after the
+  /// reply came back over the socket, an order ThreadSanitizer cannot see, hence the lock.
+  std::string last_cmd() const {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return last_cmd_;
+  }
+  void clear_last_cmd() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    last_cmd_.clear();
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::string last_cmd_;
 };
 
 class ControlClientTest : public ::testing::Test {
@@ -106,7 +124,7 @@ TEST_F(ControlClientTest, StatusIsPrintedAsText) {
             std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("fault:        none\n"), std::string::npos) << r.out;
-  EXPECT_EQ(daemon.last_cmd, "status");
+  EXPECT_EQ(daemon.last_cmd(), "status");
 }
 
 TEST_F(ControlClientTest, StatsJsonIsTheReplyObjectAsIs) {
@@ -114,7 +132,7 @@ TEST_F(ControlClientTest, StatsJsonIsTheReplyObjectAsIs) {
   i.json = true;
   const Run r = run(i);
   EXPECT_EQ(r.code, kCtlExitOk);
-  EXPECT_EQ(daemon.last_cmd, "stats");
+  EXPECT_EQ(daemon.last_cmd(), "stats");
   ASSERT_FALSE(r.out.empty());
   EXPECT_EQ(r.out.back(), '\n');
   EXPECT_EQ(r.out.find('\n'), r.out.size() - 1) << "one line";
@@ -127,10 +145,10 @@ TEST_F(ControlClientTest, CommandRepliesAreOneLine) {
   EXPECT_EQ(r.out, "enable: ok, state approach, approach move 1.25 s\n");
   r = run(invocation("estop"));
   EXPECT_EQ(r.out, "estop: ok, state disabled\n");
-  EXPECT_EQ(daemon.last_cmd, "estop");
+  EXPECT_EQ(daemon.last_cmd(), "estop");
   r = run(invocation("disable"));
   EXPECT_EQ(r.code, kCtlExitOk);
-  EXPECT_EQ(daemon.last_cmd, "disable");
+  EXPECT_EQ(daemon.last_cmd(), "disable");
 }
 
 TEST_F(ControlClientTest, ARefusalIsTheErrorOnStderrAndExitCode1) {
@@ -317,13 +335,13 @@ TEST_F(ControlClientTest, AnEstopGetsThroughMaxIdleClients) {
     const Run r = run(invocation("estop"));
     EXPECT_EQ(r.code, kCtlExitOk) << r.err;
     EXPECT_EQ(r.err, "");
-    EXPECT_EQ(daemon.last_cmd, "estop");
-    daemon.last_cmd.clear();
+    EXPECT_EQ(daemon.last_cmd(), "estop");
+    daemon.clear_last_cmd();
   }
   // The binary too, as the operator runs it.
   const auto r = test::run_command(kCtl + " --socket " + server->options().path + " estop");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(daemon.last_cmd, "estop");
+  EXPECT_EQ(daemon.last_cmd(), "estop");
   // The first estop made room by closing one idle connection; the later ones took its slot.
   EXPECT_EQ(server->stats().rejected_clients, 1u);
 }
@@ -388,7 +406,7 @@ TEST_F(ControlClientTest, TheBinary) {
   for (const char* cmd : {"enable", "disable", "estop"}) {
     r = test::run_command(kCtl + socket + " " + cmd);
     EXPECT_EQ(r.status, 0) << cmd << ": " << r.err;
-    EXPECT_EQ(daemon.last_cmd, cmd);
+    EXPECT_EQ(daemon.last_cmd(), cmd);
   }
 }
 
