@@ -249,8 +249,8 @@ void Daemon::start() {
   t.fifo_priority = config_.loop.fifo_priority;
   t.cpus = config_.loop.cpus;
   t.prefault_stack_bytes = std::min<std::size_t>(config_.loop.stack_size_bytes / 2, 256 * 1024);
+  start_time_ns_.store(rt::monotonic_now_ns());
   loop_running_.store(true);
-  start_time_ns_ = rt::monotonic_now_ns();
   thread_.start(t, [this] { loop_body(); });
   for (const rt::SetupResult& r : thread_.setup_results()) {
     if (!r.ok) spdlog::warn("loop thread: {} (running on without it)", r.message);
@@ -722,7 +722,10 @@ nlohmann::json Daemon::status_json() const {
       {"state", to_string(v.state)},
       {"stopping", v.exit_pending},
       {"config", config_.file},
-      {"uptime_s", static_cast<double>(rt::monotonic_now_ns() - start_time_ns_) * 1e-9},
+      {"uptime_s",
+       start_time_ns_.load() == 0
+           ? 0.0
+           : static_cast<double>(rt::monotonic_now_ns() - start_time_ns_.load()) * 1e-9},
       {"ticks", st.ticks},
       {"loop_time_s", v.loop_time_s},
       {"rate_hz", config_.loop.rate_hz},

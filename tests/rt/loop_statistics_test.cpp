@@ -22,8 +22,9 @@ TEST(LoopStatistics, SnapshotsAreOneConsistentCut) {
       stats.record_tick(1000 + static_cast<std::int64_t>(k % 700), 5000, overrun ? 1 : 0,
                         overrun ? 1 : 0);
       ++k;
-      // A short pause, as between ticks: a writer recording back to back would starve readers.
-      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(2);
+      // A short pause, as between ticks (20 times shorter than a 1 kHz tick): a writer
+      // recording back to back would starve readers, and under ThreadSanitizer 2 us did.
+      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
       while (std::chrono::steady_clock::now() < until) {
       }
     }

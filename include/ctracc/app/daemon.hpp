@@ -142,7 +142,8 @@ class Daemon final : public ControlHandler {
   std::atomic<bool> started_{false};
   std::atomic<bool> stopped_{false};
   double period_s_;
-  std::int64_t start_time_ns_ = 0;
+  /// Set by start(); atomic because the control socket's thread may already ask for status.
+  std::atomic<std::int64_t> start_time_ns_{0};
   std::uint64_t reloads_applied_ = 0;
   std::uint64_t reloads_refused_ = 0;
   std::string summary_;
