@@ -30,11 +30,14 @@ TEST(LoopStatistics, SnapshotsAreOneConsistentCut) {
     }
   });
   int checked = 0;
-  // 200 consistent cuts, or as many as 10 s give (under ThreadSanitizer a snapshot of the two
-  // histograms' atomics takes milliseconds, and a tick in between makes it retry).
+  // 200 consistent cuts over at least 1000 ticks, or as many as 10 s give (under
+  // ThreadSanitizer a snapshot of the two histograms' atomics takes milliseconds, and a tick in
+  // between makes it retry).
   const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (checked < 200 && std::chrono::steady_clock::now() < end) {
+  std::uint64_t seen_ticks = 0;
+  while ((checked < 200 || seen_ticks < 1000) && std::chrono::steady_clock::now() < end) {
     const ctracc::rt::LoopStatisticsSnapshot s = stats.snapshot();
+    seen_ticks = s.ticks;
     ASSERT_EQ(s.wake_latency.count, s.ticks);
     ASSERT_EQ(s.compute_time.count, s.ticks);
     ASSERT_EQ(s.overrun_ticks, s.ticks / 4);
