@@ -22,11 +22,10 @@ TEST(LoopStatistics, SnapshotsAreOneConsistentCut) {
       stats.record_tick(1000 + static_cast<std::int64_t>(k % 700), 5000, overrun ? 1 : 0,
                         overrun ? 1 : 0);
       ++k;
-      // A short pause, as between ticks (20 times shorter than a 1 kHz tick): a writer
-      // recording back to back would starve readers, and under ThreadSanitizer 2 us did.
-      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(50);
-      while (std::chrono::steady_clock::now() < until) {
-      }
+      // Bursts of 8 ticks back to back (snapshots taken then must retry and still come out
+      // whole), then a pause like a 1 kHz tick's: a writer that never pauses starves the reader,
+      // and under ThreadSanitizer, where a snapshot takes milliseconds, even 50 us pauses did.
+      if (k % 8 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
   });
   int checked = 0;
