@@ -210,5 +210,20 @@ TEST(CsvReference, SampleDoesNotAllocate) {
   EXPECT_EQ(scope.allocations(), 0u);
 }
 
+// The looped reference is sampled in the tick too: wrapping many periods on allocates nothing.
+TEST(CsvReference, LoopedSampleDoesNotAllocate) {
+  std::istringstream in("0,0.1,0.2\n0.5,0.3,0.1\n1,0.1,0.2\n");
+  CsvReferenceOptions options;
+  options.loop = true;
+  const CsvReference ref(in, "loop.csv", options);
+  Eigen::VectorXd qd(2), dqd(2), ddqd(2);
+  ctracc::test::NoAllocationScope scope;
+  for (int k = -10; k < 60000; ++k) {
+    ref.sample(k * 1e-3, qd, dqd, ddqd);
+  }
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_TRUE(qd.allFinite());
+}
+
 }  // namespace
 }  // namespace ctracc::traj

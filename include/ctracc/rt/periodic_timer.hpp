@@ -12,8 +12,8 @@ namespace ctracc::rt {
 
 /// Options of PeriodicTimer.
 struct PeriodicTimerOptions {
-  double rate_hz =
-      1000.0;  ///< loop rate; accepted kMinRateHz..kMaxRateHz (docs/CONFIG.md, loop.rate_hz)
+  /// Loop rate; accepted kMinRateHz..kMaxRateHz (docs/CONFIG.md, loop.rate_hz).
+  double rate_hz = 1000.0;
 };
 
 /// What one wait() observed.
