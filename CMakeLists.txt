@@ -33,6 +33,7 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 
 # Modules, in dependency order (docs/ARCHITECTURE.md, "Modules"). Sources of `hal` and `sim` live in the
 # top-level folders of the same name; their headers, like every module's, in include/ctracc/<module>/.
+add_subdirectory(src/client)
 add_subdirectory(src/model)
 add_subdirectory(src/control)
 add_subdirectory(src/traj)

@@ -20,7 +20,7 @@
 #include <utility>
 #include <vector>
 
-#include "ctracc/telemetry/regular_file.hpp"
+#include "ctracc/app/unix_listener.hpp"
 
 namespace ctracc::app {
 namespace {
@@ -53,13 +53,6 @@ std::string parse_error_text(const char* what) {
   return std::string(text);
 }
 
-sockaddr_un socket_address(const std::string& path) {
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  std::memcpy(address.sun_path, path.data(), path.size());
-  return address;
-}
-
 class FileDescriptor {
  public:
   explicit FileDescriptor(int fd = -1) noexcept : fd_(fd) {}
@@ -74,42 +67,6 @@ class FileDescriptor {
  private:
   int fd_;
 };
-
-// Removes a socket file left behind by a daemon that died, after checking that no one accepts
-// connections on it; refuses anything else that sits at the path.
-void remove_stale_socket(const std::string& path) {
-  struct stat st {};
-  if (::lstat(path.c_str(), &st) != 0) {
-    if (errno == ENOENT) return;
-    throw ControlSocketError("control socket " + path + ": " + errno_text(errno));
-  }
-  if (!S_ISSOCK(st.st_mode)) {
-    throw ControlSocketError("control socket " + path +
-                             ": the path exists and is not a socket; not removing it");
-  }
-  FileDescriptor probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-  if (probe.get() < 0) {
-    throw ControlSocketError("control socket " + path + ": socket(): " + errno_text(errno));
-  }
-  const sockaddr_un address = socket_address(path);
-  if (::connect(probe.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0 ||
-      errno == EAGAIN || errno == EINPROGRESS) {
-    // Accepted into (or refused only by a full) backlog: a process is listening.
-    throw ControlSocketError("control socket " + path +
-                             ": another process is listening on it (is ctraccd already running?)");
-  }
-  if (errno == ECONNREFUSED) {
-    if (::unlink(path.c_str()) != 0 && errno != ENOENT) {
-      throw ControlSocketError("control socket " + path +
-                               ": cannot remove the stale socket file: " + errno_text(errno));
-    }
-    return;
-  }
-  if (errno == ENOENT) return;  // removed meanwhile
-  throw ControlSocketError(
-      "control socket " + path +
-      ": cannot check whether the existing socket is in use: " + errno_text(errno));
-}
 
 struct Client {
   explicit Client(int descriptor) : fd(descriptor) {}
@@ -170,84 +127,34 @@ ControlSocketServer::~ControlSocketServer() {
 void ControlSocketServer::start() {
   if (running()) throw std::logic_error("ControlSocketServer::start: already running");
   const std::string& path = options_.path;
-  if (path.empty()) throw ControlSocketError("control socket: the path is empty");
-  if (path.size() >= sizeof(sockaddr_un{}.sun_path)) {
-    throw ControlSocketError("control socket " + path + ": the path is longer than " +
-                             std::to_string(sizeof(sockaddr_un{}.sun_path) - 1) +
-                             " bytes (the limit of a Unix socket address)");
-  }
   if (options_.max_clients == 0) throw ControlSocketError("control socket: max_clients is 0");
   if (options_.max_line_bytes == 0) throw ControlSocketError("control socket: max_line_bytes is 0");
   if (!(options_.idle_timeout_s > 0.0) || !std::isfinite(options_.idle_timeout_s)) {
     throw ControlSocketError("control socket: idle_timeout_s must be positive and finite");
   }
-  if ((options_.mode & ~mode_t{0777}) != 0) {
-    throw ControlSocketError("control socket " + path +
-                             ": invalid mode: only the permission bits 0777 apply to a socket");
+  std::unique_ptr<UnixListener> listener;
+  try {
+    const int backlog = static_cast<int>(std::clamp<std::size_t>(options_.max_clients, 16, 512));
+    listener =
+        std::make_unique<UnixListener>("control socket", path, SOCK_STREAM, options_.mode, backlog);
+  } catch (const UnixListenerError& e) {
+    throw ControlSocketError(e.what());
   }
-
-  remove_stale_socket(path);
-
-  FileDescriptor listener(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-  if (listener.get() < 0) {
-    throw ControlSocketError("control socket " + path + ": socket(): " + errno_text(errno));
-  }
-  const sockaddr_un address = socket_address(path);
-  // The socket file gets its mode from bind(2) itself, which creates it with 0777 & ~umask: a
-  // chmod(2) of the path afterwards would follow a symbolic link that anyone who can write to
-  // the directory put there in between (fchmod(2) of the socket before bind does set the mode
-  // on Linux, but the umask is still applied to it, so it cannot add the group's write bit under
-  // the usual 022). The umask is process-wide; setting it here is safe because the daemon starts
-  // the server from its main thread before it starts any thread that creates files
-  // (daemon_process.cpp: the loop and the telemetry writer start after server.start()), and it
-  // is restored right after the one call.
-  const mode_t old_mask = ::umask(static_cast<mode_t>(~options_.mode & 0777));
-  const int bound =
-      ::bind(listener.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address);
-  const int bind_error = errno;
-  ::umask(old_mask);
-  if (bound != 0) {
-    if (bind_error == ENOENT) {
-      throw ControlSocketError("control socket " + path + ": its directory does not exist");
-    }
-    if (bind_error == EADDRINUSE) {
-      throw ControlSocketError("control socket " + path +
-                               ": the path was created by another process meanwhile");
-    }
-    throw ControlSocketError("control socket " + path + ": bind(): " + errno_text(bind_error));
-  }
-  // From here on the file is ours: remove it again if anything fails. The mode was set before
-  // listen(), so nobody connects while the bits are wrong.
-  struct stat st {};
   auto fail = [&](const std::string& what, int error) {
-    ::unlink(path.c_str());
     throw ControlSocketError("control socket " + path + ": " + what + ": " + errno_text(error));
   };
-  if (::lstat(path.c_str(), &st) != 0) fail("lstat()", errno);
-  if (!S_ISSOCK(st.st_mode)) {
-    // Replaced between bind() and here by someone with write access to the directory: what is
-    // there now is not ours to remove.
-    throw ControlSocketError("control socket " + path + ": replaced by " +
-                             telemetry::file_kind(st.st_mode) +
-                             " right after bind(); not using it (who else writes to its "
-                             "directory?)");
-  }
-  const int backlog = static_cast<int>(std::clamp<std::size_t>(options_.max_clients, 16, 512));
-  if (::listen(listener.get(), backlog) != 0) fail("listen()", errno);
   FileDescriptor wake(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
   if (wake.get() < 0) fail("eventfd()", errno);
 
-  socket_dev_ = st.st_dev;
-  socket_ino_ = st.st_ino;
-  listen_fd_ = listener.release();
+  listener_ = std::move(listener);
+  listen_fd_ = listener_->fd();
   wake_fd_ = wake.release();
   try {
     thread_ = std::thread([this] { run(); });
   } catch (const std::system_error& e) {
-    ::close(listen_fd_);
+    listener_.reset();
     ::close(wake_fd_);
     listen_fd_ = wake_fd_ = -1;
-    ::unlink(path.c_str());
     throw ControlSocketError("control socket " + path + ": cannot start its thread: " + e.what());
   }
 }
@@ -259,16 +166,8 @@ void ControlSocketServer::stop() noexcept {
     }
     thread_.join();
   }
-  if (listen_fd_ >= 0) {
-    ::close(listen_fd_);
-    listen_fd_ = -1;
-    // Only our own file: a daemon started after us may have replaced it.
-    struct stat st {};
-    if (::lstat(options_.path.c_str(), &st) == 0 && st.st_dev == socket_dev_ &&
-        st.st_ino == socket_ino_) {
-      ::unlink(options_.path.c_str());
-    }
-  }
+  listener_.reset();  // closes it and removes its file (only if still ours)
+  listen_fd_ = -1;
   if (wake_fd_ >= 0) {
     ::close(wake_fd_);
     wake_fd_ = -1;

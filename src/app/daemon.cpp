@@ -189,6 +189,10 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
     log_ = std::make_unique<telemetry::LogWriter>(o, config_.dof());
   }
   sink_ = std::make_unique<LogSink>(log_.get());
+  // The setpoint stream's queue exists before start(): the stream server is made before the
+  // loop starts (its socket file, like the control socket's, before other threads run).
+  if (config_.streaming.enabled)
+    stream_ = std::make_unique<StreamChannel>(config_.dof(), config_.streaming.queue_records);
 }
 
 Daemon::~Daemon() {
@@ -215,7 +219,12 @@ void Daemon::start() {
   loop_options.machine.brake_delay_s = config_.safety.brake_delay_s;
   loop_options.daemon_duration_s = config_.run.daemon_duration_s;
   loop_options.stop_limits = stop_limits(config_);
+  loop_options.stream.start_tolerance_rad = config_.streaming.start_tolerance_rad;
+  loop_options.stream.timeout_intervals = config_.streaming.timeout_intervals;
+  loop_options.stream.first_timeout_s = config_.streaming.max_interval_s;
+  loop_options.stream.delay_s = config_.streaming.delay_s;
   loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
+  if (stream_) loop_->attach_stream(*stream_);
   if (config_.run.enable_on_start) {
     // Enable, then the configured trajectory through its approach, before the first tick.
     const Eigen::VectorXd q = cycle_->state().q;
@@ -702,6 +711,16 @@ bool Daemon::healthy() const {
   return loop_running_.load() && v.state != DaemonState::kFaulted;
 }
 
+std::vector<std::string> Daemon::joint_names() const {
+  const std::lock_guard<std::mutex> lock(control_mutex_);
+  return config_.nominal.joint_names();
+}
+
+traj::ReferenceLimits Daemon::stream_limits() const {
+  const std::lock_guard<std::mutex> lock(control_mutex_);
+  return config::reference_limits(config_);
+}
+
 nlohmann::json Daemon::status_json() const {
   const LoopView v = snapshot_.read();
   const rt::LoopStatisticsSnapshot st = stats_.snapshot();
@@ -743,6 +762,11 @@ nlohmann::json Daemon::status_json() const {
       {"tau", json_vector(v.tau)},
       {"rho", json_vector(v.rho)},
       {"log", log},
+      {"stream", stream_ ? nlohmann::json{{"session", v.stream.session},
+                                          {"active", v.stream.active},
+                                          {"applied_sequence", v.stream.applied_sequence},
+                                          {"ended", to_string(v.stream.end)}}
+                         : nlohmann::json(nullptr)},
       {"bus",
        {{"frames_sent", bc.frames_sent},
         {"frames_received", bc.frames_received},

@@ -1,5 +1,8 @@
 #include "ctracc/app/daemon_loop.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "ctracc/rt/monotonic_clock.hpp"
 
 namespace ctracc::app {
@@ -30,12 +33,15 @@ DaemonLoop::DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatisti
       machine_(options_.machine),
       hold_(bus.dof()),
       move_(bus.dof()),
-      stop_(bus.dof()) {
+      stop_(bus.dof()),
+      segment_a_(bus.dof()),
+      segment_b_(bus.dof()) {
   const auto n = static_cast<Eigen::Index>(bus.dof());
   for (Eigen::VectorXd* v : {&now_q_, &now_dq_, &now_ddq_, &zeros_}) v->setZero(n);
   // Until enabled the reference is the measured state (the cycle does not sample it); a hold
   // at the start position stands ready.
   hold_at(cycle_.state().q, 0.0);
+  update_stream_limits();
   // Disabled means unpowered where power is left through the brakes: the daemon starts with
   // the drives out of operation and their brakes closed, not holding zero torque (under
   // gravity, that is falling).
@@ -157,6 +163,7 @@ void DaemonLoop::apply(LoopChanges& changes, double loop_t) noexcept {
   }
   if (changes.limits != nullptr) cycle_.guard().set_limits(*changes.limits);
   if (changes.stop_limits != nullptr) options_.stop_limits = *changes.stop_limits;
+  if (changes.limits != nullptr || changes.stop_limits != nullptr) update_stream_limits();
   if (changes.motion != nullptr) start_motion(*changes.motion, changes, loop_t);
   changes.state_after = machine_.state();
 }
@@ -223,6 +230,7 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   take_commands(commands_.exchange(0), timing.wake_ns, loop_t);
   if (cycle_.guard().faulted()) on_event(DaemonEvent::kFault, loop_t);
   machine_.advance(loop_t);
+  take_stream(loop_t);
 
   CycleCommand command;
   command.reference_time_s = loop_t - active_start_s_;
@@ -240,6 +248,11 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   machine_.advance(loop_t);
 
   publish(timing, loop_t, start_ns);
+  if (stream_notify_) {
+    // After the publish: the server's reply carries this tick.
+    stream_->notify();
+    stream_notify_ = false;
+  }
   ++tick_;
   return !machine_.finished();
 }
@@ -253,7 +266,188 @@ void DaemonLoop::publish(const rt::TickTiming& timing, double loop_t,
   const safety::Guard& guard = cycle_.guard();
   snapshot_.publish(machine_.state(), machine_.exit_pending(), tick_, loop_t, cycle_.state().q,
                     cycle_.state().dq, cycle_.qd(), cycle_.tau_applied(), cycle_.controller().rho(),
-                    guard.faulted() ? guard.fault() : safety::FaultRecord{});
+                    guard.faulted() ? guard.fault() : safety::FaultRecord{}, stream_view_);
 }
 
+void DaemonLoop::update_stream_limits() noexcept {
+  // Copies into vectors of the same size after the first time (no allocation in the tick).
+  const safety::GuardOptions& guard = cycle_.guard().limits().options();
+  stream_limits_.position_lower_rad = guard.position_lower_rad;
+  stream_limits_.position_upper_rad = guard.position_upper_rad;
+  // Setpoints within the limits (the server checks them exactly) can be joined by an interval
+  // that exceeds them a little: the interval may use 10 % more; the guard's own limits stand
+  // behind both.
+  stream_limits_.max_velocity_rad_s = options_.stop_limits.max_velocity_rad_s * 1.1;
+  stream_limits_.max_acceleration_rad_s2 = options_.stop_limits.max_acceleration_rad_s2 * 1.1;
+}
+
+void DaemonLoop::end_stream(StreamEnd why) noexcept {
+  stream_view_.active = false;
+  stream_view_.end = why;
+  stream_view_.end_state = static_cast<std::uint8_t>(machine_.state());
+  stream_ended_ = true;
+  stream_notify_ = true;
+}
+
+void DaemonLoop::attach_stream(StreamChannel& channel) {
+  stream_ = &channel;
+  const auto n = static_cast<Eigen::Index>(channel.dof());
+  const auto capacity = static_cast<Eigen::Index>(channel.ring().capacity());
+  for (Eigen::MatrixXd* m : {&queue_q_, &queue_dq_, &queue_ddq_}) m->setZero(n, capacity);
+  queue_t_.setZero(capacity);
+}
+
+void DaemonLoop::take_stream(double loop_t) noexcept {
+  if (stream_ == nullptr) return;
+  // Another command (move, hold, disable, a stop) or a fault has taken over since the last tick.
+  if (stream_view_.active && machine_.state() != DaemonState::kStreaming)
+    end_stream(StreamEnd::kPreempted);
+  rt::SpscRing<double>& ring = stream_->ring();
+  while (const double* record = ring.front()) {
+    take_stream_record(record, loop_t);
+    ring.pop();
+    stream_notify_ = true;
+  }
+  if (stream_view_.active) advance_stream(loop_t);
+  if (stream_view_.active && loop_t - stream_last_s_ > stream_timeout_s_) {
+    // libfranka's communication-constraint stop: decelerate from where the reference is.
+    stream_view_.end_value = loop_t - stream_last_s_;
+    stream_view_.end_limit = stream_timeout_s_;
+    end_stream(StreamEnd::kTimeout);
+    on_event(DaemonEvent::kHold, loop_t);
+  }
+}
+
+void DaemonLoop::take_stream_record(const double* record, double loop_t) noexcept {
+  const auto kind = static_cast<StreamRecordKind>(static_cast<int>(record[0]));
+  const std::uint64_t sequence = StreamChannel::bits(record[1]);
+  const double h_s = record[2];
+  const std::uint64_t session = StreamChannel::bits(record[3]);
+  if (session != stream_view_.session) {
+    // A new connection (sessions only grow): whatever the last one left is over.
+    if (session < stream_view_.session) return;
+    if (stream_view_.active) {
+      end_stream(StreamEnd::kClientEnded);
+      on_event(DaemonEvent::kHold, loop_t);
+    }
+    stream_view_ = StreamView{};
+    stream_view_.session = session;
+    stream_ended_ = false;
+  }
+  if (stream_ended_) return;  // queued behind the end of its stream
+  stream_view_.applied_sequence = sequence;
+  if (kind != StreamRecordKind::kSample) {
+    const bool was_active = stream_view_.active;
+    end_stream(kind == StreamRecordKind::kEnd ? StreamEnd::kClientEnded
+                                              : StreamEnd::kServerRefused);
+    if (was_active) on_event(DaemonEvent::kHold, loop_t);
+    return;
+  }
+  const std::size_t n = stream_->dof();
+  const double* q = record + StreamChannel::kHeader;
+  if (!stream_view_.active) {
+    start_stream(Eigen::Map<const Eigen::VectorXd>(q, static_cast<Eigen::Index>(n)), loop_t);
+  } else if (machine_.state() != DaemonState::kStreaming) {
+    end_stream(StreamEnd::kPreempted);
+  } else {
+    stream_clock_s_ += h_s;
+    queue_sample(q, q + n, q + 2 * n, stream_clock_s_, loop_t);
+    stream_last_s_ = loop_t;
+    stream_timeout_s_ = std::max(options_.stream.timeout_intervals * h_s, 3.0 * options_.period_s);
+  }
+}
+
+void DaemonLoop::start_stream(Eigen::Ref<const Eigen::VectorXd> q, double loop_t) noexcept {
+  if (!machine_.accepts(DaemonEvent::kStream)) {
+    end_stream(StreamEnd::kState);
+    return;
+  }
+  sample_now(loop_t);  // the hold position
+  for (Eigen::Index i = 0; i < q.size(); ++i) {
+    if (!(std::abs(q[i] - now_q_[i]) <= options_.stream.start_tolerance_rad)) {
+      stream_view_.end_joint = static_cast<int>(i);
+      stream_view_.end_value = q[i] - now_q_[i];
+      stream_view_.end_limit = options_.stream.start_tolerance_rad;
+      end_stream(StreamEnd::kStartTooFar);
+      return;
+    }
+  }
+  // The first setpoint is the hold itself (within the tolerance): client time 0 is loop time
+  // now + delay, and until then the reference stands at the hold.
+  stream_clock_s_ = 0.0;
+  stream_offset_s_ = loop_t + options_.stream.delay_s;
+  segment_start_s_ = -options_.stream.delay_s;
+  segment_end_s_ = 0.0;
+  queue_head_ = queue_size_ = 0;
+  stream_late_ = false;
+  segment_->plan(now_q_, zeros_, zeros_, now_q_, zeros_, zeros_, options_.stream.delay_s);
+  machine_.on(DaemonEvent::kStream, loop_t);
+  trajectory_ = nullptr;
+  use(*segment_, loop_t);
+  stream_view_.active = true;
+  stream_last_s_ = loop_t;
+  stream_timeout_s_ = options_.stream.first_timeout_s + options_.stream.delay_s;
+}
+
+void DaemonLoop::queue_sample(const double* q, const double* dq, const double* ddq, double t_s,
+                              double loop_t) noexcept {
+  const Eigen::Index capacity = queue_t_.size();
+  if (queue_size_ == capacity) {
+    end_stream(StreamEnd::kQueueFull);
+    on_event(DaemonEvent::kHold, loop_t);
+    return;
+  }
+  const Eigen::Index k = (queue_head_ + queue_size_) % capacity;
+  const auto n = queue_q_.rows();
+  queue_q_.col(k) = Eigen::Map<const Eigen::VectorXd>(q, n);
+  queue_dq_.col(k) = Eigen::Map<const Eigen::VectorXd>(dq, n);
+  queue_ddq_.col(k) = Eigen::Map<const Eigen::VectorXd>(ddq, n);
+  queue_t_[k] = t_s;
+  ++queue_size_;
+}
+
+void DaemonLoop::advance_stream(double loop_t) noexcept {
+  // 1 ns of slack: the client times are sums of intervals, and a tick that lands on the end of
+  // an interval must see it ended, whatever the rounding.
+  const double tau = loop_t - stream_offset_s_ + 1e-9;
+  while (stream_view_.active && queue_size_ > 0 && tau >= segment_end_s_) {
+    // On time: the next interval starts where the running one ends, at its setpoint (C²).
+    // Late (a tick has already used the running one past its end, at constant velocity): from
+    // the reference's state now.
+    if (!plan_interval(queue_head_, stream_late_ ? tau : segment_end_s_, loop_t)) return;
+    stream_late_ = false;
+  }
+  if (queue_size_ == 0 && tau > segment_end_s_ + 2e-9) stream_late_ = true;
+}
+
+bool DaemonLoop::plan_interval(Eigen::Index k, double from_s, double loop_t) noexcept {
+  // The reference's state at client time from_s, from the running interval.
+  active_->sample(from_s + stream_offset_s_ - active_start_s_, now_q_, now_dq_, now_ddq_);
+  double h = queue_t_[k] - from_s;
+  if (h < options_.period_s) {
+    // Later than its own time stamp: the stream's clock slips by what is missing, so that the
+    // interval is at least a tick (the delay grows; docs/STREAMING.md).
+    stream_offset_s_ += options_.period_s - h;
+    h = options_.period_s;
+  }
+  traj::StreamSegment* next = segment_ == &segment_a_ ? &segment_b_ : &segment_a_;
+  next->plan(now_q_, now_dq_, now_ddq_, queue_q_.col(k), queue_dq_.col(k), queue_ddq_.col(k), h);
+  if (const std::optional<traj::LimitBreach> breach = next->first_breach(stream_limits_)) {
+    stream_view_.end_joint = static_cast<int>(breach->joint);
+    stream_view_.end_quantity = static_cast<std::uint8_t>(breach->quantity);
+    stream_view_.end_value = breach->value;
+    stream_view_.end_limit = breach->limit;
+    stream_view_.end_t_s = breach->t_s;
+    end_stream(StreamEnd::kLimits);
+    on_event(DaemonEvent::kHold, loop_t);  // from the running interval, which is within them
+    return false;
+  }
+  segment_ = next;
+  segment_start_s_ = queue_t_[k] - h;
+  segment_end_s_ = queue_t_[k];
+  use(*segment_, segment_start_s_ + stream_offset_s_);
+  queue_head_ = (queue_head_ + 1) % queue_t_.size();
+  --queue_size_;
+  return true;
+}
 }  // namespace ctracc::app

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "ctracc/app/control_socket_server.hpp"
+#include "ctracc/app/stream_server.hpp"
 #include "ctracc/app/systemd_notifier.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/hal/joint_bus.hpp"
@@ -109,6 +110,16 @@ int run_daemon_process(const DaemonOptions& options) {
     socket_options.mode = static_cast<mode_t>(config.control_socket.mode);
     ControlSocketServer server(daemon, socket_options);
     server.start();
+    // The setpoint stream beside it (docs/STREAMING.md), before the loop starts: its file is
+    // made with the umask trick, which needs no other thread creating files yet.
+    std::unique_ptr<StreamServer> stream_server;
+    if (config.streaming.enabled) {
+      StreamServerOptions stream_options;
+      stream_options.path = config::streaming_path(config);
+      stream_options.mode = static_cast<mode_t>(config.control_socket.mode);
+      stream_options.max_interval_s = config.streaming.max_interval_s;
+      stream_server = std::make_unique<StreamServer>(daemon, stream_options);
+    }
     daemon.start();
     SystemdNotifier notifier;
     // The watchdog is fed only while the loop thread ticks: a hung loop gets the daemon killed
@@ -118,8 +129,9 @@ int run_daemon_process(const DaemonOptions& options) {
     auto next_status = std::chrono::steady_clock::now();
     std::uint64_t ticks_at_last_ping = daemon.published_ticks();
     notifier.ready(fmt::format("{} joints at {:g} Hz", config.dof(), config.loop.rate_hz));
-    spdlog::info("ctraccd: {} joints at {:g} Hz from {}; control socket {}; {}", config.dof(),
+    spdlog::info("ctraccd: {} joints at {:g} Hz from {}; control socket {}{}; {}", config.dof(),
                  config.loop.rate_hz, config.file, socket_options.path,
+                 stream_server ? "; stream socket " + stream_server->path() : std::string(),
                  config.run.enable_on_start ? "tracking" : "disabled until enabled");
 
     // SIGTERM/SIGINT: the first starts the stop (the ramp, or the fault reaction for at most

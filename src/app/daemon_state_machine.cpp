@@ -22,6 +22,8 @@ const char* to_string(DaemonState state) noexcept {
       return "faulted";
     case DaemonState::kStopped:
       return "stopped";
+    case DaemonState::kStreaming:
+      return "streaming";
   }
   return "unknown";
 }
@@ -56,6 +58,8 @@ const char* to_string(DaemonEvent event) noexcept {
       return "fault";
     case DaemonEvent::kReset:
       return "reset";
+    case DaemonEvent::kStream:
+      return "stream";
   }
   return "unknown";
 }
@@ -85,12 +89,14 @@ DaemonStateMachine::Next DaemonStateMachine::next(DaemonEvent event) const noexc
       return same;
     case S::kHolding:
       if (event == E::kMove || event == E::kTrack) return go(S::kMoving, P::kNone);
+      if (event == E::kStream) return go(S::kStreaming, P::kNone);
       if (event == E::kHold) return go(S::kHolding, P::kNone);  // already: nothing to do
       if (event == E::kDisable) return go(S::kDisabling, P::kDisable, true);
       if (event == E::kStop) return go(S::kDisabling, P::kExit, true);
       return same;
     case S::kMoving:
     case S::kTracking:
+    case S::kStreaming:
       // A new move continues from where the reference is (no jump); a trajectory needs an
       // approach planned from rest: hold first.
       if (event == E::kMove) return go(S::kMoving, P::kNone);
@@ -171,6 +177,7 @@ TorqueMode DaemonStateMachine::torque_mode() const noexcept {
     case DaemonState::kHolding:
     case DaemonState::kMoving:
     case DaemonState::kTracking:
+    case DaemonState::kStreaming:
     case DaemonState::kStopping:
       return TorqueMode::kControl;
     case DaemonState::kDisabling:

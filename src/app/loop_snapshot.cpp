@@ -13,7 +13,7 @@ void LoopSnapshot::publish(DaemonState state, bool exit_pending, std::uint64_t t
                            const Eigen::Ref<const Eigen::VectorXd>& qd,
                            const Eigen::Ref<const Eigen::VectorXd>& tau,
                            const Eigen::Ref<const Eigen::VectorXd>& rho,
-                           const safety::FaultRecord& fault) noexcept {
+                           const safety::FaultRecord& fault, const StreamView& stream) noexcept {
   const std::uint64_t s = sequence_.load(std::memory_order_relaxed);
   sequence_.store(s + 1, std::memory_order_relaxed);
   std::atomic_thread_fence(std::memory_order_release);  // the odd sequence before the stores
@@ -27,6 +27,16 @@ void LoopSnapshot::publish(DaemonState state, bool exit_pending, std::uint64_t t
   fault_time_s_.store(fault.time_s, std::memory_order_relaxed);
   fault_code_.store(fault.code, std::memory_order_relaxed);
   fault_tick_.store(fault.tick, std::memory_order_relaxed);
+  stream_session_.store(stream.session, std::memory_order_relaxed);
+  stream_applied_.store(stream.applied_sequence, std::memory_order_relaxed);
+  stream_active_.store(stream.active, std::memory_order_relaxed);
+  stream_end_.store(static_cast<std::uint8_t>(stream.end), std::memory_order_relaxed);
+  stream_end_state_.store(stream.end_state, std::memory_order_relaxed);
+  stream_end_quantity_.store(stream.end_quantity, std::memory_order_relaxed);
+  stream_end_joint_.store(stream.end_joint, std::memory_order_relaxed);
+  stream_end_value_.store(stream.end_value, std::memory_order_relaxed);
+  stream_end_limit_.store(stream.end_limit, std::memory_order_relaxed);
+  stream_end_t_s_.store(stream.end_t_s, std::memory_order_relaxed);
   const Eigen::Ref<const Eigen::VectorXd>* vectors[kVectors] = {&q, &dq, &qd, &tau, &rho};
   for (std::size_t v = 0; v < kVectors; ++v) {
     for (std::size_t j = 0; j < n_; ++j) {
@@ -58,6 +68,16 @@ LoopView LoopSnapshot::read() const {
     view.fault.time_s = fault_time_s_.load(std::memory_order_relaxed);
     view.fault.code = fault_code_.load(std::memory_order_relaxed);
     view.fault.tick = fault_tick_.load(std::memory_order_relaxed);
+    view.stream.session = stream_session_.load(std::memory_order_relaxed);
+    view.stream.applied_sequence = stream_applied_.load(std::memory_order_relaxed);
+    view.stream.active = stream_active_.load(std::memory_order_relaxed);
+    view.stream.end = static_cast<StreamEnd>(stream_end_.load(std::memory_order_relaxed));
+    view.stream.end_state = stream_end_state_.load(std::memory_order_relaxed);
+    view.stream.end_quantity = stream_end_quantity_.load(std::memory_order_relaxed);
+    view.stream.end_joint = stream_end_joint_.load(std::memory_order_relaxed);
+    view.stream.end_value = stream_end_value_.load(std::memory_order_relaxed);
+    view.stream.end_limit = stream_end_limit_.load(std::memory_order_relaxed);
+    view.stream.end_t_s = stream_end_t_s_.load(std::memory_order_relaxed);
     for (std::size_t v = 0; v < kVectors; ++v) {
       for (std::size_t j = 0; j < n_; ++j) {
         (*vectors[v])[static_cast<Eigen::Index>(j)] =

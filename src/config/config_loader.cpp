@@ -130,6 +130,30 @@ ControlSocketConfig read_control_socket(YamlMap m) {
   return s;
 }
 
+StreamingConfig read_streaming(YamlMap m, const std::string& control_path) {
+  StreamingConfig s;
+  s.enabled = m.boolean("enabled", s.enabled);
+  s.socket_path = m.path_value("socket_path", "");
+  const std::string path = s.socket_path.empty() ? control_path + ".stream" : s.socket_path;
+  const std::string problem = s.enabled ? control_socket_path_problem(path) : std::string();
+  if (!problem.empty())
+    m.fail("socket_path", s.socket_path.empty() ? problem +
+                                                      " (the control socket's path with "
+                                                      "'.stream' appended; set it)"
+                                                : problem);
+  if (s.enabled && path == control_path) m.fail("socket_path", "is the control socket's path");
+  s.start_tolerance_rad = m.number_in("start_tolerance_rad", s.start_tolerance_rad, 0.0, 1.0, true);
+  s.max_interval_s = m.number_in("max_interval_s", s.max_interval_s, 0.0, 10.0, true);
+  s.delay_s = m.number_in("delay_s", s.delay_s, 0.0, 1.0, true);
+  s.timeout_intervals = m.number_in("timeout_intervals", s.timeout_intervals, 1.0, 1000.0);
+  const long queue = m.integer_in("queue_records", static_cast<long>(s.queue_records), 2, 4096);
+  if ((queue & (queue - 1)) != 0)
+    m.fail("queue_records", fmt::format("{} is not a power of two", queue));
+  s.queue_records = static_cast<std::size_t>(queue);
+  m.finish();
+  return s;
+}
+
 RunConfig read_run(YamlMap m) {
   RunConfig r;
   r.duration_s = m.number_in("duration_s", r.duration_s, 0.0, 1e9, true);
@@ -150,6 +174,11 @@ std::string file_content_hash(const std::string& path) {
 }
 
 }  // namespace detail
+
+std::string streaming_path(const Config& config) {
+  return config.streaming.socket_path.empty() ? config.control_socket.path + ".stream"
+                                              : config.streaming.socket_path;
+}
 
 std::string control_socket_path_problem(const std::string& path) {
   // ControlSocketServer binds an AF_UNIX socket: the path and its NUL in sockaddr_un::sun_path.
@@ -220,6 +249,7 @@ Config load_config_file(const std::string& path) {
   }
   c.telemetry = read_telemetry(root.map("telemetry"), n);
   c.control_socket = read_control_socket(root.map("control_socket"));
+  c.streaming = read_streaming(root.map("streaming"), c.control_socket.path);
   c.state_dir = root.path_value("state_dir", c.state_dir);
   c.run = read_run(root.map("run"));
   root.finish();

@@ -10,4 +10,5 @@ ctracc_module(traj
     reference_limits.cpp
     rest_quintic.cpp
     sinusoid_reference.cpp
+    stream_segment.cpp
   PUBLIC_DEPS Eigen3::Eigen)

@@ -42,6 +42,7 @@ const std::vector<Start> kStarts = {
     {"holding", {E::kEnable}, S::kHolding, '-'},
     {"moving", {E::kEnable, E::kMove}, S::kMoving, '-'},
     {"tracking", {E::kEnable, E::kTrack, E::kApproachDone}, S::kTracking, '-'},
+    {"streaming", {E::kEnable, E::kStream}, S::kStreaming, '-'},
     {"stopping", {E::kEnable, E::kMove, E::kHold}, S::kStopping, '-'},
     {"stopping d", {E::kEnable, E::kMove, E::kDisable}, S::kStopping, 'd'},
     {"stopping x", {E::kEnable, E::kMove, E::kStop}, S::kStopping, 'x'},
@@ -52,53 +53,56 @@ const std::vector<Start> kStarts = {
     {"stopped", {E::kStopNow}, S::kStopped, '-'},
 };
 
-const std::array<DaemonEvent, 14> kEvents = {
+const std::array<DaemonEvent, 15> kEvents = {
     E::kEnable,       E::kMove,           E::kTrack,  E::kHold,     E::kArrived,
     E::kApproachDone, E::kTrajectoryDone, E::kAtRest, E::kPowerOff, E::kDisable,
-    E::kStop,         E::kStopNow,        E::kFault,  E::kReset};
+    E::kStop,         E::kStopNow,        E::kFault,  E::kReset,    E::kStream};
 
 // Each entry: state letter, pending, accepted ('+' or '.').
 // States: D disabled, H holding, M moving, T tracking, S stopping, G disabling, F faulted,
-// X stopped. E.g. "S d +" = stopping with a disable pending, accepted.
+// X stopped, R streaming. E.g. "S d +" = stopping with a disable pending, accepted.
 // Columns: enable, move, track, hold, arrived, approach done, trajectory done, at rest,
-//          power off, disable, stop, stop now, fault, reset.
-const std::vector<std::array<const char*, 14>> kTable = {
+//          power off, disable, stop, stop now, fault, reset, stream.
+const std::vector<std::array<const char*, 15>> kTable = {
     // disabled
     {"H-+", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "X-+", "X-+", "F-+",
-     "D-."},
+     "D-.", "D-."},
     // holding
     {"H-.", "M-+", "M-+", "H-+", "H-.", "H-.", "H-.", "H-.", "H-.", "Gd+", "Gx+", "X-+", "F-+",
-     "H-."},
+     "H-.", "R-+"},
     // moving
     {"M-.", "M-+", "M-.", "S-+", "H-+", "T-+", "M-.", "M-.", "M-.", "Sd+", "Sx+", "X-+", "F-+",
-     "M-."},
+     "M-.", "M-."},
     // tracking
     {"T-.", "M-+", "T-.", "S-+", "T-.", "T-.", "H-+", "T-.", "T-.", "Sd+", "Sx+", "X-+", "F-+",
-     "T-."},
+     "T-.", "T-."},
+    // streaming: as moving and tracking, and a stream only starts from holding
+    {"R-.", "M-+", "R-.", "S-+", "R-.", "R-.", "R-.", "R-.", "R-.", "Sd+", "Sx+", "X-+", "F-+",
+     "R-.", "R-."},
     // stopping
     {"S-.", "M-+", "S-.", "S-+", "S-.", "S-.", "S-.", "H-+", "S-.", "Sd+", "Sx+", "X-+", "F-+",
-     "S-."},
+     "S-.", "S-."},
     // stopping with a disable pending: a move or a hold would cancel the disable: refused
     {"Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Gd+", "Sd.", "Sd.", "Sx+", "X-+", "F-+",
-     "Sd."},
+     "Sd.", "Sd."},
     // stopping with an exit pending
     {"Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Gx+", "Sx.", "Sx.", "Sx.", "X-+", "Fx+",
-     "Sx."},
+     "Sx.", "Sx."},
     // disabling for a disable
     {"Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "D-+", "Gd.", "Gx+", "X-+", "F-+",
-     "Gd."},
+     "Gd.", "Gd."},
     // disabling for an exit
     {"Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "X-+", "Gx.", "Gx.", "X-+", "Fx+",
-     "Gx."},
+     "Gx.", "Gx."},
     // faulted
     {"F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "Fx+", "X-+", "F-.",
-     "D-+"},
+     "D-+", "F-."},
     // faulted with an exit pending: a reset does not cancel a stop
     {"Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "X-+", "Fx.",
-     "Fx."},
+     "Fx.", "Fx."},
     // stopped: terminal
     {"X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.",
-     "X-."},
+     "X-.", "X-."},
 };
 
 S state_of(char c) {
@@ -117,6 +121,8 @@ S state_of(char c) {
       return S::kDisabling;
     case 'F':
       return S::kFaulted;
+    case 'R':
+      return S::kStreaming;
     default:
       return S::kStopped;
   }
@@ -165,6 +171,7 @@ TEST(DaemonStateMachine, TorqueOfEachState) {
       case S::kHolding:
       case S::kMoving:
       case S::kTracking:
+      case S::kStreaming:
       case S::kStopping:
         want = TorqueMode::kControl;
         break;

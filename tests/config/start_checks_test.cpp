@@ -142,7 +142,18 @@ TEST_F(StartChecks, ControlSocketPathFitsSunPath) {
   const std::string base = "/tmp/";
   const std::string fits = base + std::string(107 - base.size(), 's');
   const std::string longer = fits + "s";
-  EXPECT_EQ(error(two_link_yaml("control_socket:\n  path: " + fits + "\n")), "no error");
+  EXPECT_EQ(
+      error(two_link_yaml("control_socket:\n  path: " + fits + "\nstreaming:\n  enabled: false\n")),
+      "no error");
+  // The stream socket's default path is the control socket's with ".stream" appended: it must
+  // fit too, or be set, or streaming be off.
+  EXPECT_EQ(error(two_link_yaml("control_socket:\n  path: " + fits + "\n")),
+            "streaming.socket_path: '" + fits +
+                ".stream' has 114 bytes; a Unix socket path has at most 107 (the control "
+                "socket's path with '.stream' appended; set it)");
+  EXPECT_EQ(error(two_link_yaml("control_socket:\n  path: " + fits +
+                                "\nstreaming:\n  socket_path: /tmp/s.stream\n")),
+            "no error");
   EXPECT_EQ(error(two_link_yaml("control_socket:\n  path: " + longer + "\n")),
             "control_socket.path: '" + longer +
                 "' has 108 bytes; a Unix socket path has at most 107 (line 7)");

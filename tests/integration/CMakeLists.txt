@@ -15,3 +15,9 @@ add_dependencies(test_integration_daemon_safety ctraccd)
 ctracc_add_test(test_integration_daemon_motion SOURCES daemon_motion_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 900)
 add_dependencies(test_integration_daemon_motion ctraccd ctraccctl)
+# Setpoint streaming (docs/STREAMING.md) from the C++ and the Python client, as processes.
+ctracc_add_test(test_integration_daemon_streaming SOURCES daemon_streaming_test.cpp
+                LIBS nlohmann_json::nlohmann_json ctracc::client LABELS integration TIMEOUT 600)
+target_include_directories(test_integration_daemon_streaming PRIVATE
+                           ${PROJECT_SOURCE_DIR}/src/client/examples)
+add_dependencies(test_integration_daemon_streaming ctraccd)

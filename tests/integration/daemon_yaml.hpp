@@ -27,7 +27,8 @@ struct DaemonYaml {
   /// The plant's friction (80 N m Coulomb) and disturbance (10 N m); false: neither, the arm
   /// only under gravity (and the nominal model's mass mismatch).
   bool friction_and_disturbance = true;
-  std::string extra_loop;  ///< more `loop:` lines, e.g. "  fifo_priority: 10\n"
+  std::string extra_loop;      ///< more `loop:` lines, e.g. "  fifo_priority: 10\n"
+  std::string extra_sections;  ///< whole sections at the end, e.g. "streaming:\n  ...\n"
 };
 
 inline std::string daemon_yaml_text(const DaemonYaml& y) {
@@ -64,6 +65,7 @@ inline std::string daemon_yaml_text(const DaemonYaml& y) {
     t += "  velocity_limit_rad_s: " + y.velocity_limit_rad_s + "\n";
   if (!y.disable_action.empty()) t += "  disable_action: " + y.disable_action + "\n";
   t += "telemetry:\n  decimation: " + std::to_string(y.telemetry_decimation) + "\n";
+  t += y.extra_sections;
   return t;
 }
 

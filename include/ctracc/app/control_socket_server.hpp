@@ -11,11 +11,13 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "ctracc/app/control_handler.hpp"
+#include "ctracc/app/unix_listener.hpp"
 
 namespace ctracc::app {
 
@@ -88,10 +90,9 @@ class ControlSocketServer {
 
   ControlHandler& handler_;
   Options options_;
-  int listen_fd_ = -1;
-  int wake_fd_ = -1;  // eventfd: stop() wakes the poll
-  dev_t socket_dev_ = 0;
-  ino_t socket_ino_ = 0;
+  std::unique_ptr<UnixListener> listener_;
+  int listen_fd_ = -1;  // listener_'s
+  int wake_fd_ = -1;    // eventfd: stop() wakes the poll
   std::thread thread_;
 
   std::atomic<std::uint64_t> connections_{0};

@@ -11,12 +11,14 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/control_handler.hpp"
 #include "ctracc/app/daemon_loop.hpp"
 #include "ctracc/app/loop_snapshot.hpp"
 #include "ctracc/app/state_dir_lock.hpp"
+#include "ctracc/app/stream_channel.hpp"
 #include "ctracc/config/config.hpp"
 #include "ctracc/control/ctracc.hpp"
 #include "ctracc/hal/joint_bus.hpp"
@@ -84,6 +86,12 @@ class Daemon final : public ControlHandler {
   bool healthy() const;
 
   const config::Config& config() const { return config_; }
+  /// The setpoint stream's channel to the loop (null when streaming.enabled is false).
+  StreamChannel* stream_channel() noexcept { return stream_.get(); }
+  /// The limits a stream's setpoints are checked with, as configured now (a reload changes them).
+  traj::ReferenceLimits stream_limits() const;
+  /// The robot's joint names (any thread).
+  std::vector<std::string> joint_names() const;
   nlohmann::json status_json() const;
   nlohmann::json dump_json() const;
 
@@ -135,6 +143,7 @@ class Daemon final : public ControlHandler {
   std::unique_ptr<ControlCycle> cycle_;
   rt::LoopStatistics stats_;
   LoopSnapshot snapshot_;
+  std::unique_ptr<StreamChannel> stream_;  // before the loop, which holds a reference
   std::unique_ptr<DaemonLoop> loop_;
   rt::RtThread thread_;
 

@@ -18,12 +18,14 @@
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/daemon_state_machine.hpp"
 #include "ctracc/app/loop_snapshot.hpp"
+#include "ctracc/app/stream_channel.hpp"
 #include "ctracc/rt/hand_over_slot.hpp"
 #include "ctracc/rt/loop_statistics.hpp"
 #include "ctracc/rt/periodic_timer.hpp"
 #include "ctracc/safety/guard_limits.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
 #include "ctracc/traj/rest_quintic.hpp"
+#include "ctracc/traj/stream_segment.hpp"
 
 namespace ctracc::app {
 
@@ -81,6 +83,16 @@ enum LoopCommand : std::uint32_t {
   kCommandHold = 1U << 6,
 };
 
+/// How the loop follows a setpoint stream (streaming.*, docs/STREAMING.md).
+struct StreamLoopOptions {
+  double start_tolerance_rad = 0.001;  ///< the first setpoint's distance from the hold, per joint
+  double timeout_intervals = 3.0;      ///< timeout = this many of the last interval
+  double first_timeout_s = 0.1;        ///< before a second setpoint gives an interval
+  /// The reference follows the client's time stamps this far behind, s: a setpoint may arrive
+  /// this much later than its time stamp says (less its interval) and still be on time.
+  double delay_s = 0.015;
+};
+
 struct DaemonLoopOptions {
   double period_s = 1e-3;
   DaemonStateMachineOptions machine;
@@ -88,6 +100,7 @@ struct DaemonLoopOptions {
   double daemon_duration_s = 0.0;
   /// The limits every stop (hold, disable, SIGTERM) is planned with.
   traj::RestQuinticLimits stop_limits;
+  StreamLoopOptions stream;
 };
 
 class DaemonLoop {
@@ -113,6 +126,10 @@ class DaemonLoop {
   /// Any thread: commands posted and not yet taken.
   std::uint32_t pending_commands() const noexcept { return commands_.load(); }
 
+  /// Before the loop thread starts: the setpoint stream to follow (it must outlive the loop).
+  /// Allocates the loop's queue of setpoints (as many as the channel's ring holds).
+  void attach_stream(StreamChannel& channel);
+
   /// Loop thread (or after it ended): the state machine.
   const DaemonStateMachine& state_machine() const noexcept { return machine_; }
 
@@ -127,6 +144,20 @@ class DaemonLoop {
   void hold_at(const Eigen::VectorXd& q, double loop_t) noexcept;
   void check_motion_end(double loop_t) noexcept;
   void publish(const rt::TickTiming& timing, double loop_t, std::int64_t start_ns) noexcept;
+  // The setpoint stream: every record queued, then the timeout and what ended it otherwise.
+  void take_stream(double loop_t) noexcept;
+  void take_stream_record(const double* record, double loop_t) noexcept;
+  void start_stream(Eigen::Ref<const Eigen::VectorXd> q, double loop_t) noexcept;
+  /// Queues a setpoint at client time t_s (from the stream's first).
+  void queue_sample(const double* q, const double* dq, const double* ddq, double t_s,
+                    double loop_t) noexcept;
+  /// Moves the reference on to the queued setpoints whose interval has begun at this tick.
+  void advance_stream(double loop_t) noexcept;
+  /// The interval from the reference's state at client time `from_s` to queued setpoint `k`.
+  bool plan_interval(Eigen::Index k, double from_s, double loop_t) noexcept;
+  /// Ends the stream for `why` (what the state machine does about it is the caller's).
+  void end_stream(StreamEnd why) noexcept;
+  void update_stream_limits() noexcept;
 
   ControlCycle& cycle_;
   hal::JointBus& bus_;
@@ -146,6 +177,31 @@ class DaemonLoop {
   std::int64_t first_deadline_ns_ = 0;
   std::uint64_t tick_ = 0;
   bool powered_ = true;  // what the bus was last asked for
+
+  // The setpoint stream (null: none). The loop takes every setpoint at once (so that the reply
+  // is prompt) into its own queue, and follows them delay_s behind the client's clock: client
+  // time tau = loop time - offset. Between two setpoints the reference is the quintic with
+  // both setpoints' own q, dq, ddq at its ends (C² through every setpoint); when the next one is
+  // late it goes on at constant velocity, and the next interval starts from there. Two
+  // segments: the next is planned and checked in the spare one, so that a refused interval
+  // leaves the running one untouched.
+  StreamChannel* stream_ = nullptr;
+  traj::StreamSegment segment_a_, segment_b_;
+  traj::StreamSegment* segment_ = &segment_a_;
+  traj::ReferenceLimits stream_limits_;  // guard positions, stop velocities and accelerations
+  StreamView stream_view_;
+  bool stream_ended_ = false;   // the current session has ended: its later records are dropped
+  double stream_last_s_ = 0.0;  // loop time of the last setpoint taken
+  double stream_timeout_s_ = 0.0;
+  bool stream_notify_ = false;    // wake the server after this tick's publish
+  double stream_offset_s_ = 0.0;  // loop time - client time
+  double stream_clock_s_ = 0.0;   // client time of the last setpoint taken
+  double segment_start_s_ = 0.0;  // client time at which the running interval starts
+  double segment_end_s_ = 0.0;    // ... and ends (its setpoint's time)
+  bool stream_late_ = false;      // this tick uses the running interval past its end
+  Eigen::MatrixXd queue_q_, queue_dq_, queue_ddq_;  // dof x capacity, a ring
+  Eigen::VectorXd queue_t_;                         // client time of each
+  Eigen::Index queue_head_ = 0, queue_size_ = 0;
 };
 
 }  // namespace ctracc::app

@@ -23,10 +23,11 @@ enum class DaemonState : std::uint8_t {
   kStopping,   ///< the reference is brought to rest within the limits
   kDisabling,  ///< at rest: power is left the configured way (safety.disable_action)
   kFaulted,    ///< a fault is latched: the guard's reaction until reset
-  kStopped     ///< the loop has ended (terminal)
+  kStopped,    ///< the loop has ended (terminal)
+  kStreaming,  ///< an application streams setpoints (docs/STREAMING.md)
 };
 const char* to_string(DaemonState state) noexcept;
-inline constexpr int kDaemonStateCount = 8;
+inline constexpr int kDaemonStateCount = 9;
 
 enum class DaemonEvent : std::uint8_t {
   kEnable,          ///< ctraccctl enable: power on and hold where the arm is
@@ -43,9 +44,10 @@ enum class DaemonEvent : std::uint8_t {
   kStopNow,         ///< a second SIGTERM/SIGINT, or the stop's time bound: exit at once
   kFault,           ///< the guard has a latched fault (an estop included)
   kReset,           ///< ctraccctl reset, the guard's latch cleared
+  kStream,          ///< the first setpoint of a stream was taken (from holding only)
 };
 const char* to_string(DaemonEvent event) noexcept;
-inline constexpr int kDaemonEventCount = 14;
+inline constexpr int kDaemonEventCount = 15;
 
 /// What the tick does with the torque.
 enum class TorqueMode : std::uint8_t {

@@ -133,6 +133,23 @@ struct ControlSocketConfig {
   unsigned mode = 0660;
 };
 
+/// `streaming`: the setpoint stream of applications (docs/STREAMING.md).
+struct StreamingConfig {
+  bool enabled = true;
+  /// Empty in the file: the control socket's path with ".stream" appended (streaming_path()).
+  std::string socket_path;
+  /// How far the first setpoint may be from the held position, rad (per joint).
+  double start_tolerance_rad = 0.001;
+  /// The reference follows the client's time stamps this far behind, s.
+  double delay_s = 0.015;
+  /// The longest interval between two setpoints' time stamps, s; a longer one is refused.
+  double max_interval_s = 0.1;
+  /// The stream times out after this many of its last interval without a setpoint.
+  double timeout_intervals = 3.0;
+  /// Setpoints the server may queue for the loop (a power of two).
+  std::size_t queue_records = 64;
+};
+
 /// The whole file.
 struct Config {
   std::string file;  ///< the YAML file it came from
@@ -146,6 +163,7 @@ struct Config {
   MotionConfig motion;
   TelemetryConfig telemetry;
   ControlSocketConfig control_socket;
+  StreamingConfig streaming;
   std::string state_dir = "/var/lib/ctracc";  ///< Θ is saved here on stop
   RunConfig run;
   /// Every leaf key the loader read, present in the file or defaulted, with the canonical text
@@ -159,6 +177,9 @@ struct Config {
 
   std::size_t dof() const { return nominal.dof(); }
 };
+
+/// Where the stream endpoint is: streaming.socket_path, else control_socket.path + ".stream".
+std::string streaming_path(const Config& config);
 
 /// Loads and validates a configuration file: unknown or duplicate keys, wrong types, values out
 /// of range, matrices of the wrong size, unreadable URDFs, and everything ctraccd would refuse

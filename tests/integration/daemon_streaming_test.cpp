@@ -1,0 +1,267 @@
+// Setpoint streaming as an application uses it (docs/STREAMING.md), on the sim HAL: ctraccd as
+// a process, the C++ client library and the Python client as the applications. A circle-like
+// motion streamed at 1 kHz and at 100 Hz is tracked; a stalled stream decelerates to hold with
+// a logged event and no fault; setpoints that jump, leave the limits or start away from the
+// hold are refused with their reason and the arm holds; a second client is refused; a move
+// takes over from a stream; a stream cannot start unless holding.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <time.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <thread>
+#include <vector>
+
+#include "../app/run_command.hpp"
+#include "circle_motion.hpp"
+#include "ctracc/client/stream_client.hpp"
+#include "daemon_process.hpp"
+#include "daemon_yaml.hpp"
+
+namespace {
+
+using ctracc::client::ArmState;
+using ctracc::client::StateMessage;
+using ctracc::client::StreamClient;
+using ctracc::client::StreamStatus;
+using ctracc::test::DaemonProcess;
+using ctracc::test::DaemonYaml;
+using nlohmann::json;
+using testing::HasSubstr;
+
+std::string temp_dir(const std::string& name) {
+  const std::string dir =
+      ::testing::TempDir() + "/ctraccd_stream_" + name + "_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+struct Daemon {
+  explicit Daemon(const std::string& name, const DaemonYaml& y = {})
+      : dir(temp_dir(name)),
+        process((ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y), dir + "/ctracc.yaml"),
+                dir) {
+    EXPECT_TRUE(process.wait_for_state("disabled", 30)) << process.file("stderr.txt");
+  }
+  std::string stream_path() const { return process.socket_path() + ".stream"; }
+  void enable() const { ASSERT_EQ(process.command("enable")["state"], "holding"); }
+  std::string dir;
+  DaemonProcess process;
+};
+
+std::int64_t now_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+void sleep_until_ns(std::int64_t t_ns) {
+  const timespec ts{static_cast<time_t>(t_ns / 1'000'000'000),
+                    static_cast<long>(t_ns % 1'000'000'000)};
+  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+}
+
+struct StreamResult {
+  std::size_t sent = 0;
+  std::string refusal;        // empty: none
+  double max_q_error = 0.0;   // |q measured - q sent|, rad, over the replies
+  double max_qd_lag = 0.0;    // |q_d of the reply - q sent|, rad
+  double max_tracking = 0.0;  // |q - q_d| within one reply, rad
+  bool streaming_seen = false;
+};
+
+// Streams the example's circle (radius r, period T) for `duration_s` at `rate_hz`, each
+// setpoint stamped with its deadline (the client's own clock), from the hold position q_d.
+StreamResult stream_circle(StreamClient& client, double rate_hz, double duration_s,
+                           double radius = 0.2, double period = 2.0) {
+  StreamResult r;
+  const std::vector<double> start = client.initial_state().qd;
+  std::vector<double> q(start.size()), dq(start.size());
+  const auto step_ns = static_cast<std::int64_t>(1e9 / rate_hz);
+  const std::int64_t t0 = now_ns();
+  const auto samples = static_cast<std::size_t>(duration_s * rate_hz);
+  for (std::size_t k = 0; k < samples; ++k) {
+    const std::int64_t t = t0 + static_cast<std::int64_t>(k) * step_ns;
+    sleep_until_ns(t);
+    ctracc::client::examples::circle_motion(static_cast<double>(k) / rate_hz, start, radius, period,
+                                            q, dq);
+    client.send(t, q, dq);
+    ++r.sent;
+    const StateMessage s = client.receive(std::chrono::milliseconds(500));
+    if (s.status == StreamStatus::kRefused) {
+      r.refusal = s.reason;
+      return r;
+    }
+    EXPECT_EQ(s.applied_sequence, client.last_sequence());
+    r.streaming_seen = r.streaming_seen || s.state == ArmState::kStreaming;
+    for (std::size_t j = 0; j < q.size(); ++j) {
+      r.max_q_error = std::max(r.max_q_error, std::abs(s.q[j] - q[j]));
+      r.max_qd_lag = std::max(r.max_qd_lag, std::abs(s.qd[j] - q[j]));
+      r.max_tracking = std::max(r.max_tracking, std::abs(s.q[j] - s.qd[j]));
+    }
+  }
+  return r;
+}
+
+TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;  // the arm under gravity, the nominal model off the plant
+  Daemon d("circle", y);
+  d.enable();
+  for (const double rate : {1000.0, 100.0}) {
+    StreamClient client(d.stream_path());
+    EXPECT_EQ(client.initial_state().status, StreamStatus::kWaiting);
+    EXPECT_EQ(client.initial_state().state, ArmState::kHolding);
+    const StreamResult r = stream_circle(client, rate, 3.0);
+    EXPECT_EQ(r.refusal, "") << rate << " Hz";
+    EXPECT_EQ(r.sent, static_cast<std::size_t>(3 * rate));
+    EXPECT_TRUE(r.streaming_seen);
+    // The circle's speed is at most 6.6 r / T = 0.66 rad/s, and the reference follows the
+    // setpoints 15 ms behind their time stamps (streaming.delay_s; docs/STREAMING.md): the
+    // reply's q_d, from the tick that took the setpoint, lags it by 0.66 rad/s × (15 ms + up to
+    // a tick), about 10.6 mrad; the arm follows the reference within the law's tracking error
+    // (a few mrad at kp 40000 with the nominal model off the plant).
+    EXPECT_LT(r.max_qd_lag, 0.66 * (0.015 + 0.0015)) << rate << " Hz";
+    EXPECT_GT(r.max_qd_lag, 0.66 * 0.015 * 0.5) << rate << " Hz";  // it does lag by the delay
+    EXPECT_LT(r.max_tracking, 0.005) << rate << " Hz";
+    EXPECT_LT(r.max_q_error, r.max_qd_lag + r.max_tracking + 1e-9) << rate << " Hz";
+    std::printf(
+        "[ streaming %4.0f Hz ] %zu setpoints: max |qd - q_sent| %.5f rad, max |q - qd| "
+        "%.5f rad, max |q - q_sent| %.5f rad\n",
+        rate, r.sent, r.max_qd_lag, r.max_tracking, r.max_q_error);
+    const StateMessage ended = client.end();
+    EXPECT_EQ(ended.status, StreamStatus::kRefused);
+    EXPECT_EQ(ended.reason, "the client ended the stream");
+    ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  }
+  EXPECT_TRUE(d.process.command("status")["fault"].is_null());
+}
+
+TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
+  Daemon d("python");
+  d.enable();
+  const ctracc::test::CommandResult r = ctracc::test::run_command(
+      "python3 " CTRACC_SOURCE_DIR "/src/client/python/stream_circle.py --socket " +
+      d.stream_path() + " --rate-hz 100 --duration-s 2 --radius-rad 0.1 --period-s 2");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  // 2 s at 100 Hz: 200 setpoints, 201 with both ends.
+  EXPECT_THAT(r.out, testing::ContainsRegex("20[01] samples sent")) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("refusals: 0"));
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+}
+
+TEST(DaemonStreaming, AStalledStreamDeceleratesToHoldWithAnEventAndNoFault) {
+  Daemon d("stall");
+  d.enable();
+  StreamClient client(d.stream_path());
+  const StreamResult r = stream_circle(client, 100.0, 1.0, 0.1, 2.0);
+  ASSERT_EQ(r.refusal, "");
+  // The client stops sending, mid-motion. The timeout is 3 intervals (30 ms): the daemon's
+  // refusal arrives within it plus scheduling, not at the end of a longer wait.
+  const auto before = std::chrono::steady_clock::now();
+  const StateMessage s = client.receive(std::chrono::milliseconds(2000));
+  const double waited_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - before).count();
+  EXPECT_EQ(s.status, StreamStatus::kRefused);
+  EXPECT_THAT(s.reason, HasSubstr("no setpoint for"));
+  EXPECT_THAT(s.reason, HasSubstr("timeout 30.0 ms"));
+  EXPECT_LT(waited_ms, 500.0);
+  EXPECT_GT(waited_ms, 15.0);  // not before the timeout (the last reply came right after a tick)
+  EXPECT_TRUE(s.state == ArmState::kStopping || s.state == ArmState::kHolding);
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  const json status = d.process.command("status");
+  EXPECT_TRUE(status["fault"].is_null()) << status.dump();
+  // The event is in the daemon's log.
+  const std::string log = d.process.file("stderr.txt");
+  EXPECT_THAT(log, HasSubstr("refused: no setpoint for"));
+}
+
+TEST(DaemonStreaming, SetpointsThatJumpOrLeaveTheLimitsAreRefusedAndTheArmHolds) {
+  Daemon d("limits");
+  d.enable();
+  {
+    // A jump of 0.1 rad in 10 ms is 10 rad/s, beyond the 4 rad/s of the URDF.
+    StreamClient client(d.stream_path());
+    std::vector<double> q = client.initial_state().qd;
+    const std::int64_t t0 = now_ns();
+    client.send(t0, q);
+    ASSERT_EQ(client.receive(std::chrono::milliseconds(500)).status, StreamStatus::kActive);
+    sleep_until_ns(t0 + 10'000'000);
+    q[1] += 0.1;
+    client.send(t0 + 10'000'000, q);
+    const StateMessage s = client.receive(std::chrono::milliseconds(500));
+    EXPECT_EQ(s.status, StreamStatus::kRefused);
+    EXPECT_THAT(s.reason, HasSubstr("setpoint 2: joint2: velocity 10 rad/s (from the position "
+                                    "step) beyond motion.max_velocity_rad_s 4"))
+        << s.reason;
+    EXPECT_THROW(client.receive(std::chrono::milliseconds(500)),
+                 ctracc::client::StreamClosedError);  // and the socket closes
+  }
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  {
+    // A first setpoint 0.05 rad away from the hold.
+    StreamClient client(d.stream_path());
+    std::vector<double> q = client.initial_state().qd;
+    q[0] += 0.05;
+    const StateMessage s = client.exchange(q);
+    EXPECT_EQ(s.status, StreamStatus::kRefused);
+    EXPECT_THAT(s.reason, HasSubstr("the first setpoint is 0.05 rad from the held position on "
+                                    "joint1 (streaming.start_tolerance_rad: 0.001)"));
+  }
+  {
+    // Not a number, and a time stamp that goes back.
+    StreamClient client(d.stream_path());
+    std::vector<double> q = client.initial_state().qd;
+    q[1] = std::nan("");
+    EXPECT_THAT(client.exchange(q).reason, HasSubstr("joint2: q is not finite"));
+  }
+  {
+    StreamClient client(d.stream_path());
+    const std::vector<double> q = client.initial_state().qd;
+    const std::int64_t t0 = now_ns();
+    client.send(t0, q);
+    ASSERT_EQ(client.receive(std::chrono::milliseconds(500)).status, StreamStatus::kActive);
+    client.send(t0 - 1, q);
+    EXPECT_THAT(client.receive(std::chrono::milliseconds(500)).reason, HasSubstr("must increase"));
+  }
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  EXPECT_TRUE(d.process.command("status")["fault"].is_null());
+}
+
+TEST(DaemonStreaming, OneClientAtATimeAndOnlyFromHolding) {
+  // Intervals up to 10 s: the one-setpoint stream below does not time out while the test
+  // connects a second client and moves (on a loaded machine, that can take more than 0.1 s).
+  DaemonYaml y;
+  y.extra_sections = "streaming:\n  max_interval_s: 10\n";
+  Daemon d("owner", y);
+  {
+    // Disabled: the first setpoint is refused, saying why.
+    StreamClient client(d.stream_path());
+    EXPECT_EQ(client.initial_state().state, ArmState::kDisabled);
+    const StateMessage s = client.exchange(client.initial_state().qd);
+    EXPECT_EQ(s.status, StreamStatus::kRefused);
+    EXPECT_THAT(s.reason, HasSubstr("a stream starts from holding; the daemon is disabled"));
+  }
+  d.enable();
+  StreamClient first(d.stream_path());
+  ASSERT_EQ(first.exchange(first.initial_state().qd).status, StreamStatus::kActive);
+  try {
+    StreamClient second(d.stream_path());
+    ADD_FAILURE() << "a second client was accepted";
+  } catch (const ctracc::client::StreamRefusedError& e) {
+    EXPECT_THAT(e.reason(), HasSubstr("another client owns the stream"));
+  }
+  // A move takes over from the stream: the stream's client is told.
+  const json moved = d.process.request({{"cmd", "move"}, {"to", {0.1, 0.1}}});
+  ASSERT_TRUE(moved.value("ok", false)) << moved.dump();
+  const StateMessage s = first.receive(std::chrono::milliseconds(1000));
+  EXPECT_EQ(s.status, StreamStatus::kRefused);
+  EXPECT_THAT(s.reason, HasSubstr("ended by the daemon: now moving"));
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+}
+
+}  // namespace
