@@ -10,7 +10,7 @@ function(ctracc_add_bench name)
   target_compile_definitions(${name} PRIVATE CTRACC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endfunction()
 
-foreach(dir model control rt hal)
+foreach(dir model control rt hal stream)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -353,7 +353,11 @@ void DaemonLoop::take_stream_record(const double* record, double loop_t) noexcep
     stream_clock_s_ += h_s;
     queue_sample(q, q + n, q + 2 * n, stream_clock_s_, loop_t);
     stream_last_s_ = loop_t;
-    stream_timeout_s_ = std::max(options_.stream.timeout_intervals * h_s, 3.0 * options_.period_s);
+    // The reference has delay_s of setpoints ahead of it: a stall shorter than that changes
+    // nothing yet; the stream times out timeout_intervals intervals after the reference would
+    // have run out of setpoints.
+    stream_timeout_s_ = options_.stream.delay_s +
+                        std::max(options_.stream.timeout_intervals * h_s, 3.0 * options_.period_s);
   }
 }
 

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <vector>
 
 #include "ctracc/app/daemon.hpp"
@@ -174,10 +175,13 @@ class StreamServer::Session {
   const std::vector<double>& record() const noexcept { return record_; }
   void make_refusal() { fill_header(StreamRecordKind::kRefused, last_sequence_ + 1, 0.0); }
 
-  // A reply is due for this sequence once the loop has taken it.
-  bool awaiting = false;
-  std::uint64_t awaited_sequence = 0;
-  Clock::time_point deadline{};
+  // Messages queued for the loop and not answered yet, in order: a reply is due for each once
+  // the loop has taken it (by this deadline).
+  struct Pending {
+    std::uint64_t sequence;
+    Clock::time_point deadline;
+  };
+  std::deque<Pending> pending;
 
  private:
   void fill_header(StreamRecordKind kind, std::uint64_t sequence, double h) {
@@ -289,15 +293,17 @@ void StreamServer::run() noexcept {
     session.reset();
   };
 
+  const std::size_t max_pending = channel.ring().capacity();
   for (;;) {
     pollfd fds[4] = {
         {wake_fd_, POLLIN, 0}, {listener_.fd(), POLLIN, 0}, {notify_fd, POLLIN, 0}, {-1, 0, 0}};
-    // A client's next message is read only once the last one is answered: replies stay in order.
-    if (session && !session->awaiting) fds[3] = {session->fd(), POLLIN, 0};
+    // A client may send ahead of the replies (they come in order): its messages are read while
+    // fewer than the loop's queue are unanswered.
+    if (session && session->pending.size() < max_pending) fds[3] = {session->fd(), POLLIN, 0};
     int timeout_ms = -1;
-    if (session && session->awaiting) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(session->deadline - Clock::now());
+    if (session && !session->pending.empty()) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          session->pending.front().deadline - Clock::now());
       timeout_ms = static_cast<int>(std::clamp<std::int64_t>(left.count() + 1, 0, 1000));
     }
     if (::poll(fds, 4, timeout_ms) < 0 && errno != EINTR) {
@@ -311,28 +317,32 @@ void StreamServer::run() noexcept {
       [[maybe_unused]] const ssize_t n = ::read(notify_fd, &count, sizeof count);
     }
     if (session) {
-      // What the loop made of the stream: a reply that is due, or an end it decided by itself.
+      // What the loop made of the stream: the replies that are due, and an end it decided.
       const LoopView v = daemon_.view();
       const bool ours = v.stream.session == session->id();
       const bool ended = ours && !v.stream.active && v.stream.end != StreamEnd::kNone;
-      if (session->awaiting && ours && v.stream.applied_sequence >= session->awaited_sequence) {
-        session->awaiting = false;
-        if (ended) {
-          const std::string reason = end_text(v.stream, session->names());
-          if (v.stream.end != StreamEnd::kClientEnded) {
-            refuse(reason, false);
-          } else {
-            send_message(session->fd(),
-                         state_message(v, session->id(), wire::StreamStatus::kRefused, reason));
-            session.reset();
-          }
+      std::deque<Session::Pending>& pending = session->pending;
+      while (!pending.empty() && ours && v.stream.applied_sequence >= pending.front().sequence) {
+        // The message that ended the stream gets the final reply below, not an active one.
+        if (!ended || pending.front().sequence < v.stream.applied_sequence) {
+          // Each reply names the setpoint it answers (several may be taken in one tick).
+          wire::StateMessage reply =
+              state_message(v, session->id(), wire::StreamStatus::kActive, "");
+          reply.applied_sequence = pending.front().sequence;
+          send_message(session->fd(), reply);
+        }
+        pending.pop_front();
+      }
+      if (ended) {
+        const std::string reason = end_text(v.stream, session->names());
+        if (v.stream.end != StreamEnd::kClientEnded) {
+          refuse(reason, false);
         } else {
           send_message(session->fd(),
-                       state_message(v, session->id(), wire::StreamStatus::kActive, ""));
+                       state_message(v, session->id(), wire::StreamStatus::kRefused, reason));
+          session.reset();
         }
-      } else if (!session->awaiting && ended) {
-        refuse(end_text(v.stream, session->names()), false);
-      } else if (session->awaiting && Clock::now() >= session->deadline) {
+      } else if (!pending.empty() && Clock::now() >= pending.front().deadline) {
         refuse(fmt::format("the loop did not take the setpoint within {:.0f} ms (the daemon is "
                            "{})",
                            options_.loop_wait_s * 1e3, to_string(v.state)),
@@ -365,9 +375,14 @@ void StreamServer::run() noexcept {
       }
     }
 
-    if (session && !session->awaiting && (fds[3].revents & (POLLIN | POLLHUP | POLLERR))) {
-      const ssize_t n = ::recv(session->fd(), buffer.data(), buffer.size(), MSG_TRUNC);
-      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+    // Every message the client has queued (up to the loop's queue), each checked and passed on.
+    for (int read = 0; session && (fds[3].revents & (POLLIN | POLLHUP | POLLERR)) &&
+                       session->pending.size() < max_pending && read < 256;
+         ++read) {
+      const ssize_t n =
+          ::recv(session->fd(), buffer.data(), buffer.size(), MSG_TRUNC | MSG_DONTWAIT);
+      if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR)) break;
+      if (n <= 0) {
         // The client has gone: the arm decelerates to hold as for an end message.
         if (session->started()) {
           session->make_refusal();
@@ -376,32 +391,29 @@ void StreamServer::run() noexcept {
           channel.ring().try_push(end);
         }
         session.reset();
-        continue;
+        break;
       }
-      if (n < 0) continue;
       if (static_cast<std::size_t>(n) > buffer.size()) {
         refuse(fmt::format("a message of {} bytes (at most {})", n, buffer.size()), true);
-        continue;
+        break;
       }
       const std::string bad = wire::decode(
           std::span<const std::uint8_t>(buffer.data(), static_cast<std::size_t>(n)), setpoint);
       if (!bad.empty()) {
         refuse("not a setpoint: " + bad, true);
-        continue;
+        break;
       }
       if (const std::string problem = session->prepare(setpoint, options_.max_interval_s);
           !problem.empty()) {
         refuse(fmt::format("setpoint {}: {}", setpoint.sequence, problem), true);
-        continue;
+        break;
       }
       if (!channel.ring().try_push(session->record())) {
         refuse("the loop is not taking setpoints (its queue is full)", true);
-        continue;
+        break;
       }
       setpoints_.fetch_add(1, std::memory_order_relaxed);
-      session->awaiting = true;
-      session->awaited_sequence = setpoint.sequence;
-      session->deadline = Clock::now() + wait;
+      session->pending.push_back({setpoint.sequence, Clock::now() + wait});
     }
   }
 }

@@ -163,6 +163,13 @@ void StreamClient::send(std::int64_t client_time_ns, std::span<const double> q,
   send_setpoint();
 }
 
+std::optional<StateMessage> StreamClient::receive_ready() {
+  if (fd_ < 0) throw StreamClosedError(fmt::format("the stream to {} is closed", socket_path_));
+  pollfd readable{fd_, POLLIN, 0};
+  if (::poll(&readable, 1, 0) <= 0) return std::nullopt;
+  return receive(std::chrono::milliseconds(0));
+}
+
 StateMessage StreamClient::exchange(std::span<const double> q, std::span<const double> dq,
                                     std::span<const double> ddq) {
   send(q, dq, ddq);
@@ -198,9 +205,26 @@ void StreamClient::send_setpoint() {
     }
     const int error = errno;
     if (error == EINTR) continue;
-    if (is_disconnect(error))
+    if (is_disconnect(error)) {
+      // The daemon ended the stream by itself (a timeout, a fault, another command) and said
+      // why in a last message that is still queued here: that reason, not the broken pipe.
+      // Replies not read yet come first (a client that sends ahead).
+      StateMessage last;
+      for (int unread = 0; unread < 1024; ++unread) {
+        const ssize_t n = ::recv(fd_, receive_buffer_.data(), receive_buffer_.size(), MSG_DONTWAIT);
+        if (n <= 0) break;
+        if (decode(
+                std::span<const std::uint8_t>(receive_buffer_.data(), static_cast<std::size_t>(n)),
+                last)
+                .empty() &&
+            last.status == StreamStatus::kRefused)
+          throw StreamRefusedError(
+              fmt::format("the daemon ended the stream on {}: {}", socket_path_, last.reason),
+              last.reason);
+      }
       throw StreamClosedError(fmt::format("the daemon closed the stream socket {}: {}",
                                           socket_path_, std::strerror(error)));
+    }
     if (error != EAGAIN && error != EWOULDBLOCK)
       throw StreamError(
           fmt::format("send to the stream socket {}: {}", socket_path_, std::strerror(error)));

@@ -130,7 +130,7 @@ ControlSocketConfig read_control_socket(YamlMap m) {
   return s;
 }
 
-StreamingConfig read_streaming(YamlMap m, const std::string& control_path) {
+StreamingConfig read_streaming(YamlMap m, const std::string& control_path, double rate_hz) {
   StreamingConfig s;
   s.enabled = m.boolean("enabled", s.enabled);
   s.socket_path = m.path_value("socket_path", "");
@@ -150,6 +150,13 @@ StreamingConfig read_streaming(YamlMap m, const std::string& control_path) {
   if ((queue & (queue - 1)) != 0)
     m.fail("queue_records", fmt::format("{} is not a power of two", queue));
   s.queue_records = static_cast<std::size_t>(queue);
+  // A client at the loop's rate has delay_s × rate setpoints ahead of the reference; twice that
+  // leaves room for a burst.
+  if (static_cast<double>(queue) < 2.0 * s.delay_s * rate_hz)
+    m.fail("queue_records",
+           fmt::format("{} records hold less than twice the {:g} setpoints a client at the "
+                       "loop's {:g} Hz has ahead of the reference with delay_s {:g}",
+                       queue, s.delay_s * rate_hz, rate_hz, s.delay_s));
   m.finish();
   return s;
 }
@@ -249,7 +256,7 @@ Config load_config_file(const std::string& path) {
   }
   c.telemetry = read_telemetry(root.map("telemetry"), n);
   c.control_socket = read_control_socket(root.map("control_socket"));
-  c.streaming = read_streaming(root.map("streaming"), c.control_socket.path);
+  c.streaming = read_streaming(root.map("streaming"), c.control_socket.path, c.loop.rate_hz);
   c.state_dir = root.path_value("state_dir", c.state_dir);
   c.run = read_run(root.map("run"));
   root.finish();

@@ -4,6 +4,8 @@
 // socket path, the MIT ranges the stop frames are encoded in, the fuzzy labels the controller
 // can evaluate, and memory the daemon would lock.
 
+#include <gmock/gmock.h>
+
 #include "config_test_support.hpp"
 #include "ctracc/traj/csv_reference.hpp"
 
@@ -293,6 +295,25 @@ TEST(RuleBases, InputNamesAreWholeNumbers) {
   check("q01");
   check("dq99999999999999999999");
   check("dq");
+}
+
+TEST_F(StartChecks, StreamingKeysAreChecked) {
+  EXPECT_EQ(error(two_link_yaml("streaming:\n  queue_records: 100\n")),
+            "streaming.queue_records: 100 is not a power of two (line 7)");
+  // At 1 kHz with a 0.2 s delay, 200 setpoints are ahead of the reference.
+  EXPECT_EQ(error(two_link_yaml("streaming:\n  delay_s: 0.2\n")),
+            "streaming.queue_records: 256 records hold less than twice the 200 setpoints a "
+            "client at the loop's 1000 Hz has ahead of the reference with delay_s 0.2");
+  EXPECT_EQ(error(two_link_yaml("streaming:\n  delay_s: 0.2\n  queue_records: 512\n")), "no error");
+  EXPECT_EQ(error(two_link_yaml("control_socket:\n  path: /tmp/a.sock\n"
+                                "streaming:\n  socket_path: /tmp/a.sock\n")),
+            "streaming.socket_path: is the control socket's path (line 9)");
+  EXPECT_THAT(error(two_link_yaml("streaming:\n  max_interval_s: 0\n")),
+              testing::HasSubstr("streaming.max_interval_s"));
+  EXPECT_THAT(error(two_link_yaml("streaming:\n  timeout_intervals: 0.5\n")),
+              testing::HasSubstr("streaming.timeout_intervals"));
+  EXPECT_THAT(error(two_link_yaml("streaming:\n  colour: red\n")),
+              testing::HasSubstr("streaming.colour"));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -39,6 +40,12 @@ std::string temp_dir(const std::string& name) {
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+// The streams below run under the sanitizers too, on a loaded machine, where a reply can take
+// a few ms: a 50 ms delay (timeout 50 ms + 3 intervals) keeps a lock-step client at 1 kHz on
+// time; the default 15 ms is for a real-time client.
+constexpr double kDelay = 0.05;
+const std::string kStreamingSection = "streaming:\n  delay_s: 0.05\n";
 
 struct Daemon {
   explicit Daemon(const std::string& name, const DaemonYaml& y = {})
@@ -76,40 +83,54 @@ struct StreamResult {
 
 // Streams the example's circle (radius r, period T) for `duration_s` at `rate_hz`, each
 // setpoint stamped with its deadline (the client's own clock), from the hold position q_d.
+// It sends ahead of the replies (a lock-step client at the loop's rate waits a tick for each)
+// and takes the replies as they come; each reply is compared with the setpoint it answers.
 StreamResult stream_circle(StreamClient& client, double rate_hz, double duration_s,
                            double radius = 0.2, double period = 2.0) {
   StreamResult r;
   const std::vector<double> start = client.initial_state().qd;
   std::vector<double> q(start.size()), dq(start.size());
+  std::vector<std::vector<double>> sent;  // by sequence - 1
   const auto step_ns = static_cast<std::int64_t>(1e9 / rate_hz);
   const std::int64_t t0 = now_ns();
   const auto samples = static_cast<std::size_t>(duration_s * rate_hz);
+  std::uint64_t answered = 0;
+  const auto take = [&](const StateMessage& s) {
+    if (s.status == StreamStatus::kRefused) {
+      r.refusal = s.reason;
+      return false;
+    }
+    EXPECT_EQ(s.applied_sequence, answered + 1);  // in order, one reply per setpoint
+    answered = s.applied_sequence;
+    r.streaming_seen = r.streaming_seen || s.state == ArmState::kStreaming;
+    const std::vector<double>& setpoint = sent.at(answered - 1);
+    for (std::size_t j = 0; j < setpoint.size(); ++j) {
+      r.max_q_error = std::max(r.max_q_error, std::abs(s.q[j] - setpoint[j]));
+      r.max_qd_lag = std::max(r.max_qd_lag, std::abs(s.qd[j] - setpoint[j]));
+      r.max_tracking = std::max(r.max_tracking, std::abs(s.q[j] - s.qd[j]));
+    }
+    return true;
+  };
   for (std::size_t k = 0; k < samples; ++k) {
     const std::int64_t t = t0 + static_cast<std::int64_t>(k) * step_ns;
     sleep_until_ns(t);
     ctracc::client::examples::circle_motion(static_cast<double>(k) / rate_hz, start, radius, period,
                                             q, dq);
+    sent.push_back(q);
     client.send(t, q, dq);
     ++r.sent;
-    const StateMessage s = client.receive(std::chrono::milliseconds(500));
-    if (s.status == StreamStatus::kRefused) {
-      r.refusal = s.reason;
-      return r;
-    }
-    EXPECT_EQ(s.applied_sequence, client.last_sequence());
-    r.streaming_seen = r.streaming_seen || s.state == ArmState::kStreaming;
-    for (std::size_t j = 0; j < q.size(); ++j) {
-      r.max_q_error = std::max(r.max_q_error, std::abs(s.q[j] - q[j]));
-      r.max_qd_lag = std::max(r.max_qd_lag, std::abs(s.qd[j] - q[j]));
-      r.max_tracking = std::max(r.max_tracking, std::abs(s.q[j] - s.qd[j]));
-    }
+    while (const std::optional<StateMessage> s = client.receive_ready())
+      if (!take(*s)) return r;
   }
+  while (answered < client.last_sequence())
+    if (!take(client.receive(std::chrono::milliseconds(1000)))) return r;
   return r;
 }
 
 TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
   DaemonYaml y;
   y.friction_and_disturbance = false;  // the arm under gravity, the nominal model off the plant
+  y.extra_sections = kStreamingSection;
   Daemon d("circle", y);
   d.enable();
   for (const double rate : {1000.0, 100.0}) {
@@ -121,13 +142,14 @@ TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
     EXPECT_EQ(r.sent, static_cast<std::size_t>(3 * rate));
     EXPECT_TRUE(r.streaming_seen);
     // The circle's speed is at most 6.6 r / T = 0.66 rad/s, and the reference follows the
-    // setpoints 15 ms behind their time stamps (streaming.delay_s; docs/STREAMING.md): the
-    // reply's q_d, from the tick that took the setpoint, lags it by 0.66 rad/s × (15 ms + up to
-    // a tick), about 10.6 mrad; the arm follows the reference within the law's tracking error
-    // (a few mrad at kp 40000 with the nominal model off the plant).
-    EXPECT_LT(r.max_qd_lag, 0.66 * (0.015 + 0.0015)) << rate << " Hz";
-    EXPECT_GT(r.max_qd_lag, 0.66 * 0.015 * 0.5) << rate << " Hz";  // it does lag by the delay
-    EXPECT_LT(r.max_tracking, 0.005) << rate << " Hz";
+    // setpoints kDelay behind their time stamps (streaming.delay_s; docs/STREAMING.md): the
+    // reply's q_d, from the tick that took the setpoint, lags it by 0.66 rad/s × 50 ms, 33 mrad,
+    // and by up to 5 ms more where the loop's clock slipped (an overrun on a loaded machine);
+    // the arm follows the reference within the law's tracking error (a fraction of a mrad
+    // idle at kp 40000 with the nominal model off the plant; 16 mrad seen beside a build).
+    EXPECT_LT(r.max_qd_lag, 0.66 * (kDelay + 0.005)) << rate << " Hz";
+    EXPECT_GT(r.max_qd_lag, 0.66 * kDelay * 0.5) << rate << " Hz";  // it does lag by the delay
+    EXPECT_LT(r.max_tracking, 0.03) << rate << " Hz";
     EXPECT_LT(r.max_q_error, r.max_qd_lag + r.max_tracking + 1e-9) << rate << " Hz";
     std::printf(
         "[ streaming %4.0f Hz ] %zu setpoints: max |qd - q_sent| %.5f rad, max |q - qd| "
@@ -155,22 +177,24 @@ TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
 }
 
 TEST(DaemonStreaming, AStalledStreamDeceleratesToHoldWithAnEventAndNoFault) {
-  Daemon d("stall");
+  DaemonYaml y;
+  y.extra_sections = kStreamingSection;
+  Daemon d("stall", y);
   d.enable();
   StreamClient client(d.stream_path());
   const StreamResult r = stream_circle(client, 100.0, 1.0, 0.1, 2.0);
   ASSERT_EQ(r.refusal, "");
-  // The client stops sending, mid-motion. The timeout is 3 intervals (30 ms): the daemon's
-  // refusal arrives within it plus scheduling, not at the end of a longer wait.
+  // The client stops sending, mid-motion. The timeout is the 50 ms delay plus 3 intervals
+  // (80 ms): the daemon's refusal arrives then, plus scheduling, not at the end of a longer wait.
   const auto before = std::chrono::steady_clock::now();
   const StateMessage s = client.receive(std::chrono::milliseconds(2000));
   const double waited_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - before).count();
   EXPECT_EQ(s.status, StreamStatus::kRefused);
   EXPECT_THAT(s.reason, HasSubstr("no setpoint for"));
-  EXPECT_THAT(s.reason, HasSubstr("timeout 30.0 ms"));
-  EXPECT_LT(waited_ms, 500.0);
-  EXPECT_GT(waited_ms, 15.0);  // not before the timeout (the last reply came right after a tick)
+  EXPECT_THAT(s.reason, HasSubstr("timeout 80.0 ms"));
+  EXPECT_LT(waited_ms, 1000.0);
+  EXPECT_GT(waited_ms, 65.0);  // not before the timeout (the last reply came right after a tick)
   EXPECT_TRUE(s.state == ArmState::kStopping || s.state == ArmState::kHolding);
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
   const json status = d.process.command("status");

@@ -105,6 +105,11 @@ class StreamClient {
   /// that does not decode, with decode()'s reason; one longer than 64 KiB).
   StateMessage receive(std::optional<std::chrono::milliseconds> timeout = std::nullopt);
 
+  /// A state message that has already arrived, or nullopt at once: for a client that sends
+  /// ahead of the replies (at the loop's rate a lock-step client waits a tick for each reply).
+  /// Throws as receive().
+  std::optional<StateMessage> receive_ready();
+
   /// send(q, dq, ddq), then receive(): one sample in lockstep with its reply.
   StateMessage exchange(std::span<const double> q, std::span<const double> dq = {},
                         std::span<const double> ddq = {});

@@ -147,7 +147,7 @@ struct StreamingConfig {
   /// The stream times out after this many of its last interval without a setpoint.
   double timeout_intervals = 3.0;
   /// Setpoints the server may queue for the loop (a power of two).
-  std::size_t queue_records = 64;
+  std::size_t queue_records = 256;
 };
 
 /// The whole file.
