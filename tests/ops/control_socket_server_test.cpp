@@ -618,8 +618,12 @@ TEST_F(ControlSocketServerTest, AnEstopIsAlwaysAnsweredUnderAttack) {
   }
   int estops = 0, answered = 0;
   double slowest_s = 0.0;
+  // At least 3 s of attack and at least 11 estops (under the sanitizers on a loaded machine an
+  // estop can take half a second: a count within a fixed time would measure the machine).
   const auto end = std::chrono::steady_clock::now() + 3s;
-  while (std::chrono::steady_clock::now() < end) {
+  const auto give_up = std::chrono::steady_clock::now() + 60s;
+  while ((std::chrono::steady_clock::now() < end || estops <= 10) &&
+         std::chrono::steady_clock::now() < give_up) {
     CtlInvocation estop;
     estop.command = "estop";
     estop.client.socket_path = o.path;

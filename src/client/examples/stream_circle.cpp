@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -106,6 +107,19 @@ int main(int argc, char** argv) {
     const auto interval_ns = static_cast<std::int64_t>(std::llround(1e9 / rate_hz));
     const std::int64_t samples = static_cast<std::int64_t>(duration_s * rate_hz + 1e-9) + 1;
     const std::int64_t t0_ns = monotonic_ns();
+    // The setpoints sent, by sequence - 1: each reply names the one it answers.
+    std::vector<std::vector<double>> sent_q;
+    std::uint64_t answered = 0;
+    // Sends ahead of the replies and takes them as they come (docs/STREAMING.md: a client that
+    // waited for each reply would wait up to a loop tick every time and fall behind its clock).
+    const auto take = [&](const ctracc::client::StateMessage& reply) {
+      if (reply.status == ctracc::client::StreamStatus::kRefused) return false;
+      answered = reply.applied_sequence;
+      const std::vector<double>& setpoint = sent_q.at(answered - 1);
+      for (std::size_t i = 0; i < dof && i < reply.q.size(); ++i)
+        max_error[i] = std::max(max_error[i], std::abs(reply.q[i] - setpoint[i]));
+      return true;
+    };
     for (std::int64_t k = 0; k < samples; ++k) {
       const std::int64_t deadline_ns = t0_ns + k * interval_ns;
       sleep_until_ns(deadline_ns);
@@ -113,15 +127,22 @@ int main(int argc, char** argv) {
                                               radius_rad, period_s, q, dq);
       // The time stamp is the deadline, not the time of the send: the daemon then interpolates
       // over the intervals the samples were computed for.
+      sent_q.push_back(q);
       client.send(deadline_ns, q, dq);
       ++sent;
+      while (const std::optional<ctracc::client::StateMessage> reply = client.receive_ready()) {
+        if (!take(*reply)) {
+          std::cout << summary(sent, "refused: " + reply->reason, max_error) << '\n';
+          return kExitRefused;
+        }
+      }
+    }
+    while (answered < client.last_sequence()) {
       const ctracc::client::StateMessage reply = client.receive();
-      if (reply.status == ctracc::client::StreamStatus::kRefused) {
+      if (!take(reply)) {
         std::cout << summary(sent, "refused: " + reply.reason, max_error) << '\n';
         return kExitRefused;
       }
-      for (std::size_t i = 0; i < dof && i < reply.q.size(); ++i)
-        max_error[i] = std::max(max_error[i], std::abs(reply.q[i] - q[i]));
     }
     client.end();  // answered `refused`, "the client ended the stream": the expected end
   } catch (const ctracc::client::StreamRefusedError& e) {
