@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "ctracc/app/file_descriptor.hpp"
 #include "ctracc/app/unix_listener.hpp"
 
 namespace ctracc::app {
@@ -52,21 +53,6 @@ std::string parse_error_text(const char* what) {
   }
   return std::string(text);
 }
-
-class FileDescriptor {
- public:
-  explicit FileDescriptor(int fd = -1) noexcept : fd_(fd) {}
-  ~FileDescriptor() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FileDescriptor(const FileDescriptor&) = delete;
-  FileDescriptor& operator=(const FileDescriptor&) = delete;
-  int get() const noexcept { return fd_; }
-  int release() noexcept { return std::exchange(fd_, -1); }
-
- private:
-  int fd_;
-};
 
 struct Client {
   explicit Client(int descriptor) : fd(descriptor) {}

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <utility>
 
+#include "ctracc/app/file_descriptor.hpp"
 #include "ctracc/telemetry/regular_file.hpp"
 
 namespace ctracc::app {
@@ -24,21 +25,6 @@ sockaddr_un socket_address(const std::string& path) {
   std::memcpy(address.sun_path, path.data(), path.size());
   return address;
 }
-
-class FileDescriptor {
- public:
-  explicit FileDescriptor(int fd = -1) noexcept : fd_(fd) {}
-  ~FileDescriptor() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FileDescriptor(const FileDescriptor&) = delete;
-  FileDescriptor& operator=(const FileDescriptor&) = delete;
-  int get() const noexcept { return fd_; }
-  int release() noexcept { return std::exchange(fd_, -1); }
-
- private:
-  int fd_;
-};
 
 // Removes a socket file left behind by a daemon that died, after checking that no one accepts
 // connections on it; refuses anything else that sits at the path.
