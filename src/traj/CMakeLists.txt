@@ -6,6 +6,7 @@ ctracc_module(traj
     csv_reference.cpp
     cubic_spline.cpp
     hold_reference.cpp
+    quintic_hermite.cpp
     quintic_move.cpp
     reference_limits.cpp
     rest_quintic.cpp

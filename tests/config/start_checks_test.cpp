@@ -72,9 +72,11 @@ TEST_F(StartChecks, CsvTrajectoryIsParsedAsTheDaemonParsesIt) {
             "trajectory.csv_file: " + backwards +
                 ":3: t = 0.5 is not after t = 1 on line 2 (time must increase strictly) (line 8)");
   const std::string three = dir_.write("three.csv", "0,0,0,0\n1,0,0,0\n");
-  EXPECT_EQ(error(csv_yaml(three)),
-            "trajectory.csv_file: " + three +
-                ":1: 3 joint position column(s), the robot has 2 joints (line 8)");
+  EXPECT_EQ(
+      error(csv_yaml(three)),
+      "trajectory.csv_file: " + three +
+          ":1: 3 joint position column(s), the robot has 2 joints (or 6 columns of positions, "
+          "velocities and accelerations) (line 8)");
   const std::string big = dir_.write("big.csv", std::string((16 << 20) + 1, '#'));
   EXPECT_EQ(error(csv_yaml(big)),
             "trajectory.csv_file: " + big +

@@ -114,7 +114,8 @@ TEST(CsvReference, ErrorsNameFileAndLine) {
   EXPECT_EQ(load_error("t\n0\n"),
             "traj.csv:1: header has 1 column, expected t and one position per joint");
   EXPECT_EQ(load_error("t,q1\n0,0.1\n1,0.2\n", 2),
-            "traj.csv:2: 1 joint position column(s), the robot has 2 joints");
+            "traj.csv:2: 1 joint position column(s), the robot has 2 joints (or 6 columns of "
+            "positions, velocities and accelerations)");
   CsvReferenceOptions options;
   options.path = "/nonexistent/traj.csv";
   try {
@@ -223,6 +224,94 @@ TEST(CsvReference, LoopedSampleDoesNotAllocate) {
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_TRUE(qd.allFinite());
+}
+
+// Files with velocity and acceleration columns (t, q1 q2, dq1 dq2, ddq1 ddq2): the curve is the
+// piecewise quintic through every row's q, q̇, q̈. Rows sampled from a quintic (the rest-to-rest
+// 10u³ − 15u⁴ + 6u⁵) are reproduced exactly between the rows, where a cubic spline would not.
+TEST(CsvReference, WithDerivativeColumnsFollowsTheGivenVelocitiesAndAccelerations) {
+  const double T = 2.0;
+  auto q = [&](double t, int d) {
+    const double u = t / T;
+    if (d == 0) return u * u * u * (10 - 15 * u + 6 * u * u);
+    if (d == 1) return 30 * u * u * (1 - u) * (1 - u) / T;
+    return 60 * u * (1 - 3 * u + 2 * u * u) / (T * T);
+  };
+  std::ostringstream text;
+  text.precision(17);
+  text << "t,q1,q2,dq1,dq2,ddq1,ddq2\n";
+  for (double t : {0.0, 0.3, 0.7, 1.0, 1.6, 2.0})
+    text << t << "," << q(t, 0) << "," << -q(t, 0) << "," << q(t, 1) << "," << -q(t, 1) << ","
+         << q(t, 2) << "," << -q(t, 2) << "\n";
+  std::istringstream in(text.str());
+  CsvReferenceOptions options;
+  options.expected_dof = 2;
+  const CsvReference ref(in, "traj.csv", options);
+  EXPECT_TRUE(ref.with_derivatives());
+  EXPECT_EQ(ref.dof(), 2U);
+  EXPECT_DOUBLE_EQ(ref.duration_s(), 2.0);
+  Eigen::VectorXd qd(2), dqd(2), ddqd(2);
+  for (double t = 0.0; t <= 2.0; t += 0.01) {
+    ref.sample(t, qd, dqd, ddqd);
+    EXPECT_NEAR(qd[0], q(t, 0), 1e-12) << t;
+    EXPECT_NEAR(qd[1], -q(t, 0), 1e-12) << t;
+    EXPECT_NEAR(dqd[0], q(t, 1), 1e-11) << t;
+    EXPECT_NEAR(ddqd[1], -q(t, 2), 1e-9) << t;
+  }
+  // Without the derivative columns, the spline through the same positions is not the quintic.
+  std::ostringstream positions;
+  positions.precision(17);
+  for (double t : {0.0, 0.3, 0.7, 1.0, 1.6, 2.0}) positions << t << "," << q(t, 0) << "\n";
+  std::istringstream in2(positions.str());
+  CsvReferenceOptions one;
+  one.expected_dof = 1;
+  const CsvReference spline(in2, "traj.csv", one);
+  EXPECT_FALSE(spline.with_derivatives());
+  Eigen::VectorXd a(1), b(1), c(1);
+  spline.sample(0.5, a, b, c);
+  EXPECT_GT(std::abs(a[0] - q(0.5, 0)), 1e-5);
+}
+
+TEST(CsvReference, LoopedWithDerivativeColumnsIsC2AcrossTheWrap) {
+  const double T = 1.0, w = 2 * M_PI / T;
+  std::ostringstream text;
+  text.precision(17);
+  for (int k = 0; k <= 8; ++k) {
+    const double t = T * k / 8.0;
+    // sin, cos and -sin at 2π are 0, 1, 0 up to 1e-16: within the closure tolerance.
+    text << t << "," << 0.2 * std::sin(w * t) << "," << 0.2 * w * std::cos(w * t) << ","
+         << -0.2 * w * w * std::sin(w * t) << "\n";
+  }
+  std::istringstream in(text.str());
+  CsvReferenceOptions options;
+  options.expected_dof = 1;
+  options.loop = true;
+  const CsvReference ref(in, "loop.csv", options);
+  ASSERT_TRUE(ref.with_derivatives());
+  Eigen::VectorXd q0(1), v0(1), a0(1), q1(1), v1(1), a1(1);
+  const double e = 1e-7;
+  ref.sample(3 * T - e, q0, v0, a0);
+  ref.sample(3 * T + e, q1, v1, a1);
+  EXPECT_NEAR(q0[0], q1[0], 1e-6);
+  EXPECT_NEAR(v0[0], v1[0], 1e-5);
+  EXPECT_NEAR(a0[0], a1[0], 1e-4);
+  EXPECT_NEAR(v1[0], 0.2 * w, 1e-9);  // the given velocity at the wrap
+}
+
+TEST(CsvReference, DerivativeColumnsAreCheckedWithTheirNames) {
+  EXPECT_EQ(load_error("0,0,0,0,0,0,0\n1,0.1,0,abc,0,0,0\n", 2),
+            "traj.csv:2: velocity of joint 1 'abc' is not a finite number");
+  EXPECT_EQ(load_error("0,0,0,0,0,0,0\n1,0.1,0,0,0,0,nan\n", 2),
+            "traj.csv:2: acceleration of joint 2 'nan' is not a finite number");
+  EXPECT_EQ(load_error("0,0,0,0,0,0,0\n1,0.1,0,0.5,0,0,0\n", 2),
+            "traj.csv:2: the last row must be at rest (velocity and acceleration 0; joint 1 is "
+            "not): the reference holds it after the end (or play it with --loop)");
+  EXPECT_EQ(load_error("0,0,0,0,0,0,0\n1,0.1,0,0,0,0\n", 2),
+            "traj.csv:2: 6 fields, expected 7 (t, then 2 joint positions, velocities and "
+            "accelerations)");
+  EXPECT_EQ(load_error("0,0,0,0,0\n1,0,0,0,0\n", 2),
+            "traj.csv:1: 4 joint position column(s), the robot has 2 joints (or 6 columns of "
+            "positions, velocities and accelerations)");
 }
 
 }  // namespace

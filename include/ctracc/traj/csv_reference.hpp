@@ -15,6 +15,12 @@
 // trajectory whose velocity is continuous into that hold). With `loop`, the file is one period:
 // its last row repeats its first, the spline is periodic (C² across the wrap) and the reference
 // repeats it for ever.
+//
+// With the robot's joint count n given (expected_dof), a file may also carry velocities and
+// accelerations: rows of t, q1…qn, dq1…dqn, ddq1…ddqn (1 + 3n fields). The curve is then the
+// piecewise quintic through every row's q, q̇ and q̈ (quintic_hermite.hpp) instead of a spline;
+// a file that is not looped must end at rest (q̇ = q̈ = 0 on its last row), because the reference
+// holds that row after the end.
 
 #include <cstddef>
 #include <istream>
@@ -22,6 +28,7 @@
 #include <string>
 
 #include "ctracc/traj/cubic_spline.hpp"
+#include "ctracc/traj/quintic_hermite.hpp"
 #include "ctracc/traj/reference.hpp"
 
 namespace ctracc::traj {
@@ -52,7 +59,7 @@ class CsvReference final : public Reference {
   /// The same from a stream; `source` names it in error messages.
   CsvReference(std::istream& in, const std::string& source, const Options& options);
 
-  std::size_t dof() const noexcept override { return spline_.channels(); }
+  std::size_t dof() const noexcept override { return static_cast<std::size_t>(first_.size()); }
   void sample(double t_s, Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> dqd,
               Eigen::Ref<Eigen::VectorXd> ddqd) const noexcept override;  // rt-safe
   /// Time of the last row minus time of the first; +inf when looped.
@@ -61,15 +68,22 @@ class CsvReference final : public Reference {
   std::optional<double> period_s() const noexcept override;
   bool looped() const noexcept { return loop_; }
 
-  const CubicSpline& spline() const noexcept { return spline_; }
+  /// The file gave velocities and accelerations (the piecewise quintic through them).
+  bool with_derivatives() const noexcept { return hermite_.has_value(); }
   /// Time of the first row in the file (the reference's t = 0), s.
-  double file_start_time_s() const noexcept { return spline_.t_begin(); }
+  double file_start_time_s() const noexcept { return t_begin_; }
 
  private:
-  CsvReference(CubicSpline spline, Eigen::VectorXd first, Eigen::VectorXd last, bool loop);
+  CsvReference(std::optional<CubicSpline> spline, std::optional<QuinticHermite> hermite,
+               Eigen::VectorXd first, Eigen::VectorXd last, bool loop);
   static CsvReference load(std::istream& in, const std::string& source, const Options& options);
+  // rt-safe: the curve at file time t (within [t_begin_, t_end_]).
+  void evaluate(double t, Eigen::Ref<Eigen::VectorXd> qd, Eigen::Ref<Eigen::VectorXd> dqd,
+                Eigen::Ref<Eigen::VectorXd> ddqd) const noexcept;
 
-  CubicSpline spline_;
+  std::optional<CubicSpline> spline_;      // positions only
+  std::optional<QuinticHermite> hermite_;  // positions, velocities, accelerations
+  double t_begin_ = 0.0, t_end_ = 0.0;
   Eigen::VectorXd first_;
   Eigen::VectorXd last_;
   bool loop_ = false;
