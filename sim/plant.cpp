@@ -35,6 +35,12 @@ Plant::Plant(model::Chain true_robot, PlantOptions options)
           fmt::format("plant: disturbance term on joint {} of a {}-joint robot", term.joint, n));
     }
   }
+  for (const ExternalTorque& push : options_.disturbance.pushes) {
+    if (push.joint >= n) {
+      throw PlantError(
+          fmt::format("plant: external torque on joint {} of a {}-joint robot", push.joint, n));
+    }
+  }
   if (options_.substeps < 1)
     throw PlantError(fmt::format("plant: substeps = {} must be at least 1", options_.substeps));
   const auto size = static_cast<Eigen::Index>(n);

@@ -1,5 +1,7 @@
 #include "ctracc/app/control_cycle.hpp"
 
+#include <algorithm>
+
 namespace ctracc::app {
 
 ControlCycle::ControlCycle(hal::JointBus& bus, const traj::Reference& reference,
@@ -16,19 +18,36 @@ ControlCycle::ControlCycle(hal::JointBus& bus, const traj::Reference& reference,
     throw std::invalid_argument(
         "control cycle: bus, reference, controller and guard disagree on the number of joints");
   }
-  for (Eigen::VectorXd* v : {&qd_, &dqd_, &ddqd_, &tau_cmd_, &tau_out_, &zeros_}) v->setZero(n);
+  for (Eigen::VectorXd* v :
+       {&qd_, &dqd_, &ddqd_, &tau_cmd_, &tau_out_, &zeros_, &gravity_, &tau_teach_})
+    v->setZero(n);
   record_.assign(layout_.width(), 0.0);
 }
 
 CycleResult ControlCycle::run(const CycleCommand& command) noexcept {
   CycleResult result;
   result.read_status = bus_.read(state_);
-  if (command.torque_scale > 0.0) {
+  const bool teach = command.teach_weight > 0.0 && command.teach != nullptr;
+  const bool law = command.torque_scale > 0.0 && !(teach && command.teach_weight >= 1.0);
+  if (law) {
     reference_->sample(command.reference_time_s, qd_, dqd_, ddqd_);
     result.control_status =
         controller_->update(state_.q, state_.dq, qd_, dqd_, ddqd_, command.dt_s, tau_cmd_);
     if (command.torque_scale < 1.0) tau_cmd_ *= command.torque_scale;
-  } else {
+  }
+  if (teach) {
+    controller_->nominal_gravity(state_.q, gravity_);
+    control::teach_torque(*command.teach, state_.q, state_.dq, gravity_, tau_teach_);
+    const double w = std::min(command.teach_weight, 1.0);
+    if (law) {
+      tau_cmd_ = (1.0 - w) * tau_cmd_ + w * tau_teach_;
+    } else {
+      tau_cmd_ = tau_teach_;
+    }
+    qd_ = state_.q;
+    dqd_ = state_.dq;
+    ddqd_.setZero();
+  } else if (!law) {
     qd_ = state_.q;
     dqd_ = state_.dq;
     ddqd_.setZero();
@@ -53,7 +72,7 @@ CycleResult ControlCycle::run(const CycleCommand& command) noexcept {
   result.write_status = bus_.write(tau_out_);
 
   if (sink_ != nullptr) {
-    const Eigen::VectorXd& rho = command.torque_scale > 0.0 ? controller_->rho() : zeros_;
+    const Eigen::VectorXd& rho = law ? controller_->rho() : zeros_;
     layout_.pack(record_, command.log_time_s, qd_, state_.q, dqd_, state_.dq, tau_out_, rho);
     result.record_pushed = sink_->push(record_);
   }

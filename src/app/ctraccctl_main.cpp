@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
        "approach the start of FILE.csv (t,q1,...,qn), follow it, hold at its end (--loop: "
        "repeat it until hold, disable or a stop)"},
       {"hold", "decelerate within the limits and hold where the arm comes to rest"},
+      {"teach",
+       "hand guiding from holding: gravity compensation and damping, soft-limit walls (hold "
+       "ends it)"},
       {"disable", "come to rest, hold, then leave power (safety.disable_action)"},
       {"estop", "emergency stop: latch a fault and apply the fault reaction"},
       {"reset", "clear a latched fault (CiA 402 drives in Fault are reset too)"},

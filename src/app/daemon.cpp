@@ -223,6 +223,8 @@ void Daemon::start() {
   loop_options.stream.timeout_intervals = config_.streaming.timeout_intervals;
   loop_options.stream.first_timeout_s = config_.streaming.max_interval_s;
   loop_options.stream.delay_s = config_.streaming.delay_s;
+  loop_options.teach = config_.teach.torque;
+  loop_options.machine.teach_blend_s = config_.teach.blend_s;
   loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
   if (stream_) loop_->attach_stream(*stream_);
   if (config_.run.enable_on_start) {
@@ -400,6 +402,19 @@ nlohmann::json Daemon::hold() {
   return command(kCommandHold, "hold");
 }
 
+nlohmann::json Daemon::teach() {
+  const LoopView v = snapshot_.read();
+  if (v.state == DaemonState::kTeach) return error_reply("already in teach");
+  nlohmann::json refused = refuse_unless_holding(v, "teach");
+  if (!refused.is_null()) return refused;
+  nlohmann::json reply = command(kCommandTeach, "teach");
+  // The state may have changed between the check and the tick (a fault, a stream).
+  const LoopView after = snapshot_.read();
+  if (after.state != DaemonState::kTeach)
+    return error_reply(fmt::format("cannot teach while {}", to_string(after.state)));
+  return reply;
+}
+
 nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
   LoopChanges changes;
   changes.motion = &request;
@@ -431,13 +446,14 @@ nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
 nlohmann::json Daemon::refuse_unless_holding(const LoopView& v, const char* name) const {
   if (!loop_running_.load()) return error_reply("the loop is not running");
   if (v.state == DaemonState::kHolding) return nullptr;
-  return error_reply(fmt::format("cannot {} while {}{}", name, to_string(v.state),
-                                 v.state == DaemonState::kDisabled ? " (enable first)"
-                                 : v.state == DaemonState::kMoving ||
-                                         v.state == DaemonState::kTracking ||
-                                         v.state == DaemonState::kStopping
-                                     ? " (hold first)"
-                                     : ""));
+  return error_reply(
+      fmt::format("cannot {} while {}{}", name, to_string(v.state),
+                  v.state == DaemonState::kDisabled ? " (enable first)"
+                  : v.state == DaemonState::kMoving || v.state == DaemonState::kTracking ||
+                          v.state == DaemonState::kStreaming || v.state == DaemonState::kTeach ||
+                          v.state == DaemonState::kStopping
+                      ? " (hold first)"
+                      : ""));
 }
 
 nlohmann::json Daemon::start_trajectory(std::unique_ptr<traj::Reference> trajectory,
@@ -667,8 +683,11 @@ nlohmann::json Daemon::reload() noexcept {
     const bool keep_theta =
         controller && controller->rule_base_count() > 0 &&
         controller_fingerprint(*controller) == controller_fingerprint(*controller_);
-    if (controller || limits || motion) {
+    const bool teach = plan.teach_changed;
+    if (controller || limits || motion || teach) {
       LoopChanges changes;
+      changes.teach = teach ? &next.teach.torque : nullptr;  // copied by the loop
+      changes.teach_blend_s = next.teach.blend_s;
       changes.controller = controller.get();
       changes.adopt_theta = keep_theta;
       changes.limits = limits.get();
@@ -681,6 +700,7 @@ nlohmann::json Daemon::reload() noexcept {
     config_.controller = next.controller;
     config_.safety = next.safety;
     config_.motion = next.motion;
+    config_.teach = next.teach;
     config_.trajectory = next.trajectory;
     config_.values = next.values;
     ++reloads_applied_;
@@ -813,6 +833,7 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
     if (cmd == "status" || cmd == "stats") return status_json();
     if (cmd == "enable") return enable();
     if (cmd == "hold") return hold();
+    if (cmd == "teach") return teach();
     if (cmd == "move") return move(request);
     if (cmd == "track") return track();
     if (cmd == "play") return play(request);
@@ -820,9 +841,8 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
     if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
     return error_reply(fmt::format(
-        "unknown command '{}' (status, stats, enable, move, track, play, hold, disable, estop, "
-        "reset, "
-        "reload, dump)",
+        "unknown command '{}' (status, stats, enable, move, track, play, hold, teach, disable, "
+        "estop, reset, reload, dump)",
         cmd));
   } catch (const std::exception& e) {
     return error_reply(e.what());

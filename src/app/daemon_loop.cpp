@@ -57,6 +57,12 @@ void DaemonLoop::begin(std::int64_t first_deadline_ns) noexcept {
 }
 
 void DaemonLoop::sample_now(double loop_t) noexcept {
+  if (teaching_) {
+    now_q_ = cycle_.state().q;
+    now_dq_ = cycle_.state().dq;
+    now_ddq_.setZero();
+    return;
+  }
   active_->sample(loop_t - active_start_s_, now_q_, now_dq_, now_ddq_);
 }
 
@@ -104,6 +110,8 @@ void DaemonLoop::on_event(DaemonEvent event, double loop_t) noexcept {
     powered_ = !bus_.request_power(false);
   }
   if (after == DaemonState::kFaulted) trajectory_ = nullptr;
+  // Entering teach, the law holds on at the hold position while the teach torque blends in.
+  teaching_ = after == DaemonState::kTeach;
 }
 
 void DaemonLoop::start_motion(MotionRequest& request, LoopChanges& changes,
@@ -132,6 +140,7 @@ void DaemonLoop::start_motion(MotionRequest& request, LoopChanges& changes,
       return;
     }
     machine_.on(event, loop_t);
+    teaching_ = false;  // a move from teach starts from the measured state
     trajectory_ = nullptr;
     use(move_, loop_t);
     changes.motion_duration_s = move_.duration_s();
@@ -163,6 +172,10 @@ void DaemonLoop::apply(LoopChanges& changes, double loop_t) noexcept {
   }
   if (changes.limits != nullptr) cycle_.guard().set_limits(*changes.limits);
   if (changes.stop_limits != nullptr) options_.stop_limits = *changes.stop_limits;
+  if (changes.teach != nullptr) {
+    options_.teach = *changes.teach;  // same sizes: no allocation
+    machine_.set_teach_blend_s(changes.teach_blend_s);
+  }
   if (changes.limits != nullptr || changes.stop_limits != nullptr) update_stream_limits();
   if (changes.motion != nullptr) start_motion(*changes.motion, changes, loop_t);
   changes.state_after = machine_.state();
@@ -188,6 +201,7 @@ void DaemonLoop::take_commands(std::uint32_t commands, std::int64_t now_ns,
   }
   if (commands & kCommandEnable) on_event(DaemonEvent::kEnable, loop_t);
   if (commands & kCommandHold) on_event(DaemonEvent::kHold, loop_t);
+  if (commands & kCommandTeach) on_event(DaemonEvent::kTeach, loop_t);
   if (commands & kCommandDisable) on_event(DaemonEvent::kDisable, loop_t);
   if (commands & kCommandStop) on_event(DaemonEvent::kStop, loop_t);
   if (commands & kCommandStopNow) on_event(DaemonEvent::kStopNow, loop_t);
@@ -241,6 +255,8 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   command.tick = tick_;
   command.overrun = timing.missed_periods > 0;
   command.torque_scale = machine_.torque_scale(loop_t);
+  command.teach_weight = machine_.teach_weight(loop_t);
+  command.teach = &options_.teach;
   const CycleResult result = cycle_.run(command);
 
   if (!result.guard_ok) on_event(DaemonEvent::kFault, loop_t);

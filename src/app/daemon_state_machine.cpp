@@ -24,6 +24,8 @@ const char* to_string(DaemonState state) noexcept {
       return "stopped";
     case DaemonState::kStreaming:
       return "streaming";
+    case DaemonState::kTeach:
+      return "teach";
   }
   return "unknown";
 }
@@ -60,6 +62,8 @@ const char* to_string(DaemonEvent event) noexcept {
       return "reset";
     case DaemonEvent::kStream:
       return "stream";
+    case DaemonEvent::kTeach:
+      return "teach";
   }
   return "unknown";
 }
@@ -90,7 +94,8 @@ DaemonStateMachine::Next DaemonStateMachine::next(DaemonEvent event) const noexc
     case S::kHolding:
       if (event == E::kMove || event == E::kTrack) return go(S::kMoving, P::kNone);
       if (event == E::kStream) return go(S::kStreaming, P::kNone);
-      if (event == E::kHold) return go(S::kHolding, P::kNone);  // already: nothing to do
+      if (event == E::kTeach) return go(S::kTeach, P::kNone, true);  // the blend's clock
+      if (event == E::kHold) return go(S::kHolding, P::kNone);       // already: nothing to do
       if (event == E::kDisable) return go(S::kDisabling, P::kDisable, true);
       if (event == E::kStop) return go(S::kDisabling, P::kExit, true);
       return same;
@@ -106,6 +111,15 @@ DaemonStateMachine::Next DaemonStateMachine::next(DaemonEvent event) const noexc
       if (state_ == S::kMoving && event == E::kArrived) return go(S::kHolding, P::kNone);
       if (state_ == S::kMoving && event == E::kApproachDone) return go(S::kTracking, P::kNone);
       if (state_ == S::kTracking && event == E::kTrajectoryDone) return go(S::kHolding, P::kNone);
+      return same;
+    case S::kTeach:
+      // The arm is where the hand left it, maybe moving: a hold, a disable or a stop bring it
+      // to rest from its measured state, a move starts from there. A trajectory or a stream
+      // starts from holding only.
+      if (event == E::kMove) return go(S::kMoving, P::kNone);
+      if (event == E::kHold) return go(S::kStopping, P::kNone);
+      if (event == E::kDisable) return go(S::kStopping, P::kDisable);
+      if (event == E::kStop) return go(S::kStopping, P::kExit);
       return same;
     case S::kStopping:
       if (pending_ == P::kNone && event == E::kMove) return go(S::kMoving, P::kNone);
@@ -185,6 +199,8 @@ TorqueMode DaemonStateMachine::torque_mode() const noexcept {
                                                              : TorqueMode::kControl;
     case DaemonState::kFaulted:
       return TorqueMode::kFaultReaction;
+    case DaemonState::kTeach:
+      return TorqueMode::kTeach;
     case DaemonState::kDisabled:
     case DaemonState::kStopped:
       return TorqueMode::kZero;
@@ -195,6 +211,7 @@ TorqueMode DaemonStateMachine::torque_mode() const noexcept {
 double DaemonStateMachine::torque_scale(double now_s) const noexcept {
   switch (torque_mode()) {
     case TorqueMode::kControl:
+    case TorqueMode::kTeach:  // the law's share is 1 - teach_weight()
       return 1.0;
     case TorqueMode::kRamp:
       if (!(options_.stop_ramp_s > 0.0)) return 0.0;
@@ -204,6 +221,12 @@ double DaemonStateMachine::torque_scale(double now_s) const noexcept {
       return 0.0;
   }
   return 0.0;
+}
+
+double DaemonStateMachine::teach_weight(double now_s) const noexcept {
+  if (state_ != DaemonState::kTeach) return 0.0;
+  if (!(options_.teach_blend_s > 0.0)) return 1.0;
+  return std::clamp((now_s - since_s_) / options_.teach_blend_s, 0.0, 1.0);
 }
 
 bool DaemonStateMachine::brake_requested() const noexcept {

@@ -25,6 +25,9 @@ void classify(const std::string& key, ReloadPlan& plan) {
   } else if (under(key, "motion")) {
     plan.applied.push_back(key);
     plan.motion_changed = true;
+  } else if (under(key, "teach")) {
+    plan.applied.push_back(key);
+    plan.teach_changed = true;
   } else if (under(key, "trajectory")) {
     // Swapping the reference under a moving arm would make the desired position jump.
     plan.next_enable.push_back(key);

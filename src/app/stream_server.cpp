@@ -28,6 +28,7 @@ namespace wire = ctracc::client;
 
 static_assert(
     static_cast<int>(DaemonState::kStreaming) == static_cast<int>(wire::ArmState::kStreaming) &&
+        static_cast<int>(DaemonState::kTeach) == static_cast<int>(wire::ArmState::kTeach) &&
         static_cast<int>(DaemonState::kStopped) == static_cast<int>(wire::ArmState::kStopped) &&
         static_cast<int>(DaemonState::kFaulted) == static_cast<int>(wire::ArmState::kFaulted),
     "the wire's arm states are the daemon's (docs/STREAMING.md)");

@@ -70,6 +70,8 @@ const char* to_string(ArmState state) noexcept {
       return "stopped";
     case ArmState::kStreaming:
       return "streaming";
+    case ArmState::kTeach:
+      return "teach";
   }
   return "unknown";
 }
@@ -203,8 +205,8 @@ std::string decode(std::span<const std::uint8_t> in, StateMessage& out) {
   if (status > static_cast<std::uint8_t>(StreamStatus::kWaiting))
     return fmt::format("stream status {} is not 0, 1 or 2", status);
   const auto state = get<std::uint8_t>(in, 7);
-  if (state > static_cast<std::uint8_t>(ArmState::kStreaming))
-    return fmt::format("arm state {} is not 0 to 8", state);
+  if (state > static_cast<std::uint8_t>(ArmState::kTeach))
+    return fmt::format("arm state {} is not 0 to 9", state);
   const std::size_t n = get<std::uint16_t>(in, 36);
   const std::size_t reason_bytes = get<std::uint16_t>(in, 38);
   if (n > kMaxStreamJoints) return fmt::format("{} joints; at most {}", n, kMaxStreamJoints);

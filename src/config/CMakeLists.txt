@@ -6,6 +6,7 @@ ctracc_module(config
     controller_section.cpp
     hal_section.cpp
     motion_section.cpp
+    teach_section.cpp
     reference_limit_check.cpp
     safety_section.cpp
     trajectory_section.cpp

@@ -243,6 +243,7 @@ Config load_config_file(const std::string& path) {
   c.hal.socketcan.enable_at_start = c.safety.disable_action != safety::DisableAction::kBrake;
   c.motion = detail::read_motion(root.map("motion"), c.nominal);
   check_approach_within_motion(c);
+  c.teach = detail::read_teach(root.map("teach"), c.safety.guard);
   // The configured trajectory within the reference limits (ctraccd checks it again when it
   // starts; a hold where the robot is has nothing to check).
   if (trajectory) {

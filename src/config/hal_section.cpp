@@ -67,6 +67,35 @@ SimPlantConfig read_sim_plant(YamlMap m, std::size_t n, const std::string& defau
                         number_text(d.angular_frequency_rad_s), number_text(d.phase_rad));
   }
   m.record("disturbance", text + "]");
+  const YAML::Node pushes = m.node("external_torque");
+  if (pushes.IsDefined() && !pushes.IsNull()) {
+    if (!pushes.IsSequence())
+      m.fail("external_torque", "expected a list of {joint, torque_Nm, start_s, end_s}");
+    if (pushes.size() > kMaxDisturbanceTerms) {
+      m.fail("external_torque", fmt::format("{} entries, at most {} (each is evaluated every "
+                                            "sub-step)",
+                                            pushes.size(), kMaxDisturbanceTerms));
+    }
+    for (std::size_t k = 0; k < pushes.size(); ++k) {
+      YamlMap entry(pushes[k], m.file(), m.key_path(fmt::format("external_torque[{}]", k)));
+      sim::ExternalTorque e;
+      if (!entry.has("joint")) entry.fail("joint", "required key is missing");
+      e.joint = static_cast<std::size_t>(entry.integer_in("joint", 1, 1, static_cast<long>(n)) - 1);
+      e.torque_Nm = entry.number_in("torque_Nm", 0.0, -1e6, 1e6);
+      e.start_s = entry.number_in("start_s", 0.0, 0.0, 1e9);
+      e.end_s = entry.number_in("end_s", e.start_s, 0.0, 1e9);
+      if (!(e.end_s > e.start_s)) entry.fail("end_s", "must be after start_s");
+      entry.finish();
+      s.plant.disturbance.pushes.push_back(e);
+    }
+  }
+  text = "[";
+  for (const sim::ExternalTorque& e : s.plant.disturbance.pushes) {
+    text += fmt::format("{}{{joint: {}, torque_Nm: {}, start_s: {}, end_s: {}}}",
+                        text.size() == 1 ? "" : ", ", e.joint + 1, number_text(e.torque_Nm),
+                        number_text(e.start_s), number_text(e.end_s));
+  }
+  m.record("external_torque", text + "]");
   YamlMap encoder = m.map("encoder");
   s.plant.encoder.position_resolution_rad = encoder.number_in("resolution_rad", 0.0, 0.0, 1.0);
   s.plant.encoder.position_noise_rad = encoder.number_in("position_noise_rad", 0.0, 0.0, 1.0);

@@ -39,6 +39,9 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
 /// `motion`: the reference limits (defaults from the URDF's <limit velocity>).
 MotionConfig read_motion(YamlMap m, const model::Chain& chain);
 
+/// `teach`: the teach torque, its walls inside `guard`'s position limits.
+TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard);
+
 /// The FNV-1a hex of a file's bytes for Config::values ("" when it cannot be read).
 std::string file_content_hash(const std::string& path);
 

@@ -8,6 +8,7 @@ ctracc_module(control
     lyapunov.cpp
     riccati.cpp
     rule_base_layout.cpp
+    teach_torque.cpp
   PUBLIC_DEPS ctracc::model Eigen3::Eigen)
 
 # The per-tick hot path (Ctracc::update and the rule bases): at -O3 gcc vectorises the plain

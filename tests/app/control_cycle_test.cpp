@@ -10,6 +10,7 @@
 
 #include "allocation_counter.hpp"
 #include "ctracc/config/config.hpp"
+#include "ctracc/model/dynamics.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/sim/simulated_joint_bus.hpp"
 #include "ctracc/telemetry/log_writer.hpp"
@@ -53,7 +54,7 @@ struct Rig {
     writer->stop();
     std::filesystem::remove(::testing::TempDir() + "/ctracc_cycle_test.csv");
   }
-  ctracc::app::CycleResult tick(std::uint64_t k, double scale = 1.0) {
+  ctracc::app::CycleResult tick(std::uint64_t k, double scale = 1.0, double teach_weight = 0.0) {
     ctracc::app::CycleCommand c;
     c.reference_time_s = 1e-3 * static_cast<double>(k);
     c.log_time_s = c.reference_time_s;
@@ -61,6 +62,8 @@ struct Rig {
     c.now_ns = bus->now_ns();
     c.tick = k;
     c.torque_scale = scale;
+    c.teach_weight = teach_weight;
+    c.teach = &config.teach.torque;
     return cycle->run(c);
   }
 
@@ -112,6 +115,46 @@ TEST(ControlCycle, NoAllocationNoLockOverNormalTicksAndAFault) {
   for (; k < 2300; ++k) rig.tick(k, 0.0);  // disabled ticks too
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(ctracc::test::thread_lock_count() - locks_before, 0u);
+}
+
+// Teach: the torque is G₀(q) − D q̇ (walls aside) with G₀ from an independent copy of the
+// nominal model; the reference shown to the guard is the measured state; a weight in between
+// mixes the law's torque (taken from a twin cycle on the same state) and the teach torque.
+TEST(ControlCycle, TeachTorqueIsGravityLessDampingAndBlendsWithTheLaw) {
+  Rig teach;
+  ctracc::model::Dynamics nominal(teach.config.nominal);
+  for (std::uint64_t k = 0; k < 3; ++k) teach.tick(k, 1.0, 1.0);
+  const ctracc::hal::JointState& s = teach.cycle->state();
+  Eigen::VectorXd g(2);
+  nominal.gravity(s.q, g);
+  const Eigen::VectorXd want = g - teach.config.teach.torque.damping_Nms.cwiseProduct(s.dq);
+  EXPECT_GT(g.norm(), 1.0);  // the arm is loaded by gravity where it starts
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    EXPECT_NEAR(teach.cycle->tau_requested()[i], want[i], 1e-9) << i;
+    EXPECT_DOUBLE_EQ(teach.cycle->qd()[i], s.q[i]);  // no reference: no tracking error
+    EXPECT_DOUBLE_EQ(teach.cycle->dqd()[i], s.dq[i]);
+  }
+  EXPECT_FALSE(teach.guard->faulted());
+  // Three twins on the same first state: the law alone, half and half, teach alone.
+  Rig a, b;
+  a.tick(0, 1.0, 0.0);
+  b.tick(0, 1.0, 0.5);
+  Rig c;
+  c.tick(0, 1.0, 1.0);
+  for (Eigen::Index i = 0; i < 2; ++i) {
+    EXPECT_NEAR(b.cycle->tau_requested()[i],
+                0.5 * a.cycle->tau_requested()[i] + 0.5 * c.cycle->tau_requested()[i], 1e-9);
+  }
+  EXPECT_GT((a.cycle->tau_requested() - c.cycle->tau_requested()).norm(), 1e-3);  // they differ
+}
+
+TEST(ControlCycle, TeachTicksAllocateNothing) {
+  Rig rig;
+  rig.tick(0);
+  ctracc::test::NoAllocationScope scope;
+  for (std::uint64_t k = 1; k < 500; ++k) rig.tick(k, 1.0, k < 250 ? 0.5 : 1.0);
+  EXPECT_EQ(scope.allocations(), 0u);
+  EXPECT_FALSE(rig.guard->faulted());
 }
 
 }  // namespace

@@ -43,6 +43,7 @@ const std::vector<Start> kStarts = {
     {"moving", {E::kEnable, E::kMove}, S::kMoving, '-'},
     {"tracking", {E::kEnable, E::kTrack, E::kApproachDone}, S::kTracking, '-'},
     {"streaming", {E::kEnable, E::kStream}, S::kStreaming, '-'},
+    {"teach", {E::kEnable, E::kTeach}, S::kTeach, '-'},
     {"stopping", {E::kEnable, E::kMove, E::kHold}, S::kStopping, '-'},
     {"stopping d", {E::kEnable, E::kMove, E::kDisable}, S::kStopping, 'd'},
     {"stopping x", {E::kEnable, E::kMove, E::kStop}, S::kStopping, 'x'},
@@ -53,56 +54,60 @@ const std::vector<Start> kStarts = {
     {"stopped", {E::kStopNow}, S::kStopped, '-'},
 };
 
-const std::array<DaemonEvent, 15> kEvents = {
-    E::kEnable,       E::kMove,           E::kTrack,  E::kHold,     E::kArrived,
-    E::kApproachDone, E::kTrajectoryDone, E::kAtRest, E::kPowerOff, E::kDisable,
-    E::kStop,         E::kStopNow,        E::kFault,  E::kReset,    E::kStream};
+const std::array<DaemonEvent, 16> kEvents = {
+    E::kEnable,         E::kMove,   E::kTrack,    E::kHold,    E::kArrived, E::kApproachDone,
+    E::kTrajectoryDone, E::kAtRest, E::kPowerOff, E::kDisable, E::kStop,    E::kStopNow,
+    E::kFault,          E::kReset,  E::kStream,   E::kTeach};
 
 // Each entry: state letter, pending, accepted ('+' or '.').
 // States: D disabled, H holding, M moving, T tracking, S stopping, G disabling, F faulted,
-// X stopped, R streaming. E.g. "S d +" = stopping with a disable pending, accepted.
+// X stopped, R streaming, L teach (lead-through). E.g. "S d +" = stopping with a disable
+// pending, accepted.
 // Columns: enable, move, track, hold, arrived, approach done, trajectory done, at rest,
-//          power off, disable, stop, stop now, fault, reset, stream.
-const std::vector<std::array<const char*, 15>> kTable = {
+//          power off, disable, stop, stop now, fault, reset, stream, teach.
+const std::vector<std::array<const char*, 16>> kTable = {
     // disabled
     {"H-+", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "D-.", "X-+", "X-+", "F-+",
-     "D-.", "D-."},
+     "D-.", "D-.", "D-."},
     // holding
     {"H-.", "M-+", "M-+", "H-+", "H-.", "H-.", "H-.", "H-.", "H-.", "Gd+", "Gx+", "X-+", "F-+",
-     "H-.", "R-+"},
+     "H-.", "R-+", "L-+"},
     // moving
     {"M-.", "M-+", "M-.", "S-+", "H-+", "T-+", "M-.", "M-.", "M-.", "Sd+", "Sx+", "X-+", "F-+",
-     "M-.", "M-."},
+     "M-.", "M-.", "M-."},
     // tracking
     {"T-.", "M-+", "T-.", "S-+", "T-.", "T-.", "H-+", "T-.", "T-.", "Sd+", "Sx+", "X-+", "F-+",
-     "T-.", "T-."},
+     "T-.", "T-.", "T-."},
     // streaming: as moving and tracking, and a stream only starts from holding
     {"R-.", "M-+", "R-.", "S-+", "R-.", "R-.", "R-.", "R-.", "R-.", "Sd+", "Sx+", "X-+", "F-+",
-     "R-.", "R-."},
+     "R-.", "R-.", "R-."},
+    // teach: a hold, a disable or a stop decelerate from the measured state; a move starts there
+    {"L-.", "M-+", "L-.", "S-+", "L-.", "L-.", "L-.", "L-.", "L-.", "Sd+", "Sx+", "X-+", "F-+",
+     "L-.", "L-.", "L-."},
     // stopping
     {"S-.", "M-+", "S-.", "S-+", "S-.", "S-.", "S-.", "H-+", "S-.", "Sd+", "Sx+", "X-+", "F-+",
-     "S-.", "S-."},
+     "S-.", "S-.", "S-."},
     // stopping with a disable pending: a move or a hold would cancel the disable: refused
     {"Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Sd.", "Gd+", "Sd.", "Sd.", "Sx+", "X-+", "F-+",
-     "Sd.", "Sd."},
+     "Sd.", "Sd.", "Sd."},
     // stopping with an exit pending
     {"Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Sx.", "Gx+", "Sx.", "Sx.", "Sx.", "X-+", "Fx+",
-     "Sx.", "Sx."},
+     "Sx.", "Sx.", "Sx."},
     // disabling for a disable
     {"Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "Gd.", "D-+", "Gd.", "Gx+", "X-+", "F-+",
-     "Gd.", "Gd."},
+     "Gd.", "Gd.", "Gd."},
     // disabling for an exit
     {"Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "Gx.", "X-+", "Gx.", "Gx.", "X-+", "Fx+",
-     "Gx.", "Gx."},
+     "Gx.", "Gx.", "Gx."},
     // faulted
     {"F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "F-.", "Fx+", "X-+", "F-.",
-     "D-+", "F-."},
+     "D-+", "F-.", "F-."},
     // faulted with an exit pending: a reset does not cancel a stop
     {"Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "Fx.", "X-+", "Fx.",
-     "Fx.", "Fx."},
+     "Fx.", "Fx.", "Fx."},
     // stopped: terminal
     {"X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.", "X-.",
-     "X-.", "X-."},
+     "X-.", "X-.", "X-."},
 };
 
 S state_of(char c) {
@@ -123,6 +128,8 @@ S state_of(char c) {
       return S::kFaulted;
     case 'R':
       return S::kStreaming;
+    case 'L':
+      return S::kTeach;
     default:
       return S::kStopped;
   }
@@ -180,6 +187,9 @@ TEST(DaemonStateMachine, TorqueOfEachState) {
         break;
       case S::kFaulted:
         want = TorqueMode::kFaultReaction;
+        break;
+      case S::kTeach:
+        want = TorqueMode::kTeach;
         break;
       default:
         break;
@@ -282,6 +292,36 @@ TEST(DaemonStateMachine, ResetLeadsToDisabledAndAFaultAgainLatches) {
   EXPECT_EQ(m.state(), S::kDisabled);
   EXPECT_TRUE(m.on(E::kFault, 3.001));
   EXPECT_EQ(m.state(), S::kFaulted);
+}
+
+TEST(DaemonStateMachine, TeachBlendsItsTorqueInAndAStopLeavesIt) {
+  DaemonStateMachine::Options o = options(DisableAction::kBrake);
+  o.teach_blend_s = 0.4;
+  DaemonStateMachine m(o);
+  EXPECT_FALSE(m.on(E::kTeach, 0.0));  // not from disabled: no power
+  m.on(E::kEnable, 0.0);
+  EXPECT_DOUBLE_EQ(m.teach_weight(1.0), 0.0);
+  ASSERT_TRUE(m.on(E::kTeach, 1.0));
+  EXPECT_EQ(m.torque_mode(), TorqueMode::kTeach);
+  EXPECT_DOUBLE_EQ(m.teach_weight(1.0), 0.0);  // the law's torque at first ...
+  EXPECT_DOUBLE_EQ(m.teach_weight(1.1), 0.25);
+  EXPECT_DOUBLE_EQ(m.teach_weight(1.3), 0.75);
+  EXPECT_DOUBLE_EQ(m.teach_weight(1.4), 1.0);  // ... the teach torque alone after 0.4 s
+  EXPECT_DOUBLE_EQ(m.teach_weight(9.0), 1.0);
+  EXPECT_DOUBLE_EQ(m.torque_scale(1.2), 1.0);  // the law runs while it has a share
+  ASSERT_TRUE(m.on(E::kDisable, 10.0));
+  EXPECT_EQ(m.state(), S::kStopping);  // to rest under the law first, then the brakes
+  EXPECT_DOUBLE_EQ(m.teach_weight(10.0), 0.0);
+  EXPECT_TRUE(m.disable_pending());
+}
+
+TEST(DaemonStateMachine, TeachWithoutABlendIsTheTeachTorqueAtOnce) {
+  DaemonStateMachine::Options o = options(DisableAction::kBrake);
+  o.teach_blend_s = 0.0;
+  DaemonStateMachine m(o);
+  m.on(E::kEnable, 0.0);
+  m.on(E::kTeach, 2.0);
+  EXPECT_DOUBLE_EQ(m.teach_weight(2.0), 1.0);
 }
 
 }  // namespace

@@ -423,8 +423,8 @@ std::vector<Refusal> state_refusals() {
   }
   {
     Bytes b = kStateExample;
-    b[7] = 9;
-    r.push_back({"state 9", b, "arm state 9 is not 0 to 8"});
+    b[7] = 10;
+    r.push_back({"state 10", b, "arm state 10 is not 0 to 9"});
   }
   {
     Bytes b = state_with(36, 65);

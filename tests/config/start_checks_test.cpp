@@ -318,5 +318,38 @@ TEST_F(StartChecks, StreamingKeysAreChecked) {
               testing::HasSubstr("streaming.colour"));
 }
 
+TEST_F(StartChecks, TeachKeysAreCheckedAndDefaultFromTheGuard) {
+  // Joint limits ±3.14 rad, effort limits 250 and 150 N·m (the URDF's).
+  const Config c = load_config_file(dir_.write("teach.yaml", two_link_yaml()));
+  const control::TeachTorqueOptions& t = c.teach.torque;
+  EXPECT_DOUBLE_EQ(t.wall_lower_rad[0], -3.14 + 0.1);
+  EXPECT_DOUBLE_EQ(t.wall_upper_rad[1], 3.14 - 0.1);
+  EXPECT_DOUBLE_EQ(t.wall_stiffness_Nm_rad[0], 2.0 * 250.0 / 0.1);  // effort at half the margin
+  EXPECT_DOUBLE_EQ(t.wall_stiffness_Nm_rad[1], 2.0 * 150.0 / 0.1);
+  EXPECT_DOUBLE_EQ(t.wall_damping_Nms[1], 0.05 * 3000.0);
+  EXPECT_DOUBLE_EQ(t.wall_damping_depth_rad, 0.002);
+  EXPECT_DOUBLE_EQ(t.damping_Nms[0], 1.0);
+  EXPECT_DOUBLE_EQ(c.teach.blend_s, 0.2);
+  EXPECT_EQ(error(two_link_yaml("teach:\n  wall_stiffness_Nm_rad: [5000, 1000]\n")),
+            "teach.wall_stiffness_Nm_rad: joint 2: 1000 N·m/rad is below "
+            "safety.effort_limit_Nm / teach.wall_margin_rad = 1500: the wall would not reach the "
+            "effort limit before the position limit (line 7)");
+  EXPECT_EQ(error(two_link_yaml("safety:\n  position_lower_rad: [-0.1, -3]\n"
+                                "  position_upper_rad: [0.1, 3]\n")),
+            "teach.wall_margin_rad: joint 1: 0.1 rad inside each of the position limits [-0.1, "
+            "0.1] (safety.position_lower_rad, safety.position_upper_rad) leaves no room");
+  EXPECT_THAT(error(two_link_yaml("teach:\n  damping_Nms: [1, -2]\n")),
+              testing::HasSubstr("teach.damping_Nms: joint 2: must not be negative"));
+  EXPECT_THAT(error(two_link_yaml("teach:\n  wall_margin_rad: 0\n")),
+              testing::HasSubstr("teach.wall_margin_rad: 0 is out of range (0, 1]"));
+  EXPECT_THAT(error(two_link_yaml("teach:\n  wall_damping_depth_rad: 0.2\n")),
+              testing::HasSubstr("teach.wall_damping_depth_rad: 0.2 is out of range (0, 0.1]"));
+  EXPECT_THAT(error(two_link_yaml("teach:\n  blend_s: -1\n")), testing::HasSubstr("teach.blend_s"));
+  EXPECT_THAT(error("robot:\n  urdf: " + kNominalUrdf + "\nhal:\n  sim:\n    urdf: " + kTrueUrdf +
+                    "\n    external_torque:\n"
+                    "      - {joint: 1, torque_Nm: 2, start_s: 3, end_s: 2}\n"),
+              testing::HasSubstr("external_torque[0].end_s: must be after start_s"));
+}
+
 }  // namespace
 }  // namespace ctracc::config::test

@@ -17,3 +17,8 @@ ctracc_add_test(test_control_ctracc
   SOURCES ctracc_test.cpp
   LIBS ctracc::control ctracc::model
   LABELS unit)
+
+ctracc_add_test(test_control_teach_torque
+  SOURCES teach_torque_test.cpp
+  LIBS ctracc::control
+  LABELS unit)

@@ -21,3 +21,7 @@ ctracc_add_test(test_integration_daemon_streaming SOURCES daemon_streaming_test.
 target_include_directories(test_integration_daemon_streaming PRIVATE
                            ${PROJECT_SOURCE_DIR}/src/client/examples)
 add_dependencies(test_integration_daemon_streaming ctraccd)
+# Teach (hand guiding) with a simulated hand: soft-limit walls, let go, hold.
+ctracc_add_test(test_integration_daemon_teach SOURCES daemon_teach_test.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 600)
+add_dependencies(test_integration_daemon_teach ctraccd)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ctracc/control/ctracc.hpp"
+#include "ctracc/control/teach_torque.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 #include "ctracc/safety/guard.hpp"
 #include "ctracc/telemetry/tick_record_layout.hpp"
@@ -37,6 +38,11 @@ struct CycleCommand {
   /// the reference is then the measured state, so the guard sees no tracking error); in between
   /// = the controller's torque scaled (the ramp to zero on stop).
   double torque_scale = 1.0;
+  /// Teach (hand guiding): the share of the teach torque (control/teach_torque.hpp), 0 … 1;
+  /// the law's torque has 1 − teach_weight (and is not run at 1). With a positive weight the
+  /// reference shown to the guard and telemetry is the measured state: there is none.
+  double teach_weight = 0.0;
+  const control::TeachTorqueOptions* teach = nullptr;  ///< required with teach_weight > 0
 };
 
 struct CycleResult {
@@ -83,7 +89,7 @@ class ControlCycle {
   RecordSink* sink_;
   telemetry::TickRecordLayout layout_;
   hal::JointState state_;
-  Eigen::VectorXd qd_, dqd_, ddqd_, tau_cmd_, tau_out_, zeros_;
+  Eigen::VectorXd qd_, dqd_, ddqd_, tau_cmd_, tau_out_, zeros_, gravity_, tau_teach_;
   std::vector<double> record_;
 };
 

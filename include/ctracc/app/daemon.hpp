@@ -99,6 +99,7 @@ class Daemon final : public ControlHandler {
   void loop_body() noexcept;
   nlohmann::json enable();
   nlohmann::json hold();
+  nlohmann::json teach();
   nlohmann::json track();
   nlohmann::json play(const nlohmann::json& request);
   // The refusal of a trajectory command outside holding (null when holding).

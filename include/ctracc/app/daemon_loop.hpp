@@ -64,6 +64,10 @@ struct LoopChanges {
   /// The limits every stop is planned with (reference limits); null = unchanged.
   const traj::RestQuinticLimits* stop_limits = nullptr;
   MotionRequest* motion = nullptr;
+  /// The teach torque's gains and walls (copied by the loop; sized as the running ones);
+  /// null = unchanged.
+  const control::TeachTorqueOptions* teach = nullptr;
+  double teach_blend_s = -1.0;  ///< with `teach`: the blend into teach, s
 
   // Written by the loop before it acknowledges:
   bool theta_adopted = false;
@@ -81,6 +85,7 @@ enum LoopCommand : std::uint32_t {
   kCommandStopNow = 1U << 4,
   kCommandEnable = 1U << 5,
   kCommandHold = 1U << 6,
+  kCommandTeach = 1U << 7,
 };
 
 /// How the loop follows a setpoint stream (streaming.*, docs/STREAMING.md).
@@ -101,6 +106,8 @@ struct DaemonLoopOptions {
   /// The limits every stop (hold, disable, SIGTERM) is planned with.
   traj::RestQuinticLimits stop_limits;
   StreamLoopOptions stream;
+  /// The torque of teach (teach.*); sized for the bus's joints.
+  control::TeachTorqueOptions teach;
 };
 
 class DaemonLoop {
@@ -138,7 +145,8 @@ class DaemonLoop {
   void start_motion(MotionRequest& request, LoopChanges& changes, double loop_t) noexcept;
   void take_commands(std::uint32_t commands, std::int64_t now_ns, double loop_t) noexcept;
   void on_event(DaemonEvent event, double loop_t) noexcept;
-  /// The running reference's state at loop time t into now_q_, now_dq_, now_ddq_.
+  /// The running reference's state at loop time t into now_q_, now_dq_, now_ddq_ (in teach:
+  /// the measured q, q̇ and no acceleration).
   void sample_now(double loop_t) noexcept;
   void use(const traj::Reference& reference, double loop_t) noexcept;
   void hold_at(const Eigen::VectorXd& q, double loop_t) noexcept;
@@ -177,6 +185,8 @@ class DaemonLoop {
   std::int64_t first_deadline_ns_ = 0;
   std::uint64_t tick_ = 0;
   bool powered_ = true;  // what the bus was last asked for
+  // In teach there is no reference: what a stop or a move starts from is the measured state.
+  bool teaching_ = false;
 
   // The setpoint stream (null: none). The loop takes every setpoint at once (so that the reply
   // is prompt) into its own queue, and follows them delay_s behind the client's clock: client

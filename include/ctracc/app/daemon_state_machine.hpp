@@ -25,9 +25,10 @@ enum class DaemonState : std::uint8_t {
   kFaulted,    ///< a fault is latched: the guard's reaction until reset
   kStopped,    ///< the loop has ended (terminal)
   kStreaming,  ///< an application streams setpoints (docs/STREAMING.md)
+  kTeach,      ///< hand guiding: gravity compensation, damping, soft-limit walls (no reference)
 };
 const char* to_string(DaemonState state) noexcept;
-inline constexpr int kDaemonStateCount = 9;
+inline constexpr int kDaemonStateCount = 10;
 
 enum class DaemonEvent : std::uint8_t {
   kEnable,          ///< ctraccctl enable: power on and hold where the arm is
@@ -45,9 +46,10 @@ enum class DaemonEvent : std::uint8_t {
   kFault,           ///< the guard has a latched fault (an estop included)
   kReset,           ///< ctraccctl reset, the guard's latch cleared
   kStream,          ///< the first setpoint of a stream was taken (from holding only)
+  kTeach,           ///< ctraccctl teach: hand guiding (from holding only)
 };
 const char* to_string(DaemonEvent event) noexcept;
-inline constexpr int kDaemonEventCount = 15;
+inline constexpr int kDaemonEventCount = 16;
 
 /// What the tick does with the torque.
 enum class TorqueMode : std::uint8_t {
@@ -55,6 +57,7 @@ enum class TorqueMode : std::uint8_t {
   kControl,        ///< the controller's torque (holding, moving, tracking, stopping)
   kRamp,           ///< the controller's torque times torque_scale() (disabling with a ramp)
   kFaultReaction,  ///< the guard's reaction (faulted)
+  kTeach,          ///< the teach torque, blended in from the law's over teach_blend_s (teach)
 };
 
 using safety::DisableAction;
@@ -67,6 +70,9 @@ struct DaemonStateMachineOptions {
   /// kBrake: how long the law holds after the drives were told to brake, s, so that the brakes
   /// have closed before the torque goes (safety.brake_delay_s).
   double brake_delay_s = 0.2;
+  /// kTeach: the torque goes from the law's to the teach torque linearly over this long, s
+  /// (teach.blend_s), so that entering teach is no step in the torque.
+  double teach_blend_s = 0.2;
 };
 
 class DaemonStateMachine {
@@ -94,6 +100,11 @@ class DaemonStateMachine {
   /// The factor on the controller's torque at `now_s`: 1 under control, 1 → 0 linearly over
   /// stop_ramp_s while disabling with a ramp, 0 otherwise.
   double torque_scale(double now_s) const noexcept;
+  /// The teach torque's share at `now_s`: 0 → 1 linearly over teach_blend_s from the start of
+  /// teach (the law's torque has the rest); 0 in every other state.
+  double teach_weight(double now_s) const noexcept;
+  /// rt-safe: a new teach.blend_s (a reload); a blend under way goes on with it.
+  void set_teach_blend_s(double blend_s) noexcept { options_.teach_blend_s = blend_s; }
   /// While disabling: the drives should be told to leave operation (kBrake) now.
   bool brake_requested() const noexcept;
   /// Loop time at which the current state's clock started (disabling, faulted with an exit).

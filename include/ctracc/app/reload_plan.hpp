@@ -12,12 +12,13 @@
 namespace ctracc::app {
 
 struct ReloadPlan {
-  std::vector<std::string> applied;      ///< controller.*, safety.*, motion.*: at the next tick
+  std::vector<std::string> applied;      ///< controller.*, safety.*, motion.*, teach.*: next tick
   std::vector<std::string> next_enable;  ///< trajectory.*: used from the next enable
   std::vector<std::string> refused;      ///< everything else: needs a restart
   bool controller_changed = false;
   bool limits_changed = false;
   bool motion_changed = false;  ///< the reference limits (motion.*) that stops are planned with
+  bool teach_changed = false;   ///< the teach torque (teach.*)
 
   bool changed() const { return !applied.empty() || !next_enable.empty() || !refused.empty(); }
   /// "FILE: loop.stop_ramp_s, robot.gravity_m_s2: changed; needs a restart (nothing applied)".

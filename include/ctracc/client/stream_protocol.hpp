@@ -65,6 +65,7 @@ enum class ArmState : std::uint8_t {
   kFaulted = 6,
   kStopped = 7,
   kStreaming = 8,
+  kTeach = 9,
 };
 const char* to_string(ArmState state) noexcept;
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ctracc/control/ctracc.hpp"
+#include "ctracc/control/teach_torque.hpp"
 #include "ctracc/hal/bus_load.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/model/chain.hpp"
@@ -101,6 +102,13 @@ struct MotionConfig {
   double stop_max_s = 10.0;                 ///< the longest a stop's deceleration may take
 };
 
+/// `teach`: hand guiding (ctraccctl teach): gravity compensation, damping, soft-limit walls.
+struct TeachConfig {
+  control::TeachTorqueOptions torque;  ///< the walls at the guard's limits less the margin
+  double wall_margin_rad = 0.1;        ///< the walls sit this far inside safety.position_*
+  double blend_s = 0.2;                ///< entering teach, the torque blends over this long
+};
+
 /// `run`: how long a run lasts.
 struct RunConfig {
   double duration_s = 20.0;  ///< `ctracc sim`: the simulated time
@@ -161,6 +169,7 @@ struct Config {
   HalConfig hal;
   SafetyConfig safety;
   MotionConfig motion;
+  TeachConfig teach;
   TelemetryConfig telemetry;
   ControlSocketConfig control_socket;
   StreamingConfig streaming;

@@ -113,6 +113,12 @@ class Ctracc {
   /// sizes (false otherwise, nothing changed). Keeps the adaptation across a reload.
   bool adopt_adaptation(const Ctracc& other) noexcept;
 
+  /// rt-safe: the nominal model's gravity torque G₀(q) (teach compensates it alone).
+  void nominal_gravity(const Eigen::Ref<const Eigen::VectorXd>& q,
+                       Eigen::Ref<Eigen::VectorXd> g) noexcept {
+    model_.gravity(q, g);
+  }
+
   /// Ticks refused (kInvalidInput or kNonFiniteOutput) and ticks without adaptation because of dt.
   std::uint64_t invalid_inputs() const noexcept { return invalid_inputs_; }
   std::uint64_t skipped_adaptations() const noexcept { return skipped_adaptations_; }

@@ -16,11 +16,23 @@ struct DisturbanceTerm {
   double phase_rad = 0.0;  ///< term = amplitude sin(ω t + phase)
 };
 
-struct DisturbanceOptions {
-  std::vector<DisturbanceTerm> terms;
+/// A torque from outside on one joint over a time window, e.g. a hand pushing the arm in teach:
+/// it acts with τ (towards positive q for a positive torque_Nm), on [start_s, end_s) of plant
+/// time.
+struct ExternalTorque {
+  std::size_t joint = 0;
+  double torque_Nm = 0.0;
+  double start_s = 0.0;
+  double end_s = 0.0;
 };
 
-/// rt-safe: Σ amplitude sin(ω t + phase) per joint into `out` (zeroed first). No allocation.
+struct DisturbanceOptions {
+  std::vector<DisturbanceTerm> terms;
+  std::vector<ExternalTorque> pushes;
+};
+
+/// rt-safe: Σ amplitude sin(ω t + phase) per joint, less the external torques acting at t (F
+/// opposes τ in (1)), into `out` (zeroed first). No allocation.
 void disturbance_torque(const DisturbanceOptions& options, double t_s,
                         Eigen::Ref<Eigen::VectorXd> out);
 

@@ -37,7 +37,7 @@ RECV_BYTES = 65536  # far more than the largest message (40 + 32*64 + 240 bytes)
 # The numbers of the status and daemon-state fields, in order (docs/STREAMING.md, "State").
 STATUSES = ("active", "refused", "waiting")
 ARM_STATES = ("disabled", "holding", "moving", "tracking", "stopping", "disabling", "faulted",
-              "stopped", "streaming")
+              "stopped", "streaming", "teach")
 
 
 class ProtocolError(ValueError):
@@ -208,7 +208,7 @@ def decode_state(b: bytes) -> State:
     if status >= len(STATUSES):
         raise ProtocolError(f"stream status {status} is not 0, 1 or 2")
     if state >= len(ARM_STATES):
-        raise ProtocolError(f"arm state {state} is not 0 to 8")
+        raise ProtocolError(f"arm state {state} is not 0 to 9")
     if n > MAX_JOINTS:
         raise ProtocolError(f"{n} joints; at most {MAX_JOINTS}")
     if r > MAX_REASON_BYTES:

@@ -159,7 +159,7 @@ class DecoderRefusals(unittest.TestCase):
         self.refuses(d, patched(good, "<I", 0, 0x50535443), "magic 0x50535443 is not 0x54535443")
         self.refuses(d, patched(good, "<H", 4, 0), "version 0 is not 1")
         self.refuses(d, patched(good, "<B", 6, 3), "stream status 3 is not 0, 1 or 2")
-        self.refuses(d, patched(good, "<B", 7, 9), "arm state 9 is not 0 to 8")
+        self.refuses(d, patched(good, "<B", 7, 10), "arm state 10 is not 0 to 9")
         self.refuses(d, patched(good, "<H", 36, 65), "65 joints; at most 64")
         self.refuses(d, patched(good, "<H", 38, 241) + bytes(241),
                      "a reason of 241 bytes; at most 240")
