@@ -33,13 +33,14 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string config = dir + "/ctracc.yaml";
-  // Three configurations a reload alternates between: two controllers, and limits tight
-  // enough (0.3 rad/s) that the tracking arm faults.
+  // Three configurations a reload alternates between: two controllers (and teach torques), and
+  // limits tight enough (0.3 rad/s) that the tracking arm faults.
   DaemonYaml a;
   a.telemetry_decimation = 50;
   DaemonYaml b = a;
   b.kv = 380;
   b.tracking_error_limit_rad = 0.45;
+  b.extra_sections = "teach:\n  damping_Nms: 3\n  wall_margin_rad: 0.2\n";  // teach reloads
   DaemonYaml c = a;
   c.velocity_limit_rad_s = "0.3";
   const DaemonYaml* configs[3] = {&a, &b, &c};
@@ -62,7 +63,7 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   std::mt19937 rng(20261217);
   std::uniform_int_distribution<int> pick(0, 99);
   int enables = 0, estops = 0, resets = 0, reloads = 0, faults_seen = 0, disables = 0, moves = 0,
-      tracks = 0;
+      tracks = 0, teaches = 0;
   std::string last_state = "disabled";
   const auto check_status = [&](const char* after) {
     const json s = daemon.handle({{"cmd", "status"}});
@@ -92,8 +93,12 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
       // where the reference is).
       const json to = {pick(rng) / 50.0 - 1.0, pick(rng) / 50.0 - 1.0};
       if (daemon.handle({{"cmd", "move"}, {"to", to}}).value("ok", false)) ++moves;
-    } else if (r < 36) {
+    } else if (r < 34) {
       daemon.handle({{"cmd", "hold"}});
+    } else if (r < 36) {
+      // Teach starts from holding only, which random commands rarely leave the arm in.
+      daemon.handle({{"cmd", "enable"}});
+      if (daemon.handle({{"cmd", "teach"}}).value("ok", false)) ++teaches;
     } else if (r < 42) {
       daemon.handle({{"cmd", "disable"}});
       ++disables;
@@ -138,11 +143,13 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   EXPECT_GT(disables, 5);
   EXPECT_GT(moves, 20);
   EXPECT_GT(tracks, 5);
+  EXPECT_GT(teaches, 5);
   EXPECT_GT(faults_seen, 5);
   EXPECT_NE(summary.find("ctraccd stopped after"), std::string::npos) << summary;
   std::cout << "soak: " << ticks << " ticks, " << enables << " enables, " << moves << " moves, "
-            << tracks << " tracks, " << disables << " disables, " << estops << " estops, " << resets
-            << " resets, " << reloads << " reloads, " << faults_seen << " faults seen\n"
+            << tracks << " tracks, " << teaches << " teaches, " << disables << " disables, "
+            << estops << " estops, " << resets << " resets, " << reloads << " reloads, "
+            << faults_seen << " faults seen\n"
             << summary << '\n';
   std::filesystem::remove_all(dir);
 }
