@@ -189,6 +189,49 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
   }
 }
 
+namespace {
+
+// `ctraccctl events [--last N] [--follow]`: one line per event, "TIME EVENT: MESSAGE".
+int run_events(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
+  std::uint64_t after = 0;
+  bool first = true;
+  for (;;) {
+    nlohmann::json reply;
+    try {
+      reply = request_with_retry(invocation.client,
+                                 {{"cmd", "events"}, {"after", after}, {"max", 10000}});
+    } catch (const ControlConnectError& e) {
+      if (!first) return kCtlExitOk;  // followed until the daemon ended
+      err << "ctraccctl: " << e.what() << '\n';
+      return kCtlExitNoDaemon;
+    }
+    if (!reply.value("ok", false)) {
+      err << "ctraccctl: events: " << reply.value("error", std::string("refused")) << '\n';
+      return kCtlExitFailed;
+    }
+    const nlohmann::json& events = reply["events"];
+    std::size_t skip = 0;
+    if (first && events.size() > invocation.last) skip = events.size() - invocation.last;
+    for (std::size_t k = 0; k < events.size(); ++k) {
+      const nlohmann::json& e = events[k];
+      after = std::max(after, e.value("sequence", std::uint64_t{0}));
+      if (k < skip) continue;
+      if (invocation.json) {
+        out << e.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+      } else {
+        out << e.value("time", std::string()) << ' ' << e.value("event", std::string()) << ": "
+            << e.value("message", std::string()) << '\n';
+      }
+    }
+    out.flush();
+    first = false;
+    if (!invocation.follow) return kCtlExitOk;
+    std::this_thread::sleep_for(std::chrono::duration<double>(invocation.follow_interval_s));
+  }
+}
+
+}  // namespace
+
 int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
   const std::string& command = invocation.command;
   if (std::find(std::begin(kCtlCommands), std::end(kCtlCommands), command) ==
@@ -199,6 +242,14 @@ int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ost
   if (!invocation.out_file.empty() && command != "dump") {
     err << "ctraccctl: --out is an option of dump only\n";
     return kCtlExitUsage;
+  }
+  if (command == "events") {
+    try {
+      return run_events(invocation, out, err);
+    } catch (const std::exception& e) {
+      err << "ctraccctl: events: " << e.what() << '\n';
+      return kCtlExitFailed;
+    }
   }
   try {
     nlohmann::json request = invocation.arguments;

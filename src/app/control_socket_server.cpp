@@ -55,8 +55,18 @@ std::string parse_error_text(const char* what) {
 }
 
 struct Client {
-  explicit Client(int descriptor) : fd(descriptor) {}
+  explicit Client(int descriptor) : fd(descriptor) {
+    // Who connected, for the event log (docs/OPERATIONS.md, "Events").
+    ucred cred{};
+    socklen_t size = sizeof cred;
+    if (::getsockopt(descriptor, SOL_SOCKET, SO_PEERCRED, &cred, &size) == 0) {
+      peer = {{"uid", cred.uid}, {"pid", cred.pid}};
+    } else {
+      peer = nlohmann::json::object();
+    }
+  }
   FileDescriptor fd;
+  nlohmann::json peer;
   std::string in;           // received bytes not yet answered
   std::size_t scanned = 0;  // bytes of `in` known to hold no newline
   std::string out;          // reply bytes not yet sent
@@ -69,7 +79,8 @@ struct Client {
 
 }  // namespace
 
-std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed) {
+std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed,
+                               const nlohmann::json* peer) {
   malformed = true;
   try {
     nlohmann::json request;
@@ -89,6 +100,11 @@ std::string control_reply_line(ControlHandler& handler, const std::string& line,
     if (cmd == request.end()) return error_line("request has no \"cmd\"");
     if (!cmd->is_string()) return error_line("request \"cmd\" is not a string");
     malformed = false;
+    if (peer != nullptr) {
+      request["peer"] = *peer;
+    } else {
+      request.erase("peer");  // only the server knows who the peer is
+    }
     nlohmann::json reply = handler.handle(request);
     const auto ok = reply.is_object() ? reply.find("ok") : reply.end();
     if (!reply.is_object() || ok == reply.end() || !ok->is_boolean()) {
@@ -233,7 +249,7 @@ void ControlSocketServer::run() noexcept {
         return;
       }
       bool malformed = false;
-      c.out = control_reply_line(handler_, line, malformed);
+      c.out = control_reply_line(handler_, line, malformed, &c.peer);
       c.out += '\n';
       (malformed ? malformed_ : requests_).fetch_add(1, std::memory_order_relaxed);
       c.deadline = now + idle;

@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
       {"reload", "read the configuration file again and apply it (like SIGHUP)"},
       {"stats", "the statistics of status (--json: the reply object as is)"},
       {"dump", "the post-mortem records of the latched fault, as CSV"},
+      {"events",
+       "the last events (state changes, faults, overruns, commands, reloads), one a line "
+       "(--follow: and every new one)"},
   };
   std::string to, max_velocity, max_acceleration, play_file;
   double duration_s = 0.0;
@@ -72,6 +75,13 @@ int main(int argc, char** argv) {
       sub->add_option("--max-acceleration", max_acceleration,
                       "rad/s^2 (m/s^2): one value or one per joint, at most "
                       "motion.max_acceleration_rad_s2");
+    }
+    if (std::string(c.name) == "events") {
+      sub->add_option("--last", invocation.last, "print this many of the latest events")
+          ->capture_default_str()
+          ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
+      sub->add_flag("--follow", invocation.follow,
+                    "then print every new event until the daemon ends (or Ctrl-C)");
     }
     if (std::string(c.name) == "play") {
       sub->add_option("FILE", play_file,

@@ -227,6 +227,11 @@ void Daemon::start() {
   loop_options.machine.teach_blend_s = config_.teach.blend_s;
   loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
   if (stream_) loop_->attach_stream(*stream_);
+  EventLogOptions event_options;
+  event_options.history = config_.telemetry.event_history;
+  event_options.ring_records = config_.telemetry.event_ring_records;
+  events_ = std::make_unique<EventLog>(event_options, config_.nominal.joint_names());
+  loop_->attach_events(events_->ring());
   if (config_.run.enable_on_start) {
     // Enable, then the configured trajectory through its approach, before the first tick.
     const Eigen::VectorXd q = cycle_->state().q;
@@ -253,6 +258,7 @@ void Daemon::start() {
     trajectory_ = std::move(motion);
   }
   if (log_) log_->start();
+  events_->start();
 
   rt::RtThreadOptions t;
   t.name = "ctracc-loop";
@@ -332,6 +338,7 @@ std::string Daemon::stop() {
     request_stop_now();
   }
   thread_.join();
+  events_->stop();  // the loop's last events (the stop's states) are logged
   bus_->stop();
   std::string theta_line = "no adaptive parameters";
   const control::Ctracc& controller = cycle_->controller();
@@ -422,8 +429,11 @@ nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
   if (changes.motion_refusal == MotionRefusal::kState) {
     return error_reply(fmt::format("cannot {} while {}{}", name, to_string(changes.state_after),
                                    changes.state_after == DaemonState::kDisabled ? " (enable first)"
+                                   : changes.state_after == DaemonState::kFaulted ? " (reset first)"
                                    : changes.state_after == DaemonState::kMoving ||
-                                           changes.state_after == DaemonState::kTracking
+                                           changes.state_after == DaemonState::kTracking ||
+                                           changes.state_after == DaemonState::kStreaming ||
+                                           changes.state_after == DaemonState::kTeach
                                        ? " (hold first)"
                                        : ""));
   }
@@ -448,7 +458,8 @@ nlohmann::json Daemon::refuse_unless_holding(const LoopView& v, const char* name
   if (v.state == DaemonState::kHolding) return nullptr;
   return error_reply(
       fmt::format("cannot {} while {}{}", name, to_string(v.state),
-                  v.state == DaemonState::kDisabled ? " (enable first)"
+                  v.state == DaemonState::kDisabled  ? " (enable first)"
+                  : v.state == DaemonState::kFaulted ? " (reset first)"
                   : v.state == DaemonState::kMoving || v.state == DaemonState::kTracking ||
                           v.state == DaemonState::kStreaming || v.state == DaemonState::kTeach ||
                           v.state == DaemonState::kStopping
@@ -643,7 +654,8 @@ nlohmann::json Daemon::reload() noexcept {
   try {
     const auto refuse = [this](const std::string& message) {
       ++reloads_refused_;
-      spdlog::warn("reload refused, the running configuration stays: {}", message);
+      events_->record("reload", 4, "reload refused, the running configuration stays: " + message,
+                      {{"OK", "false"}, {"ERROR", message}});
       return error_reply(message);
     };
     if (!loop_running_.load()) return refuse("the loop is not running");
@@ -709,9 +721,11 @@ nlohmann::json Daemon::reload() noexcept {
       std::string keys;
       for (const auto& k : plan.applied) keys += (keys.empty() ? "" : ", ") + k;
       for (const auto& k : plan.next_enable) keys += (keys.empty() ? "" : ", ") + k;
-      spdlog::info("reloaded {}: {} (Θ {})", next.file, keys, theta);
+      events_->record("reload", 5, fmt::format("reloaded {}: {} (Θ {})", next.file, keys, theta),
+                      {{"OK", "true"}, {"APPLIED", keys}, {"THETA", theta}});
     } else {
-      spdlog::info("reloaded {}: nothing changed", next.file);
+      events_->record("reload", 5, fmt::format("reloaded {}: nothing changed", next.file),
+                      {{"OK", "true"}, {"APPLIED", ""}});
     }
     return {{"ok", true},
             {"command", "reload"},
@@ -721,7 +735,9 @@ nlohmann::json Daemon::reload() noexcept {
             {"theta", theta}};
   } catch (const std::exception& e) {
     ++reloads_refused_;
-    spdlog::warn("reload refused, the running configuration stays: {}", e.what());
+    events_->record("reload", 4,
+                    std::string("reload refused, the running configuration stays: ") + e.what(),
+                    {{"OK", "false"}, {"ERROR", e.what()}});
     return error_reply(e.what());
   }
 }
@@ -820,6 +836,64 @@ nlohmann::json Daemon::dump_json() const {
 }
 
 nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
+  nlohmann::json reply = dispatch(request);
+  record_command(request, reply);
+  return reply;
+}
+
+void Daemon::record_command(const nlohmann::json& request, const nlohmann::json& reply) noexcept {
+  try {
+    if (!request.is_object() || !request.contains("cmd") || !request["cmd"].is_string()) return;
+    const std::string cmd = request["cmd"].get<std::string>();
+    // Queries change nothing: only what an operator did is an event.
+    if (cmd == "status" || cmd == "stats" || cmd == "dump" || cmd == "events") return;
+    std::vector<std::pair<std::string, std::string>> fields{{"COMMAND", cmd}};
+    std::string who = "a client in the process";
+    const auto peer = request.find("peer");
+    if (peer != request.end() && peer->is_object() && peer->contains("uid")) {
+      const std::string uid = (*peer)["uid"].dump();
+      const std::string pid = peer->value("pid", nlohmann::json()).dump();
+      who = fmt::format("uid {} (pid {})", uid, pid);
+      fields.emplace_back("UID", uid);
+      fields.emplace_back("PID", pid);
+    }
+    const bool ok = reply.value("ok", false);
+    fields.emplace_back("OK", ok ? "true" : "false");
+    std::string outcome;
+    if (ok) {
+      outcome = reply.contains("state") && reply["state"].is_string()
+                    ? "ok, state " + reply["state"].get<std::string>()
+                    : "ok";
+    } else {
+      const std::string error = reply.value("error", std::string("refused"));
+      outcome = "refused: " + error;
+      fields.emplace_back("ERROR", error);
+    }
+    events_->record("command", cmd == "estop" ? 4 : 5,
+                    fmt::format("{} from {}: {}", cmd, who, outcome), std::move(fields));
+  } catch (...) {
+    // An event that cannot be formatted is not worth failing the reply for.
+  }
+}
+
+nlohmann::json Daemon::events_json(const nlohmann::json& request) const {
+  const auto after = request.value("after", std::uint64_t{0});
+  const auto max = std::min<std::uint64_t>(request.value("max", std::uint64_t{100}), 10000);
+  nlohmann::json list = nlohmann::json::array();
+  for (const EventRecord& r : events_->since(after, static_cast<std::size_t>(max))) {
+    nlohmann::json fields = nlohmann::json::object();
+    for (const auto& [k, v] : r.fields) fields[k] = v;
+    list.push_back({{"sequence", r.sequence},
+                    {"time", r.time},
+                    {"event", r.event},
+                    {"priority", r.priority},
+                    {"message", r.message},
+                    {"fields", fields}});
+  }
+  return {{"ok", true}, {"events", list}, {"lost", events_->lost()}};
+}
+
+nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
   try {
     if (!request.is_object() || !request.contains("cmd") || !request["cmd"].is_string()) {
       return error_reply("a request is a JSON object with a string \"cmd\"");
@@ -840,9 +914,10 @@ nlohmann::json Daemon::handle(const nlohmann::json& request) noexcept {
     if (cmd == "disable") return command(kCommandDisable, "disable");
     if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
+    if (cmd == "events") return events_json(request);
     return error_reply(fmt::format(
         "unknown command '{}' (status, stats, enable, move, track, play, hold, teach, disable, "
-        "estop, reset, reload, dump)",
+        "estop, reset, reload, dump, events)",
         cmd));
   } catch (const std::exception& e) {
     return error_reply(e.what());

@@ -1,6 +1,7 @@
 #include "ctracc/app/daemon_loop.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "ctracc/rt/monotonic_clock.hpp"
@@ -264,6 +265,7 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   machine_.advance(loop_t);
 
   publish(timing, loop_t, start_ns);
+  report_events(timing, loop_t);
   if (stream_notify_) {
     // After the publish: the server's reply carries this tick.
     stream_->notify();
@@ -283,6 +285,47 @@ void DaemonLoop::publish(const rt::TickTiming& timing, double loop_t,
   snapshot_.publish(machine_.state(), machine_.exit_pending(), tick_, loop_t, cycle_.state().q,
                     cycle_.state().dq, cycle_.qd(), cycle_.tau_applied(), cycle_.controller().rho(),
                     guard.faulted() ? guard.fault() : safety::FaultRecord{}, stream_view_);
+}
+
+void DaemonLoop::push_event(const LoopEvent& event) noexcept {
+  std::array<double, kLoopEventWidth> record{};
+  encode_loop_event(event, record.data());
+  events_->try_push(record);  // a full ring counts the loss (EventLog::lost)
+}
+
+void DaemonLoop::report_events(const rt::TickTiming& timing, double loop_t) noexcept {
+  if (events_ == nullptr) return;
+  const safety::Guard& guard = cycle_.guard();
+  if (guard.faulted() && !reported_fault_) {
+    LoopEvent e;
+    e.kind = LoopEventKind::kFault;
+    e.fault = guard.fault();
+    e.tick = e.fault.tick;
+    e.loop_time_s = e.fault.time_s;
+    push_event(e);
+  }
+  reported_fault_ = guard.faulted();
+  if (machine_.state() != reported_state_) {
+    LoopEvent e;
+    e.kind = LoopEventKind::kState;
+    e.tick = tick_;
+    e.loop_time_s = loop_t;
+    e.from = reported_state_;
+    e.to = machine_.state();
+    push_event(e);
+    reported_state_ = machine_.state();
+  }
+  missed_unreported_ += timing.missed_periods;
+  if (missed_unreported_ > 0 && loop_t - overruns_reported_s_ >= 1.0) {
+    LoopEvent e;
+    e.kind = LoopEventKind::kOverruns;
+    e.tick = tick_;
+    e.loop_time_s = loop_t;
+    e.count = missed_unreported_;
+    push_event(e);
+    missed_unreported_ = 0;
+    overruns_reported_s_ = loop_t;
+  }
 }
 
 void DaemonLoop::update_stream_limits() noexcept {

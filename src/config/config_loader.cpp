@@ -110,6 +110,13 @@ TelemetryConfig read_telemetry(YamlMap m, std::size_t n) {
   t.fsync_on_stop = m.boolean("fsync_on_stop", t.fsync_on_stop);
   t.keep_logs =
       static_cast<std::size_t>(m.integer_in("keep_logs", static_cast<long>(t.keep_logs), 0, 100));
+  t.event_history = static_cast<std::size_t>(
+      m.integer_in("event_history", static_cast<long>(t.event_history), 1, 65536));
+  const long events =
+      m.integer_in("event_ring_records", static_cast<long>(t.event_ring_records), 16, 65536);
+  if ((events & (events - 1)) != 0)
+    m.fail("event_ring_records", fmt::format("{} is not a power of two", events));
+  t.event_ring_records = static_cast<std::size_t>(events);
   m.finish();
   return t;
 }

@@ -13,3 +13,4 @@ ctracc_add_test(test_app_reload_plan SOURCES reload_plan_test.cpp LIBS ctracc::a
 ctracc_add_test(test_app_version SOURCES version_test.cpp LIBS ctracc::app LABELS unit)
 target_compile_definitions(test_app_version PRIVATE CTRACC_EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd)
+ctracc_add_test(test_app_event_log SOURCES event_log_test.cpp LIBS ctracc::app LABELS unit)

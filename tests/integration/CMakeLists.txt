@@ -25,3 +25,7 @@ add_dependencies(test_integration_daemon_streaming ctraccd)
 ctracc_add_test(test_integration_daemon_teach SOURCES daemon_teach_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 600)
 add_dependencies(test_integration_daemon_teach ctraccd)
+# Events (state changes, faults, commands with their peer, reloads) and ctraccctl events.
+ctracc_add_test(test_integration_daemon_events SOURCES daemon_events_test.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_daemon_events ctraccd ctraccctl)

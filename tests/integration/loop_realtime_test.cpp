@@ -1,6 +1,8 @@
 // The daemon's loop thread, in process: after start, a second of tracking at 1 kHz allocates
-// nothing and takes no lock anywhere in the process (the test thread only sleeps meanwhile; the
-// log writer thread runs too). With a fault latched and reacted to, the same.
+// nothing and takes no lock anywhere in the process but the event log's thread (the test thread
+// only sleeps meanwhile; the log writer thread runs too). With a fault latched and reacted to,
+// the same. The event log's thread formats the fault's and the state change's events (it
+// allocates and locks, off the loop: docs/OPERATIONS.md, "Events").
 
 #include <gtest/gtest.h>
 
@@ -23,12 +25,17 @@ TEST(LoopRealtime, NoAllocationAndNoLockWhileTrackingAndFaulted) {
   daemon.start();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // past any first-tick effects
 
-  const auto allocations = ctracc::test::process_allocation_count();
-  const auto locks = ctracc::test::process_lock_count();
+  const pid_t events = ctracc::test::find_thread("ctracc-events");
+  ASSERT_GT(events, 0);
+  const auto allocations =
+      ctracc::test::process_allocation_count() - ctracc::test::allocations_of_thread(events);
+  const auto locks = ctracc::test::process_lock_count() - ctracc::test::locks_of_thread(events);
   const auto ticks = daemon.published_ticks();
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // feedback stops at 1.5 s
-  const auto allocations_after = ctracc::test::process_allocation_count();
-  const auto locks_after = ctracc::test::process_lock_count();
+  const auto allocations_after =
+      ctracc::test::process_allocation_count() - ctracc::test::allocations_of_thread(events);
+  const auto locks_after =
+      ctracc::test::process_lock_count() - ctracc::test::locks_of_thread(events);
   const auto ticks_after = daemon.published_ticks();
 
   EXPECT_GT(ticks_after - ticks, 1000u);

@@ -82,11 +82,15 @@ TEST_F(ControlSocketServerTest, AnswersOneRequestPerLine) {
   EXPECT_TRUE(server.running());
   RawClient client(server.options().path);
   ASSERT_TRUE(client.connected());
+  // The handler gets the request with the peer's credentials as the kernel has them.
+  const json peer = {{"uid", ::getuid()}, {"pid", ::getpid()}};
   const json reply = reply_of(client, "{\"cmd\": \"status\"}\n");
-  EXPECT_EQ(reply, json::parse(R"({"ok": true, "echo": {"cmd": "status"}})"));
-  // The same connection takes further requests; CR LF line ends are accepted.
-  EXPECT_EQ(reply_of(client, "{\"cmd\":\"enable\",\"x\":1}\r\n")["echo"],
-            json::parse(R"({"cmd":"enable","x":1})"));
+  EXPECT_EQ(reply, json({{"ok", true}, {"echo", {{"cmd", "status"}, {"peer", peer}}}}));
+  // The same connection takes further requests; CR LF line ends are accepted; a peer the
+  // client claims is replaced by the real one.
+  EXPECT_EQ(
+      reply_of(client, "{\"cmd\":\"enable\",\"x\":1,\"peer\":{\"uid\":0,\"pid\":1}}\r\n")["echo"],
+      json({{"cmd", "enable"}, {"x", 1}, {"peer", peer}}));
   EXPECT_EQ(handler.calls.load(), 2);
   EXPECT_EQ(server.stats().requests, 2u);
   EXPECT_EQ(server.stats().connections, 1u);

@@ -72,12 +72,17 @@ struct CtlInvocation {
   ControlClientOptions client;
   bool json = false;     ///< print the reply object as is (one line)
   std::string out_file;  ///< dump: write the CSV here instead of to `out`
+  /// events: print the last this many, then (follow) every new one until the daemon ends.
+  std::size_t last = 20;
+  bool follow = false;
+  /// events --follow: how often to ask, s.
+  double follow_interval_s = 0.2;
 };
 
 /// The commands ctraccctl knows, in the order of its help.
 inline constexpr const char* kCtlCommands[] = {"status", "enable", "move",    "track", "play",
                                                "hold",   "teach",  "disable", "estop", "reset",
-                                               "reload", "stats",  "dump"};
+                                               "reload", "stats",  "dump",    "events"};
 
 /// Runs one ctraccctl command: sends {"cmd": command}, prints the reply to `out` (status and
 /// stats as text, or as JSON with `json`; dump as CSV), errors as one line on `err` prefixed

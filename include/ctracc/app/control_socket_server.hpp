@@ -107,6 +107,9 @@ class ControlSocketServer {
 /// refuses anything but a JSON object with a string "cmd", otherwise asks the handler. Sets
 /// `malformed` when the handler was not asked. Never throws (a reply that cannot be serialised
 /// becomes an error reply). Exposed for tests and for an in-process client.
-std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed);
+/// `peer`, when given, is the client's {"uid", "pid"} as the kernel reports them (SO_PEERCRED):
+/// the request reaches the handler with it as "peer", whatever the client wrote there.
+std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed,
+                               const nlohmann::json* peer = nullptr);
 
 }  // namespace ctracc::app

@@ -16,6 +16,7 @@
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/control_handler.hpp"
 #include "ctracc/app/daemon_loop.hpp"
+#include "ctracc/app/event_log.hpp"
 #include "ctracc/app/loop_snapshot.hpp"
 #include "ctracc/app/state_dir_lock.hpp"
 #include "ctracc/app/stream_channel.hpp"
@@ -94,12 +95,17 @@ class Daemon final : public ControlHandler {
   std::vector<std::string> joint_names() const;
   nlohmann::json status_json() const;
   nlohmann::json dump_json() const;
+  /// {"ok": true, "events": [...], "lost": n}: the events after sequence `after`, at most `max`.
+  nlohmann::json events_json(const nlohmann::json& request) const;
 
  private:
   void loop_body() noexcept;
   nlohmann::json enable();
   nlohmann::json hold();
   nlohmann::json teach();
+  /// Records an operator command and its outcome as an event (with the peer's uid and pid).
+  void record_command(const nlohmann::json& request, const nlohmann::json& reply) noexcept;
+  nlohmann::json dispatch(const nlohmann::json& request) noexcept;
   nlohmann::json track();
   nlohmann::json play(const nlohmann::json& request);
   // The refusal of a trajectory command outside holding (null when holding).
@@ -145,6 +151,7 @@ class Daemon final : public ControlHandler {
   rt::LoopStatistics stats_;
   LoopSnapshot snapshot_;
   std::unique_ptr<StreamChannel> stream_;  // before the loop, which holds a reference
+  std::unique_ptr<EventLog> events_;       // before the loop, which holds its ring
   std::unique_ptr<DaemonLoop> loop_;
   rt::RtThread thread_;
 

@@ -17,6 +17,7 @@
 
 #include "ctracc/app/control_cycle.hpp"
 #include "ctracc/app/daemon_state_machine.hpp"
+#include "ctracc/app/loop_event.hpp"
 #include "ctracc/app/loop_snapshot.hpp"
 #include "ctracc/app/stream_channel.hpp"
 #include "ctracc/rt/hand_over_slot.hpp"
@@ -137,6 +138,10 @@ class DaemonLoop {
   /// Allocates the loop's queue of setpoints (as many as the channel's ring holds).
   void attach_stream(StreamChannel& channel);
 
+  /// Before the loop thread starts: where the loop reports state changes, faults and overruns
+  /// (kLoopEventWidth records; the event log drains it). It must outlive the loop.
+  void attach_events(rt::SpscRing<double>& ring) noexcept { events_ = &ring; }
+
   /// Loop thread (or after it ended): the state machine.
   const DaemonStateMachine& state_machine() const noexcept { return machine_; }
 
@@ -152,6 +157,10 @@ class DaemonLoop {
   void hold_at(const Eigen::VectorXd& q, double loop_t) noexcept;
   void check_motion_end(double loop_t) noexcept;
   void publish(const rt::TickTiming& timing, double loop_t, std::int64_t start_ns) noexcept;
+  /// What changed since the last tick, into the event ring (at most one overrun report a
+  /// second).
+  void report_events(const rt::TickTiming& timing, double loop_t) noexcept;
+  void push_event(const LoopEvent& event) noexcept;
   // The setpoint stream: every record queued, then the timeout and what ended it otherwise.
   void take_stream(double loop_t) noexcept;
   void take_stream_record(const double* record, double loop_t) noexcept;
@@ -185,6 +194,12 @@ class DaemonLoop {
   std::int64_t first_deadline_ns_ = 0;
   std::uint64_t tick_ = 0;
   bool powered_ = true;  // what the bus was last asked for
+  // The event ring (null: none), and what it was last told.
+  rt::SpscRing<double>* events_ = nullptr;
+  DaemonState reported_state_ = DaemonState::kDisabled;
+  bool reported_fault_ = false;
+  double overruns_reported_s_ = -1e300;  // loop time of the last overrun report
+  std::uint64_t missed_unreported_ = 0;
   // In teach there is no reference: what a stop or a move starts from is the measured state.
   bool teaching_ = false;
 

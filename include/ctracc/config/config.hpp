@@ -133,6 +133,11 @@ struct TelemetryConfig {
   bool fsync_on_stop = true;
   /// How many previous runs' logs are kept next to the current one (0 … 100).
   std::size_t keep_logs = 5;
+  /// Events kept for `ctraccctl events` (docs/OPERATIONS.md, "Events").
+  std::size_t event_history = 256;
+  /// The loop's event ring (a power of two): events the loop may report faster than the event
+  /// log's thread drains them (every 10 ms).
+  std::size_t event_ring_records = 256;
 };
 
 /// `control_socket`: where ctraccctl reaches the daemon.

@@ -1,0 +1,140 @@
+// Events as an operator finds them (docs/OPERATIONS.md, "Events"): ctraccd on the sim HAL,
+// commands through the control socket and through ctraccctl; then `events` lists the state
+// changes, the latched fault with its cause, the commands with the uid and pid the kernel gave
+// the socket (not what a client claims), and the reloads, in order; stderr carries the same
+// lines as they happen; `ctraccctl events --follow` prints new ones until the daemon ends.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <string>
+#include <thread>
+
+#include "../app/run_command.hpp"
+#include "daemon_process.hpp"
+#include "daemon_yaml.hpp"
+#include "motion_daemon.hpp"
+
+namespace {
+
+using Daemon = ctracc::test::MotionDaemon;
+using ctracc::test::DaemonYaml;
+using nlohmann::json;
+
+std::string ctraccctl(const Daemon& d, const std::string& args) {
+  return ctracc::test::run_command(std::string(CTRACC_BINARY_DIR "/src/app/ctraccctl --socket ") +
+                                   d.process.socket_path() + " " + args)
+      .out;
+}
+
+// The events' messages, one a line, "event: message".
+std::vector<json> events_of(const Daemon& d) {
+  const json reply = d.request({{"cmd", "events"}, {"max", 1000}});
+  EXPECT_TRUE(reply.value("ok", false)) << reply.dump();
+  EXPECT_EQ(reply["lost"], 0);
+  return reply["events"].get<std::vector<json>>();
+}
+
+std::size_t find_event(const std::vector<json>& events, const std::string& event,
+                       const std::string& text, std::size_t from = 0) {
+  for (std::size_t k = from; k < events.size(); ++k) {
+    if (events[k]["event"] == event &&
+        events[k]["message"].get<std::string>().find(text) != std::string::npos)
+      return k;
+  }
+  return events.size();
+}
+
+TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;
+  Daemon d("events", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  // A client that claims to be someone else: the kernel's credentials win.
+  ASSERT_EQ(d.request({{"cmd", "enable"}, {"peer", {{"uid", 4242}, {"pid", 1}}}})["state"],
+            "holding");
+  ASSERT_EQ(d.process.command("estop")["state"], "faulted");
+  ASSERT_EQ(d.move({0.1, 0.1})["ok"], false);  // refused: faulted
+  ASSERT_EQ(d.process.command("reset")["state"], "disabled");
+  // A reload that changes a key needing a restart: refused, and said so.
+  DaemonYaml changed = y;
+  changed.stop_ramp_s = 0.3;
+  ctracc::test::write_daemon_yaml(d.dir + "/ctracc.yaml", changed);
+  EXPECT_EQ(d.process.command("reload")["ok"], false);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the event thread's 10 ms poll
+
+  const std::vector<json> ev = events_of(d);
+  const std::string uid = std::to_string(::getuid());
+  const std::string pid = std::to_string(::getpid());
+  const std::size_t enabled = find_event(ev, "state", "state disabled -> holding");
+  const std::size_t enable_cmd =
+      find_event(ev, "command", "enable from uid " + uid + " (pid " + pid + "): ok, state holding");
+  const std::size_t fault = find_event(ev, "fault", "fault latched: emergency stop");
+  const std::size_t faulted = find_event(ev, "state", "state holding -> faulted");
+  const std::size_t move = find_event(ev, "command", "move from uid " + uid);
+  const std::size_t reset = find_event(ev, "state", "state faulted -> disabled");
+  const std::size_t reload =
+      find_event(ev, "reload", "reload refused, the running configuration stays");
+  ASSERT_LT(enabled, ev.size()) << json(ev).dump(1);
+  ASSERT_LT(enable_cmd, ev.size()) << json(ev).dump(1);
+  ASSERT_LT(fault, ev.size()) << json(ev).dump(1);
+  ASSERT_LT(faulted, ev.size());
+  ASSERT_LT(move, ev.size());
+  ASSERT_LT(reset, ev.size());
+  ASSERT_LT(reload, ev.size()) << json(ev).dump(1);
+  // The loop's change is logged before the command's reply comes back; the fault before the
+  // state it leads to; and so on, in the order they happened.
+  EXPECT_LT(enabled, enable_cmd);
+  EXPECT_LT(enable_cmd, fault);
+  EXPECT_LT(fault, faulted);
+  EXPECT_LT(faulted, move);
+  EXPECT_LT(move, reset);
+  EXPECT_LT(reset, reload);
+  for (std::size_t k = 1; k < ev.size(); ++k)
+    EXPECT_EQ(ev[k]["sequence"].get<std::uint64_t>(),
+              ev[k - 1]["sequence"].get<std::uint64_t>() + 1);
+  // Structured fields, as the journal gets them (CTRACC_ prefixed there).
+  EXPECT_EQ(ev[fault]["fields"]["CAUSE"], "emergency stop");
+  EXPECT_EQ(ev[fault]["priority"], 3);
+  EXPECT_EQ(ev[faulted]["fields"]["FROM_STATE"], "holding");
+  EXPECT_EQ(ev[faulted]["fields"]["STATE"], "faulted");
+  EXPECT_EQ(ev[enable_cmd]["fields"]["UID"], uid);
+  EXPECT_EQ(ev[enable_cmd]["fields"]["PID"], pid);
+  EXPECT_EQ(ev[move]["fields"]["OK"], "false");
+  EXPECT_EQ(ev[move]["fields"]["ERROR"], "cannot move while faulted (reset first)");
+  EXPECT_NE(ev[reload]["fields"]["ERROR"].get<std::string>().find("loop.stop_ramp_s"),
+            std::string::npos);
+  // Statuses are no events.
+  EXPECT_EQ(find_event(ev, "command", "status from"), ev.size());
+
+  // ctraccctl: the last N, one a line, with the time first.
+  const std::string last2 = ctraccctl(d, "events --last 2");
+  EXPECT_EQ(std::count(last2.begin(), last2.end(), '\n'), 2) << last2;
+  EXPECT_EQ(last2.substr(4, 1), "-") << last2;  // 2026-12-18T...
+  const std::string all = ctraccctl(d, "events --last 1000");
+  EXPECT_NE(all.find("Z reload: reload refused"), std::string::npos) << all;
+  EXPECT_NE(all.find("Z fault: fault latched: emergency stop"), std::string::npos) << all;
+
+  // --follow prints what happens next, and ends when the daemon does.
+  const std::string follow_out = d.dir + "/follow.txt";
+  const std::string follow = std::string(CTRACC_BINARY_DIR "/src/app/ctraccctl --socket ") +
+                             d.process.socket_path() + " events --last 1 --follow > " + follow_out +
+                             " 2>&1 &";
+  ASSERT_EQ(std::system(follow.c_str()), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  d.process.signal(SIGTERM);
+  ASSERT_EQ(d.process.wait_exit(60), 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // its next poll finds no daemon
+  const std::string followed = ctracc::test::read_whole_file(follow_out);
+  EXPECT_NE(followed.find("state: state disabled -> holding"), std::string::npos) << followed;
+  EXPECT_NE(followed.find("command: enable from uid"), std::string::npos) << followed;
+  EXPECT_NE(followed.find("state: state holding -> disabling"), std::string::npos) << followed;
+  // And the daemon's stderr had every event as it happened.
+  const std::string err = d.process.file("stderr.txt");
+  EXPECT_NE(err.find("fault: fault latched: emergency stop"), std::string::npos) << err;
+  EXPECT_NE(err.find("command: estop from uid " + uid), std::string::npos) << err;
+}
+
+}  // namespace
