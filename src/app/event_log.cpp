@@ -121,17 +121,13 @@ EventLog::~EventLog() {
 
 void EventLog::start() {
   if (thread_.joinable()) return;
-  stopping_ = false;
+  stopping_.store(false);
   thread_ = std::thread([this] { run(); });
 }
 
 void EventLog::stop() {
   if (thread_.joinable()) {
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      stopping_ = true;
-    }
-    wake_.notify_all();
+    stopping_.store(true);
     thread_.join();
   }
   drain();  // what the loop pushed last
@@ -139,14 +135,11 @@ void EventLog::stop() {
 
 void EventLog::run() {
   pthread_setname_np(pthread_self(), "ctracc-events");
-  std::unique_lock<std::mutex> lock(mutex_);
-  while (!stopping_) {
-    // The loop does not signal (no system call in the tick): a 10 ms poll is what an operator
-    // sees as at once.
-    wake_.wait_for(lock, std::chrono::milliseconds(10));
-    lock.unlock();
+  // The loop does not signal (no system call in the tick): a 10 ms poll is what an operator
+  // sees as at once. (A sleep, not a condition variable: the stop waits at most one poll.)
+  while (!stopping_.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
     drain();
-    lock.lock();
   }
 }
 

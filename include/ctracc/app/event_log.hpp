@@ -8,7 +8,6 @@
 // the last `history` events are kept for `ctraccctl events`.
 
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <mutex>
@@ -85,10 +84,9 @@ class EventLog {
   // first so that they come before a command whose reply waited for them.
   std::mutex drain_mutex_;
   mutable std::mutex mutex_;
-  std::condition_variable wake_;
   std::deque<EventRecord> history_;
   std::uint64_t sequence_ = 0;
-  bool stopping_ = false;
+  std::atomic<bool> stopping_{false};
   std::thread thread_;
 };
 
