@@ -264,8 +264,10 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   check_motion_end(loop_t);
   machine_.advance(loop_t);
 
-  publish(timing, loop_t, start_ns);
+  // Events first: a command's reply waits for the published tick, and the event log records the
+  // command after draining the ring, so the tick's events must be in it by then.
   report_events(timing, loop_t);
+  publish(timing, loop_t, start_ns);
   if (stream_notify_) {
     // After the publish: the server's reply carries this tick.
     stream_->notify();

@@ -123,7 +123,9 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   ASSERT_EQ(std::system(follow.c_str()), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   ASSERT_EQ(d.process.command("enable")["state"], "holding");
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  ASSERT_EQ(d.process.command("disable")["ok"], true);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // a few of its polls
   d.process.signal(SIGTERM);
   ASSERT_EQ(d.process.wait_exit(60), 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(600));  // its next poll finds no daemon
@@ -131,6 +133,8 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   EXPECT_NE(followed.find("state: state disabled -> holding"), std::string::npos) << followed;
   EXPECT_NE(followed.find("command: enable from uid"), std::string::npos) << followed;
   EXPECT_NE(followed.find("state: state holding -> disabling"), std::string::npos) << followed;
+  EXPECT_NE(followed.find("state: state disabling -> disabled"), std::string::npos) << followed;
+  EXPECT_NE(followed.find("command: disable from uid"), std::string::npos) << followed;
   // And the daemon's stderr had every event as it happened.
   const std::string err = d.process.file("stderr.txt");
   EXPECT_NE(err.find("fault: fault latched: emergency stop"), std::string::npos) << err;
