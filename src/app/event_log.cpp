@@ -158,10 +158,7 @@ void EventLog::record(std::string event, int priority, std::string message,
   r.message = std::move(message);
   r.fields = std::move(fields);
   // What the loop reported before this (the state change a command waited for) comes first.
-  const std::lock_guard<std::mutex> consumer(drain_mutex_);
-  std::array<double, kLoopEventWidth> loop_record{};
-  while (ring_.try_pop(loop_record))
-    emit(describe_loop_event(decode_loop_event(loop_record.data()), joints_));
+  drain();
   emit(std::move(r));
 }
 

@@ -60,8 +60,7 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   DaemonYaml changed = y;
   changed.stop_ramp_s = 0.3;
   ctracc::test::write_daemon_yaml(d.dir + "/ctracc.yaml", changed);
-  EXPECT_EQ(d.process.command("reload")["ok"], false);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the event thread's 10 ms poll
+  EXPECT_EQ(d.process.command("reload")["ok"], false);  // recording it drains the loop's ring
 
   const std::vector<json> ev = events_of(d);
   const std::string uid = std::to_string(::getuid());
@@ -121,14 +120,22 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
                              d.process.socket_path() + " events --last 1 --follow > " + follow_out +
                              " 2>&1 &";
   ASSERT_EQ(std::system(follow.c_str()), 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // Polls the follower's output against a deadline until it holds `text`.
+  const auto followed_has = [&](const std::string& text) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (ctracc::test::read_whole_file(follow_out).find(text) == std::string::npos) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return true;
+  };
+  ASSERT_TRUE(followed_has("Z "));  // its --last 1 is printed: it is following
   ASSERT_EQ(d.process.command("enable")["state"], "holding");
   ASSERT_EQ(d.process.command("disable")["ok"], true);
   ASSERT_TRUE(d.process.wait_for_state("disabled", 10));
-  std::this_thread::sleep_for(std::chrono::milliseconds(1000));  // a few of its polls
+  EXPECT_TRUE(followed_has("state: state disabling -> disabled"));
   d.process.signal(SIGTERM);
   ASSERT_EQ(d.process.wait_exit(60), 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(600));  // its next poll finds no daemon
   const std::string followed = ctracc::test::read_whole_file(follow_out);
   EXPECT_NE(followed.find("state: state disabled -> holding"), std::string::npos) << followed;
   EXPECT_NE(followed.find("command: enable from uid"), std::string::npos) << followed;
