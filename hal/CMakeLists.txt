@@ -2,7 +2,10 @@
 # link (hal/can), the drive protocols (hal/protocol) and the SocketCAN joint bus.
 set(CTRACC_HAL_SOURCES
   bus_load.cpp
+  bus_plan.cpp
+  cia402_channel.cpp
   joint_bus.cpp
+  mit_channel.cpp
   socketcan_bus.cpp
   can/error_frame.cpp
   can/memory_transport.cpp

@@ -17,6 +17,7 @@
 #include "ctracc/app/vector_parsing.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/config/reference_limit_check.hpp"
+#include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/rt/monotonic_clock.hpp"
 #include "ctracc/rt/periodic_timer.hpp"

@@ -1,7 +1,7 @@
 // `hal.socketcan` -> hal::SocketCanBusOptions and `hal.plantd` -> sim::DriveEmulatorSettings.
 // Every key is read through YamlMap (unknown keys refused, FILE: key.path: reason); the result
-// is then checked by SocketCanBus's own constructor (CAN-ID collisions, PDO maps, ranges) and
-// by the worst-case bus-load estimate at the loop rate.
+// is then checked by hal::plan_bus() (CAN-ID collisions, PDO maps, ranges), the plan the bus is
+// built from, and by its worst-case bus-load estimate at the loop rate.
 
 #include "socketcan_section.hpp"
 
@@ -347,13 +347,16 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
   }
   m.finish();
 
-  // What only the bus can tell: CAN-ID collisions, PDO maps, MIT ranges, heartbeat periods.
+  // What only the bus plan can tell: CAN-ID collisions, PDO maps, MIT ranges, heartbeat
+  // periods, and the bus load.
+  hal::BusPlan plan;
   try {
-    const hal::SocketCanBus probe(o);
+    plan = hal::plan_bus(o);
   } catch (const std::exception& e) {
     throw ConfigError(m.file(), m.path(), e.what());
   }
-  for (const hal::BusLoadCheck& c : socketcan_bus_load(o)) {
+  for (const hal::InterfacePlan& ifc : plan.interfaces) {
+    const hal::BusLoadCheck& c = ifc.load;
     if (!c.ok) {
       throw ConfigError(m.file(), m.path(),
                         c.message +
@@ -365,7 +368,9 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
 }
 
 std::vector<hal::BusLoadCheck> socketcan_bus_load(const hal::SocketCanBusOptions& options) {
-  return hal::SocketCanBus::estimate_bus_load(options);
+  std::vector<hal::BusLoadCheck> loads;
+  for (const hal::InterfacePlan& ifc : hal::plan_bus(options).interfaces) loads.push_back(ifc.load);
+  return loads;
 }
 
 sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {

@@ -7,14 +7,15 @@
 #include <vector>
 
 #include "ctracc/hal/bus_load.hpp"
-#include "ctracc/hal/socketcan_bus.hpp"
+#include "ctracc/hal/bus_plan.hpp"
+#include "ctracc/hal/socketcan_options.hpp"
 #include "ctracc/sim/drive_emulator_options.hpp"
 #include "yaml_reader.hpp"
 
 namespace ctracc::config::detail {
 
 /// Reads `hal.socketcan` for `n` joints (one `joints` entry per robot joint, in robot.joints
-/// order) at the loop rate `loop_rate_hz`, validates it as SocketCanBus would (CAN-ID
+/// order) at the loop rate `loop_rate_hz`, validates it by hal::plan_bus() (CAN-ID
 /// collisions, PDO maps, ranges) and refuses a configuration whose worst-case bus load does not
 /// fit. Joint names are left empty (the caller knows them).
 hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double loop_rate_hz);

@@ -13,6 +13,7 @@ ctracc_add_test(test_mit_codec SOURCES mit_codec_test.cpp LIBS ctracc::hal LABEL
 ctracc_add_test(test_joint_units SOURCES joint_units_test.cpp LIBS ctracc::hal LABELS unit)
 ctracc_add_test(test_codec_fuzz SOURCES codec_fuzz_test.cpp LIBS ctracc::hal LABELS unit)
 ctracc_add_test(test_bus_load SOURCES bus_load_test.cpp LIBS ctracc::hal LABELS unit)
+ctracc_add_test(test_bus_plan SOURCES bus_plan_test.cpp LIBS ctracc::hal LABELS unit)
 ctracc_add_test(test_socketcan_bus SOURCES socketcan_bus_test.cpp LIBS ctracc::hal LABELS unit)
 # Regressions found by the fuzz/ harnesses (docs/TESTING.md, "Fuzzing").
 ctracc_add_test(test_codec_regression SOURCES codec_regression_test.cpp LIBS ctracc::hal

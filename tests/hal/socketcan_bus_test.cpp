@@ -574,9 +574,9 @@ TEST(SocketCanBus, BusAndSendErrors) {
 TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
   SocketCanBus::Options o;
   for (std::uint8_t n = 1; n <= 6; ++n) o.joints.push_back(cia_joint("j", n));
-  const auto load = SocketCanBus::estimate_bus_load(o);
-  ASSERT_EQ(load.size(), 1u);
-  EXPECT_FALSE(load[0].ok);
+  const BusPlan plan = plan_bus(o);
+  ASSERT_EQ(plan.interfaces.size(), 1u);
+  EXPECT_FALSE(plan.interfaces[0].load.ok);
   Rig rig(o);
   for (std::uint8_t n = 1; n <= 6; ++n) rig.add_drive(n);
   try {
@@ -587,7 +587,7 @@ TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
   }
   // Half the rate fits.
   o.loop_rate_hz = 250;
-  EXPECT_TRUE(SocketCanBus::estimate_bus_load(o)[0].ok);
+  EXPECT_TRUE(plan_bus(o).interfaces[0].load.ok);
 }
 
 TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {

@@ -638,13 +638,13 @@ void tick_latency(const std::string& config_file, const std::string& name) {
                   v[v.size() * 99 / 100], v.back());
     return std::string(buf);
   };
-  const std::vector<hal::BusLoadCheck> load = hal::SocketCanBus::estimate_bus_load(o);
+  const hal::BusPlan plan = hal::plan_bus(o);
   std::cout << name << ": " << complete << " of " << ticks
             << " ticks with a fresh reply of every joint (polled until 3.5 ms after the write; "
                "a VM stall inside a poll shows as a longer time)\n"
             << "  send -> last reply received (kernel stamp): " << stats(wire_us) << "\n"
             << "  send -> last reply drained by read():        " << stats(drained_us) << "\n"
-            << "  bus at 1 Mbit/s: " << load[0].message << "\n";
+            << "  bus at 1 Mbit/s: " << plan.interfaces[0].load.message << "\n";
   EXPECT_GE(complete, ticks * 95 / 100);
 }
 

@@ -13,7 +13,7 @@
 #include "ctracc/control/ctracc.hpp"
 #include "ctracc/control/teach_torque.hpp"
 #include "ctracc/hal/bus_load.hpp"
-#include "ctracc/hal/socketcan_bus.hpp"
+#include "ctracc/hal/socketcan_options.hpp"
 #include "ctracc/model/chain.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/safety/guard.hpp"
@@ -198,7 +198,7 @@ std::string streaming_path(const Config& config);
 /// Loads and validates a configuration file: unknown or duplicate keys, wrong types, values out
 /// of range, matrices of the wrong size, unreadable URDFs, and everything ctraccd would refuse
 /// when it starts with it (hal.sim's plant, the trajectory with its CSV file and approach
-/// limits, the guard, the control socket path, hal.socketcan as SocketCanBus checks it) — all
+/// limits, the guard, the control socket path, hal.socketcan as hal::plan_bus() checks it) — all
 /// refused with ConfigError ("FILE: key.path: reason"; docs/CONFIG.md). Does not build the
 /// controller (see validate_controller).
 Config load_config_file(const std::string& path);

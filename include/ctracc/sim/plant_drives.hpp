@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "ctracc/hal/can/frame.hpp"
-#include "ctracc/hal/socketcan_bus.hpp"
+#include "ctracc/hal/socketcan_options.hpp"
 #include "ctracc/sim/cia402_drive_emulator.hpp"
 #include "ctracc/sim/drive_emulator_options.hpp"
 #include "ctracc/sim/drive_frame_sink.hpp"

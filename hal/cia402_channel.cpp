@@ -1,0 +1,433 @@
+#include "cia402_channel.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "ctracc/hal/drive_fault.hpp"
+#include "ctracc/hal/joint_bus.hpp"
+#include "ctracc/hal/protocol/cia402_objects.hpp"
+#include "ctracc/hal/protocol/cia402_state.hpp"
+#include "ctracc/hal/protocol/cob_id.hpp"
+#include "ctracc/hal/protocol/emcy.hpp"
+#include "ctracc/hal/protocol/nmt.hpp"
+
+namespace ctracc::hal {
+
+namespace co = protocol::canopen;
+namespace ds = protocol::cia402;
+using protocol::DecodeStatus;
+
+namespace {
+
+std::string hex(std::uint32_t v, int digits) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%0*Xh", digits, v);
+  return buf;
+}
+
+std::string object_name(std::uint16_t index, std::uint8_t sub) {
+  return hex(index, 4) + ":" + hex(sub, 2).substr(0, 2);
+}
+
+std::string seconds(double s) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
+
+std::int64_t to_ns(double s) noexcept {
+  return static_cast<std::int64_t>(std::llround(s * 1e9));
+}
+
+// CiA 301 1016h/1017h times are 16-bit milliseconds.
+std::uint16_t heartbeat_ms(double s) {
+  const long ms = std::lround(s * 1000.0);
+  return static_cast<std::uint16_t>(std::clamp<long>(ms, 1, 65535));
+}
+
+// Where "disable operation" (transition 5) leads, or the state a drive is in until it has
+// done it (605Ch = 1 slows down in Operation enabled first).
+bool leaves_operation(ds::State s) noexcept {
+  return s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled;
+}
+
+// One step of the power state machine toward Operation enabled (powered) or toward Switched on
+// (unpowered: the drive is configured and ready, the power stage off, the brake closed).
+std::uint16_t controlword_toward(ds::State s, std::uint16_t previous, bool allow_fault_reset,
+                                 bool powered) noexcept {
+  if (!powered) {
+    if (s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled)
+      return ds::cw::kDisableOperation;                              // 5 (or stay)
+    if (s == ds::State::kReadyToSwitchOn) return ds::cw::kSwitchOn;  // 3, not on to 4
+  }
+  return ds::next_controlword(s, previous, allow_fault_reset);
+}
+
+}  // namespace
+
+Cia402Channel::Cia402Channel(const JointPlan& plan, const SocketCanBusOptions& bus)
+    : plan_(plan),
+      bus_(bus),
+      heartbeat_timeout_ns_(to_ns(plan.heartbeat_timeout_s)),
+      controlword_(ds::cw::kDisableVoltage) {}
+
+std::uint32_t Cia402Channel::sdo(ChannelLink& link, const co::SdoMessage& request,
+                                 const char* what) {
+  const std::string context =
+      plan_.where + ": SDO " +
+      (request.command == co::SdoCommand::kUploadRequest ? "read " : "write ") +
+      object_name(request.index, request.subindex) +
+      (request.command == co::SdoCommand::kDownloadRequest ? " = " + std::to_string(request.value)
+                                                           : std::string()) +
+      " (" + what + ")";
+  sdo_pending_ = true;
+  sdo_done_ = false;
+  link.send(co::encode_sdo_request(plan_.options.node_id, request), context);
+  const bool answered = link.wait_until([this] { return sdo_done_; }, bus_.response_timeout_s);
+  sdo_pending_ = false;
+  if (!answered) throw HalError(context + ": no answer within " + seconds(bus_.response_timeout_s));
+  const co::SdoMessage& r = sdo_reply_;
+  if (r.command == co::SdoCommand::kAbort) {
+    throw HalError(context + ": aborted by the drive with " + hex(r.value, 8) + " (" +
+                   co::abort_code_text(r.value) + ")");
+  }
+  const bool upload = request.command == co::SdoCommand::kUploadRequest;
+  if ((upload && r.command != co::SdoCommand::kUploadResponse) ||
+      (!upload && r.command != co::SdoCommand::kDownloadResponse)) {
+    throw HalError(context + ": unexpected SDO answer");
+  }
+  return r.value;
+}
+
+void Cia402Channel::start(ChannelLink& link) {
+  const std::string& at = plan_.where;
+  const Cia402Options& c = plan_.options.cia402;
+  const std::uint8_t n = plan_.options.node_id;
+  position_fresh_ = velocity_fresh_ = torque_fresh_ = false;
+  have_prev_ = false;
+  values_ = {};
+  emcy_code_ = 0;
+  recover_until_ns_ = 0;
+  const auto nmt = [&](co::NmtCommand cmd) {
+    link.send(co::encode_nmt(cmd, n), at + ": NMT " + co::to_string(cmd));
+  };
+
+  if (c.reset_communication) {
+    boot_seen_ = false;
+    nmt(co::NmtCommand::kResetCommunication);
+    if (!link.wait_until([this] { return boot_seen_; }, bus_.response_timeout_s))
+      throw HalError(at + ": no boot-up message after NMT reset communication");
+  }
+  nmt(co::NmtCommand::kEnterPreOperational);
+
+  // Every node must answer: the device type is mandatory (CiA 301 1000h).
+  const std::uint32_t device_type = sdo(link, co::sdo_upload(ds::kDeviceType, 0), "device type");
+  if (c.check_device_type && (device_type & 0xFFFF) != ds::kDeviceProfile402) {
+    throw HalError(at + ": device type " + hex(device_type, 8) +
+                   " does not name the CiA 402 drive profile (low word 0192h)");
+  }
+  sdo(link,
+      co::sdo_download(ds::kModesOfOperation, 0,
+                       static_cast<std::uint8_t>(ds::kModeCyclicSynchronousTorque), 1),
+      "modes of operation: cyclic synchronous torque");
+  const std::uint32_t rated_mNm =
+      sdo(link, co::sdo_upload(ds::kMotorRatedTorque, 0), "motor rated torque, mN·m");
+  const protocol::JointUnits& units = plan_.options.units;
+  rated_Nm_ = units.rated_torque_Nm > 0 ? units.rated_torque_Nm : rated_mNm / 1000.0;
+  if (!(rated_Nm_ > 0)) {
+    throw HalError(at + ": motor rated torque 6076h is 0 and units.rated_torque_Nm is not set");
+  }
+  scaling_ = protocol::JointScaling(units, rated_Nm_);
+
+  if (c.heartbeat_period_s > 0) {
+    sdo(link, co::sdo_download(ds::kProducerHeartbeat, 0, heartbeat_ms(c.heartbeat_period_s), 2),
+        "producer heartbeat time, ms");
+  }
+  if (c.host_heartbeat_timeout_s > 0) {
+    const std::uint32_t v =
+        std::uint32_t{bus_.host_node_id} << 16 | heartbeat_ms(c.host_heartbeat_timeout_s);
+    sdo(link, co::sdo_download(ds::kConsumerHeartbeat, c.consumer_subindex, v, 4),
+        "consumer heartbeat time of the host, node << 16 | ms");
+  }
+  if (c.configure_pdos) {
+    for (const auto* maps : {&plan_.rpdos, &plan_.tpdos}) {
+      for (const ds::PdoMap& map : *maps) {
+        for (const co::SdoMessage& m : ds::pdo_configuration_sdos(map, 1)) {
+          sdo(link, m, "PDO mapping");
+        }
+      }
+    }
+  }
+  if (c.quick_stop_option_code) {
+    sdo(link,
+        co::sdo_download(ds::kQuickStopOptionCode, 0,
+                         static_cast<std::uint16_t>(*c.quick_stop_option_code), 2),
+        "quick stop option code 605Ah");
+  }
+  if (c.disable_operation_option_code) {
+    sdo(link,
+        co::sdo_download(ds::kDisableOperationOptionCode, 0,
+                         static_cast<std::uint16_t>(*c.disable_operation_option_code), 2),
+        "disable operation option code 605Ch");
+  }
+  // No torque before the drive is enabled.
+  sdo(link, co::sdo_download(ds::kTargetTorqueIndex, 0, 0, 2), "target torque 0");
+  nmt(co::NmtCommand::kStart);
+  walk_to_operation(link);
+
+  const auto mode = static_cast<std::int8_t>(sdo(
+      link, co::sdo_upload(ds::kModesOfOperationDisplayIndex, 0), "modes of operation display"));
+  if (mode != ds::kModeCyclicSynchronousTorque) {
+    throw HalError(at + ": modes of operation display 6061h is " + std::to_string(mode) +
+                   ", not 10 (cyclic synchronous torque)");
+  }
+  emcy_code_ = 0;
+  restarted_ = not_operational_ = false;
+}
+
+// Power state machine (CiA 402 figure of the drive states) by SDO to Operation enabled, or to
+// Switched on when the bus does not enable at start, with a fault reset where allowed.
+void Cia402Channel::walk_to_operation(ChannelLink& link) {
+  const std::string& at = plan_.where;
+  const Cia402Options& c = plan_.options.cia402;
+  const bool enable = bus_.enable_at_start;
+  const std::int64_t deadline = link.now_ns() + to_ns(bus_.enable_timeout_s);
+  std::uint16_t last = ds::cw::kDisableVoltage;
+  for (;;) {
+    const auto sw = static_cast<std::uint16_t>(
+        sdo(link, co::sdo_upload(ds::kStatuswordIndex, 0), "statusword"));
+    const ds::State s = ds::state_from_statusword(sw);
+    if (s == (enable ? ds::State::kOperationEnabled : ds::State::kSwitchedOn)) break;
+    if (s == ds::State::kFault && !c.fault_reset) {
+      std::uint32_t code = 0;
+      try {
+        code = sdo(link, co::sdo_upload(ds::kErrorCodeIndex, 0), "error code");
+      } catch (const HalError&) {
+      }
+      throw HalError(at + ": drive is in Fault (statusword " + hex(sw, 4) +
+                     ", error code 603Fh = " + hex(code, 4) +
+                     "); set cia402.fault_reset to reset it at start");
+    }
+    if (link.now_ns() >= deadline) {
+      throw HalError(at + ": not in " + (enable ? "Operation enabled" : "Switched on") + " after " +
+                     seconds(bus_.enable_timeout_s) + " (state " + ds::to_string(s) +
+                     ", statusword " + hex(sw, 4) + ")");
+    }
+    const std::uint16_t next = controlword_toward(s, last, c.fault_reset, enable);
+    sdo(link, co::sdo_download(ds::kControlwordIndex, 0, next, 2), "controlword");
+    // The drive is busy (not ready, fault reaction): give it 2 ms before asking again.
+    if (next == last) link.wait_until([] { return false; }, 0.002);
+    last = next;
+  }
+  powered_ = enable;
+  controlword_ = powered_ ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
+}
+
+void Cia402Channel::expect_first_feedback() noexcept {
+  position_fresh_ = false;
+  tpdo_seen_ = 0;
+}
+
+bool Cia402Channel::has_first_feedback() const noexcept {
+  const std::uint32_t all = (1u << plan_.tpdos.size()) - 1u;
+  return (tpdo_seen_ & all) == all;
+}
+
+std::string Cia402Channel::first_feedback_missing() const {
+  for (std::size_t p = 0; p < plan_.tpdos.size(); ++p) {
+    if ((tpdo_seen_ & (1u << p)) == 0) {
+      return plan_.where + ": no " + ds::describe(plan_.tpdos[p]) +
+             " after SYNC; check the drive's PDO mapping and NMT state";
+    }
+  }
+  return {};
+}
+
+void Cia402Channel::on_started(std::int64_t now) noexcept {
+  last_heartbeat_ns_ = now;
+}
+
+FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame& f,
+                                 std::int64_t stamp, bool started) noexcept {
+  std::uint8_t node = 0;
+  switch (entry.kind) {
+    case FrameKind::kEmcy: {
+      co::EmcyMessage m;
+      if (co::decode_emcy(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      emcy_code_ = m.error_code;  // 0000h: error reset / no error
+      // A new error while recovering: the recovery has failed, report it at once.
+      if (m.error_code != 0) recover_until_ns_ = 0;
+      return FrameUse::kUsed;
+    }
+    case FrameKind::kHeartbeat: {
+      co::NmtState s{};
+      if (co::decode_heartbeat(f, node, s) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      last_heartbeat_ns_ = stamp;
+      if (s == co::NmtState::kBootUp) {
+        boot_seen_ = true;
+        if (started) restarted_ = true;
+      } else if (started) {
+        not_operational_ = s != co::NmtState::kOperational;
+      }
+      return FrameUse::kUsed;
+    }
+    case FrameKind::kSdoResponse: {
+      co::SdoMessage m;
+      if (co::decode_sdo_response(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      if (!sdo_pending_ || sdo_done_) return FrameUse::kLate;
+      sdo_reply_ = m;
+      sdo_done_ = true;
+      return FrameUse::kUsed;
+    }
+    case FrameKind::kTpdo: {
+      if (entry.pdo >= plan_.tpdos.size()) return FrameUse::kMalformed;
+      ds::ObjectValues v = values_;
+      v.present = 0;
+      if (ds::decode_pdo(plan_.tpdos[entry.pdo], f, v) != DecodeStatus::kOk) {
+        return FrameUse::kMalformed;
+      }
+      const std::uint32_t present = v.present;
+      v.present |= values_.present;
+      values_ = v;
+      tpdo_seen_ |= 1u << entry.pdo;
+      FrameUse use = FrameUse::kUsed;
+      if ((present & ds::ObjectValues::bit(ds::Object::kPositionActual)) != 0) {
+        if (position_fresh_) use = FrameUse::kLate;  // a second one before the loop read it
+        position_fresh_ = true;
+        position_stamp_ns_ = stamp;
+      }
+      if ((present & ds::ObjectValues::bit(ds::Object::kVelocityActual)) != 0)
+        velocity_fresh_ = true;
+      if ((present & ds::ObjectValues::bit(ds::Object::kTorqueActual)) != 0) torque_fresh_ = true;
+      return use;
+    }
+    case FrameKind::kNone:
+    case FrameKind::kMitReply:
+      break;
+  }
+  return FrameUse::kMalformed;
+}
+
+std::uint32_t Cia402Channel::fault_code(std::int64_t now) noexcept {
+  const bool heartbeat_lost =
+      heartbeat_timeout_ns_ > 0 && now - last_heartbeat_ns_ > heartbeat_timeout_ns_;
+  const std::uint16_t sw = values_.statusword;
+  const ds::State st = ds::state_from_statusword(sw);
+  if (recover_until_ns_ != 0) {
+    // Back: in Operation enabled, or (unpowered) in Switched on with the brake closed.
+    const bool back = emcy_code_ == 0 && (st == ds::State::kOperationEnabled ||
+                                          (!powered_ && st == ds::State::kSwitchedOn));
+    // A reboot, a lost heartbeat or NMT state other than Operational cannot be recovered
+    // through the RPDO: reported at once. A power-on (request_power) does not reset faults: a
+    // drive in Fault is reported.
+    const bool unrecoverable = restarted_ || heartbeat_lost || not_operational_ ||
+                               (!reset_allowed_ && (emcy_code_ != 0 || (sw & ds::sw::kFault) != 0));
+    if (!back && !unrecoverable && now < recover_until_ns_) {
+      return 0;  // on its way: the old fault is not reported again
+    }
+    // Back in operation, or given up (then it reports its fault again): the cyclic
+    // controlword is the usual one again.
+    recover_until_ns_ = 0;
+    controlword_ = powered_ ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
+  }
+  if (emcy_code_ != 0) return emcy_code_;
+  if ((sw & ds::sw::kFault) != 0) return kDriveFaultStatusword;
+  if (restarted_) return kDriveFaultRestarted;
+  if (heartbeat_lost) return kDriveFaultHeartbeatLost;
+  if (not_operational_) return kDriveFaultNotOperational;
+  // Unpowered (request_power(false)), the drive is in Switched on or still in Operation
+  // enabled on its way there (605Ch = 1 slows down first): both as asked.
+  if (st != ds::State::kOperationEnabled && !(!powered_ && leaves_operation(st)))
+    return kDriveFaultNotEnabled;
+  return 0;
+}
+
+ChannelSample Cia402Channel::sample(std::int64_t now) noexcept {
+  if (position_fresh_) {
+    q_ = scaling_.position_rad(values_.position_actual);
+    stamp_ns_ = position_stamp_ns_;
+    if (plan_.velocity_mapped) {
+      if (velocity_fresh_) dq_ = scaling_.velocity_rad_s(values_.velocity_actual);
+    } else if (have_prev_ && stamp_ns_ > stamp_prev_ns_) {
+      dq_ = (q_ - q_prev_) / (static_cast<double>(stamp_ns_ - stamp_prev_ns_) * 1e-9);
+    }
+    q_prev_ = q_;
+    stamp_prev_ns_ = stamp_ns_;
+    have_prev_ = true;
+  }
+  if (plan_.torque_mapped && torque_fresh_) tau_ = scaling_.torque_Nm(values_.torque_actual);
+  ChannelSample s;
+  s.q = q_;
+  s.dq = dq_;
+  s.tau = tau_;
+  s.stamp_ns = stamp_ns_;
+  s.fresh = position_fresh_;
+  s.fault = fault_code(now);
+  position_fresh_ = velocity_fresh_ = torque_fresh_ = false;
+  return s;
+}
+
+std::size_t Cia402Channel::encode_command(double tau, can::CanFrame* out) noexcept {
+  if (recover_until_ns_ != 0) {
+    // One step of the power state machine per tick, from the last statusword: fault reset
+    // (15, only after request_fault_reset), shutdown (2), switch on (3), enable operation
+    // (4); no torque on the way.
+    controlword_ = controlword_toward(ds::state_from_statusword(values_.statusword), controlword_,
+                                      reset_allowed_, powered_);
+  }
+  ds::ObjectValues v;
+  v.controlword = controlword_;
+  v.target_torque = recover_until_ns_ != 0 || !powered_ ? 0 : scaling_.torque_per_mille(tau);
+  std::size_t n = 0;
+  for (const ds::PdoMap& map : plan_.rpdos) out[n++] = ds::encode_pdo(map, v);
+  return n;
+}
+
+std::size_t Cia402Channel::encode_shutdown(can::CanFrame* out) noexcept {
+  controlword_ = ds::cw::kShutdown;  // Operation enabled -> Ready to switch on (8)
+  ds::ObjectValues v;
+  v.controlword = ds::cw::kShutdown;
+  v.target_torque = 0;
+  std::size_t n = 0;
+  for (const ds::PdoMap& map : plan_.rpdos) out[n++] = ds::encode_pdo(map, v);
+  return n;
+}
+
+std::size_t Cia402Channel::encode_shutdown_fallback(can::CanFrame* out) noexcept {
+  out[0] = co::encode_sdo_request(plan_.options.node_id,
+                                  co::sdo_download(ds::kControlwordIndex, 0, ds::cw::kShutdown, 2));
+  return 1;
+}
+
+bool Cia402Channel::request_fault_reset(std::int64_t until) noexcept {
+  if (restarted_ || not_operational_) return false;
+  recover_until_ns_ = until;
+  reset_allowed_ = true;
+  return true;
+}
+
+void Cia402Channel::request_power(bool on, std::int64_t until) noexcept {
+  if (powered_ == on) return;
+  powered_ = on;
+  if (on) {
+    // Switched on -> Operation enabled (transition 4), by the power state machine from
+    // wherever the drive is; a drive in Fault stays there (a fault needs `reset`).
+    recover_until_ns_ = until;
+    reset_allowed_ = false;
+  } else if (recover_until_ns_ == 0) {
+    controlword_ = ds::cw::kDisableOperation;  // transition 5; 605Ch says how
+  }  // else: a fault reset on its way now ends in Switched on (controlword_toward)
+}
+
+std::string Cia402Channel::describe() const {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ", rated torque %.3f N·m", rated_Nm_);
+  std::string s = plan_.where + ": cia402" + buf;
+  for (const ds::PdoMap& m : plan_.rpdos) s += "; " + ds::describe(m);
+  for (const ds::PdoMap& m : plan_.tpdos) s += "; " + ds::describe(m);
+  if (!plan_.velocity_mapped) s += "; velocity derived from position";
+  return s;
+}
+
+}  // namespace ctracc::hal

@@ -1,0 +1,78 @@
+#pragma once
+// A CiA 402 servo drive in cyclic synchronous torque over CANopen (CiA 301): SDO set-up at
+// start, RPDO command and SYNC-triggered TPDO feedback per tick, EMCY and heartbeat watched,
+// and the power state machine walked one step per tick for a fault reset or power on/off.
+
+#include <cstdint>
+#include <limits>
+#include <string>
+
+#include "ctracc/hal/protocol/joint_units.hpp"
+#include "ctracc/hal/protocol/pdo.hpp"
+#include "ctracc/hal/protocol/sdo.hpp"
+#include "drive_channel.hpp"
+
+namespace ctracc::hal {
+
+class Cia402Channel final : public DriveChannel {
+ public:
+  Cia402Channel(const JointPlan& plan, const SocketCanBusOptions& bus);
+
+  void start(ChannelLink& link) override;
+  void expect_first_feedback() noexcept override;
+  bool has_first_feedback() const noexcept override;
+  std::string first_feedback_missing() const override;
+  void on_started(std::int64_t now) noexcept override;
+  FrameUse on_frame(const DispatchEntry& entry, const can::CanFrame& frame, std::int64_t stamp,
+                    bool started) noexcept override;
+  ChannelSample sample(std::int64_t now) noexcept override;
+  std::size_t encode_command(double tau, can::CanFrame* out) noexcept override;
+  std::size_t encode_shutdown(can::CanFrame* out) noexcept override;
+  std::size_t encode_shutdown_fallback(can::CanFrame* out) noexcept override;
+  std::size_t max_command_frames() const noexcept override { return plan_.rpdos.size(); }
+  bool request_fault_reset(std::int64_t until) noexcept override;
+  bool can_leave_power() const noexcept override { return true; }
+  void request_power(bool on, std::int64_t until) noexcept override;
+  std::string describe() const override;
+  double rated_torque_Nm() const noexcept override { return rated_Nm_; }
+
+ private:
+  /// One confirmed SDO expedited transfer (CiA 301 7.2.4.3); throws HalError with `what`, the
+  /// object, and the abort code's meaning.
+  std::uint32_t sdo(ChannelLink& link, const protocol::canopen::SdoMessage& request,
+                    const char* what);
+  void walk_to_operation(ChannelLink& link);
+  std::uint32_t fault_code(std::int64_t now) noexcept;
+
+  JointPlan plan_;
+  const SocketCanBusOptions& bus_;
+  std::int64_t heartbeat_timeout_ns_ = 0;
+  protocol::JointScaling scaling_;
+  double rated_Nm_ = 0.0;
+
+  protocol::cia402::ObjectValues values_;
+  std::uint16_t controlword_;
+  std::uint32_t emcy_code_ = 0;
+  bool restarted_ = false, not_operational_ = false, boot_seen_ = false;
+  // request_fault_reset() / request_power(true): on the way back until this time (0 = not).
+  std::int64_t recover_until_ns_ = 0;
+  // request_power(): false = held in Switched on (disable operation), its brake closed.
+  bool powered_ = true;
+  // The way back to Operation enabled may reset a fault (request_fault_reset), or not (power on).
+  bool reset_allowed_ = true;
+  std::int64_t last_heartbeat_ns_ = 0;
+
+  bool position_fresh_ = false, velocity_fresh_ = false, torque_fresh_ = false;
+  std::int64_t position_stamp_ns_ = 0;
+  double q_ = 0.0, dq_ = 0.0, tau_ = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t stamp_ns_ = 0;
+  double q_prev_ = 0.0;
+  std::int64_t stamp_prev_ns_ = 0;
+  bool have_prev_ = false;
+  std::uint32_t tpdo_seen_ = 0;  // bit per TPDO received since expect_first_feedback()
+
+  bool sdo_pending_ = false, sdo_done_ = false;
+  protocol::canopen::SdoMessage sdo_reply_;
+};
+
+}  // namespace ctracc::hal
