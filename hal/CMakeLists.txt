@@ -20,6 +20,7 @@ set(CTRACC_HAL_SOURCES
   protocol/nmt.cpp
   protocol/pdo.cpp
   protocol/sdo.cpp
+  protocol/sdo_transfer.cpp
   protocol/sync.cpp)
 # The in-process simulated bus is written by the sim owner; build it when it is there.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_bus.cpp)

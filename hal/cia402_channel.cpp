@@ -72,32 +72,136 @@ Cia402Channel::Cia402Channel(const JointPlan& plan, const SocketCanBusOptions& b
       heartbeat_timeout_ns_(to_ns(plan.heartbeat_timeout_s)),
       controlword_(ds::cw::kDisableVoltage) {}
 
+std::string DriveIdentity::describe() const {
+  std::string s;
+  const auto add = [&](const char* label, bool has, std::uint32_t v, bool as_hex) {
+    if (!has) return;
+    if (!s.empty()) s += ", ";
+    s += std::string(label) + " " + (as_hex ? hex(v, 8) : std::to_string(v));
+  };
+  add("vendor", has_vendor, vendor_id, true);
+  add("product", has_product, product_code, false);
+  add("revision", has_revision, revision, false);
+  add("serial", has_serial, serial, false);
+  std::string names;
+  const auto name = [&](const char* label, const std::string& v) {
+    if (v.empty()) return;
+    if (!names.empty()) names += ", ";
+    names += std::string(label) + "'" + v + "'";
+  };
+  name("", device_name);
+  name("hardware ", hardware_version);
+  name("software ", software_version);
+  if (!names.empty()) s += (s.empty() ? "" : "; ") + names;
+  return s.empty() ? "no identity objects" : s;
+}
+
+void Cia402Channel::run_transfer(ChannelLink& link, co::SdoClientTransfer& t,
+                                 const std::string& context) {
+  const std::uint8_t node = plan_.options.node_id;
+  // Armed before the send: an in-process peer may answer inside it.
+  const auto send = [&](const co::SdoMessage& m) {
+    sdo_pending_ = true;
+    sdo_done_ = false;
+    link.send(co::encode_sdo_request(node, m), context);
+  };
+  const auto send_abort = [&](const co::SdoMessage& m) noexcept {
+    try {
+      link.send(co::encode_sdo_request(node, m), context);
+    } catch (const HalError&) {
+      // The transfer has failed anyway; the failure is what gets reported.
+    }
+  };
+  send(t.request());
+  for (;;) {
+    const bool answered = link.wait_until([this] { return sdo_done_; }, bus_.response_timeout_s);
+    sdo_pending_ = false;
+    if (!answered) {
+      send_abort(t.timeout_abort());  // CiA 301: the client ends the transfer with 05040000h
+      throw HalError(context + ": no answer within " + seconds(bus_.response_timeout_s));
+    }
+    switch (t.on_response(sdo_reply_)) {
+      case co::SdoClientTransfer::Step::kSend:
+        send(t.request());
+        break;
+      case co::SdoClientTransfer::Step::kDone:
+        return;
+      case co::SdoClientTransfer::Step::kFailed:
+        if (t.aborted_by_server()) {
+          throw HalError(context + ": aborted by the drive with " + hex(t.abort_code(), 8) + " (" +
+                         t.failure() + ")");
+        }
+        send_abort(t.request());
+        throw HalError(context + ": " + t.failure() + " (aborted with " + hex(t.abort_code(), 8) +
+                       ")");
+    }
+  }
+}
+
 std::uint32_t Cia402Channel::sdo(ChannelLink& link, const co::SdoMessage& request,
                                  const char* what) {
-  const std::string context =
-      plan_.where + ": SDO " +
-      (request.command == co::SdoCommand::kUploadRequest ? "read " : "write ") +
-      object_name(request.index, request.subindex) +
-      (request.command == co::SdoCommand::kDownloadRequest ? " = " + std::to_string(request.value)
-                                                           : std::string()) +
-      " (" + what + ")";
-  sdo_pending_ = true;
-  sdo_done_ = false;
-  link.send(co::encode_sdo_request(plan_.options.node_id, request), context);
-  const bool answered = link.wait_until([this] { return sdo_done_; }, bus_.response_timeout_s);
-  sdo_pending_ = false;
-  if (!answered) throw HalError(context + ": no answer within " + seconds(bus_.response_timeout_s));
-  const co::SdoMessage& r = sdo_reply_;
-  if (r.command == co::SdoCommand::kAbort) {
-    throw HalError(context + ": aborted by the drive with " + hex(r.value, 8) + " (" +
-                   co::abort_code_text(r.value) + ")");
-  }
   const bool upload = request.command == co::SdoCommand::kUploadRequest;
-  if ((upload && r.command != co::SdoCommand::kUploadResponse) ||
-      (!upload && r.command != co::SdoCommand::kDownloadResponse)) {
-    throw HalError(context + ": unexpected SDO answer");
+  const std::string context = plan_.where + ": SDO " + (upload ? "read " : "write ") +
+                              object_name(request.index, request.subindex) +
+                              (upload ? std::string() : " = " + std::to_string(request.value)) +
+                              " (" + what + ")";
+  co::SdoClientTransfer t;
+  if (upload) {
+    t.begin_upload(request.index, request.subindex);
+  } else {
+    std::uint8_t bytes[4];
+    const std::size_t n = request.size == 0 ? 4 : request.size;
+    for (std::size_t i = 0; i < 4; ++i)
+      bytes[i] = static_cast<std::uint8_t>(request.value >> (8 * i));
+    t.begin_download(request.index, request.subindex, bytes, std::min<std::size_t>(n, 4));
   }
-  return r.value;
+  run_transfer(link, t, context);
+  return t.value();
+}
+
+bool Cia402Channel::read_optional(ChannelLink& link, std::uint16_t index, std::uint8_t sub,
+                                  const char* what, co::SdoClientTransfer& t) {
+  const std::string context =
+      plan_.where + ": SDO read " + object_name(index, sub) + " (" + what + ")";
+  t.begin_upload(index, sub);
+  try {
+    run_transfer(link, t, context);
+    return true;
+  } catch (const HalError&) {
+    if (t.aborted_by_server() &&
+        (t.abort_code() == co::kAbortNoObject || t.abort_code() == co::kAbortNoSubindex)) {
+      return false;
+    }
+    throw;
+  }
+}
+
+// CiA 301 7.5.2.7 / .8 / .9 (VISIBLE_STRING, segmented when longer than 4 bytes) and 7.5.2.26
+// (1018h identity: sub 0 the highest sub-index, 1 vendor-ID, 2 product code, 3 revision,
+// 4 serial number).
+void Cia402Channel::read_identity(ChannelLink& link) {
+  identity_ = {};
+  co::SdoClientTransfer t;
+  const auto text = [&](std::uint16_t index, const char* what, std::string& out) {
+    if (!read_optional(link, index, 0, what, t)) return;
+    out.assign(reinterpret_cast<const char*>(t.data()), t.size());
+    // A VISIBLE_STRING may be padded with NULs by drives that store it in a fixed field.
+    while (!out.empty() && out.back() == '\0') out.pop_back();
+  };
+  text(0x1008, "manufacturer device name", identity_.device_name);
+  text(0x1009, "manufacturer hardware version", identity_.hardware_version);
+  text(0x100A, "manufacturer software version", identity_.software_version);
+  if (!read_optional(link, 0x1018, 0, "identity: highest sub-index", t)) return;
+  const std::uint32_t count = t.value() & 0xFF;
+  const auto number = [&](std::uint8_t sub, const char* what, bool& has, std::uint32_t& out) {
+    if (sub > count || !read_optional(link, 0x1018, sub, what, t)) return;
+    has = true;
+    out = t.value();
+  };
+  number(1, "identity: vendor-ID", identity_.has_vendor, identity_.vendor_id);
+  number(2, "identity: product code", identity_.has_product, identity_.product_code);
+  number(3, "identity: revision number", identity_.has_revision, identity_.revision);
+  number(4, "identity: serial number", identity_.has_serial, identity_.serial);
 }
 
 void Cia402Channel::start(ChannelLink& link) {
@@ -127,6 +231,7 @@ void Cia402Channel::start(ChannelLink& link) {
     throw HalError(at + ": device type " + hex(device_type, 8) +
                    " does not name the CiA 402 drive profile (low word 0192h)");
   }
+  read_identity(link);
   sdo(link,
       co::sdo_download(ds::kModesOfOperation, 0,
                        static_cast<std::uint8_t>(ds::kModeCyclicSynchronousTorque), 1),
@@ -423,7 +528,7 @@ void Cia402Channel::request_power(bool on, std::int64_t until) noexcept {
 std::string Cia402Channel::describe() const {
   char buf[64];
   std::snprintf(buf, sizeof buf, ", rated torque %.3f N·m", rated_Nm_);
-  std::string s = plan_.where + ": cia402" + buf;
+  std::string s = plan_.where + ": cia402" + buf + "; " + identity_.describe();
   for (const ds::PdoMap& m : plan_.rpdos) s += "; " + ds::describe(m);
   for (const ds::PdoMap& m : plan_.tpdos) s += "; " + ds::describe(m);
   if (!plan_.velocity_mapped) s += "; velocity derived from position";

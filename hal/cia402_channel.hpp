@@ -10,9 +10,20 @@
 #include "ctracc/hal/protocol/joint_units.hpp"
 #include "ctracc/hal/protocol/pdo.hpp"
 #include "ctracc/hal/protocol/sdo.hpp"
+#include "ctracc/hal/protocol/sdo_transfer.hpp"
 #include "drive_channel.hpp"
 
 namespace ctracc::hal {
+
+/// What a drive says it is (CiA 301 1008h, 1009h, 100Ah, 1018h), read at start; empty or
+/// absent where the drive does not have the object (all are optional but 1018h:01).
+struct DriveIdentity {
+  std::string device_name, hardware_version, software_version;
+  bool has_vendor = false, has_product = false, has_revision = false, has_serial = false;
+  std::uint32_t vendor_id = 0, product_code = 0, revision = 0, serial = 0;
+  /// "vendor 0000015Ah, product 402, revision 1, serial 3; 'NAME', hardware 'X', software 'Y'"
+  std::string describe() const;
+};
 
 class Cia402Channel final : public DriveChannel {
  public:
@@ -35,12 +46,22 @@ class Cia402Channel final : public DriveChannel {
   void request_power(bool on, std::int64_t until) noexcept override;
   std::string describe() const override;
   double rated_torque_Nm() const noexcept override { return rated_Nm_; }
+  const DriveIdentity& identity() const noexcept { return identity_; }
 
  private:
-  /// One confirmed SDO expedited transfer (CiA 301 7.2.4.3); throws HalError with `what`, the
-  /// object, and the abort code's meaning.
+  /// One confirmed SDO transfer of a number (expedited, CiA 301 7.2.4.3); throws HalError
+  /// with `what`, the object, and the abort code's meaning.
   std::uint32_t sdo(ChannelLink& link, const protocol::canopen::SdoMessage& request,
                     const char* what);
+  /// Runs `t` (begun) to its end over the bus, segments included; throws HalError with
+  /// `context` on an abort (either side) or a timeout.
+  void run_transfer(ChannelLink& link, protocol::canopen::SdoClientTransfer& t,
+                    const std::string& context);
+  /// An optional object: false (and nothing thrown) when the drive aborts with "object does
+  /// not exist" or "sub-index does not exist"; a timeout or another abort still throws.
+  bool read_optional(ChannelLink& link, std::uint16_t index, std::uint8_t sub, const char* what,
+                     protocol::canopen::SdoClientTransfer& t);
+  void read_identity(ChannelLink& link);
   void walk_to_operation(ChannelLink& link);
   std::uint32_t fault_code(std::int64_t now) noexcept;
 
@@ -49,6 +70,7 @@ class Cia402Channel final : public DriveChannel {
   std::int64_t heartbeat_timeout_ns_ = 0;
   protocol::JointScaling scaling_;
   double rated_Nm_ = 0.0;
+  DriveIdentity identity_;
 
   protocol::cia402::ObjectValues values_;
   std::uint16_t controlword_;

@@ -1,5 +1,6 @@
 #include "ctracc/sim/cia402_drive_emulator.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -126,6 +127,7 @@ void Cia402DriveEmulator::reset_communication() noexcept {
   producer_ms_ = options_.producer_heartbeat_ms;
   consumers_ = {};
   error_register_ = 0;
+  segmented_.active = false;
   if (stored_valid_) {
     rpdos_ = stored_rpdos_;
     tpdos_ = stored_tpdos_;
@@ -326,7 +328,7 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
   };
   const DecodeStatus s = co::decode_sdo_request(f, node, m);
   if (s != DecodeStatus::kOk) {
-    // Segmented or block transfers, unknown specifiers: refused (every object fits 4 bytes).
+    // Block transfers, unknown specifiers: refused.
     ++counters_.malformed;
     if (f.len == 8) {
       const auto index = static_cast<std::uint16_t>(f.data[1] | f.data[2] << 8);
@@ -334,7 +336,52 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
     }
     return;
   }
+  co::SdoMessage r;
+  switch (m.command) {
+    case co::SdoCommand::kAbort:
+      segmented_.active = false;  // the client ends the transfer; no answer (CiA 301 7.2.4.3.17)
+      return;
+    case co::SdoCommand::kUploadSegmentRequest:
+      sdo_upload_segment(m, r);
+      reply(r);
+      return;
+    case co::SdoCommand::kDownloadSegmentRequest:
+      sdo_download_segment(m, r, out);
+      reply(r);
+      return;
+    default:
+      break;
+  }
+  segmented_.active = false;  // a new initiate ends whatever was under way
   if (m.command == co::SdoCommand::kUploadRequest) {
+    if (const std::string* text = string_object(m.index)) {
+      if (m.subindex != 0) {
+        reply(co::sdo_abort(m.index, m.subindex, co::kAbortNoSubindex));
+        return;
+      }
+      const std::size_t n = std::min(text->size(), segmented_.bytes.size());
+      if (n >= 1 && n <= 4) {  // fits an expedited answer
+        std::uint32_t v = 0;
+        for (std::size_t i = 0; i < n; ++i) v |= std::uint32_t{std::uint8_t((*text)[i])} << (8 * i);
+        reply({co::SdoCommand::kUploadResponse, m.index, m.subindex, static_cast<std::uint8_t>(n),
+               v});
+        return;
+      }
+      segmented_ = {};
+      segmented_.active = true;
+      segmented_.upload = true;
+      segmented_.index = m.index;
+      segmented_.subindex = m.subindex;
+      segmented_.size = n;
+      for (std::size_t i = 0; i < n; ++i)
+        segmented_.bytes[i] = static_cast<std::uint8_t>((*text)[i]);
+      co::SdoMessage init{co::SdoCommand::kUploadResponse, m.index, m.subindex, 0,
+                          static_cast<std::uint32_t>(n)};
+      init.segmented = true;
+      init.size_indicated = true;
+      reply(init);
+      return;
+    }
     std::uint32_t value = 0;
     std::uint8_t size = 0;
     if (const std::uint32_t abort = sdo_read(m.index, m.subindex, value, size)) {
@@ -343,13 +390,103 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
       reply({co::SdoCommand::kUploadResponse, m.index, m.subindex, size, value});
     }
   } else if (m.command == co::SdoCommand::kDownloadRequest) {
-    if (const std::uint32_t abort = sdo_write(m.index, m.subindex, m.value, m.size, out)) {
+    if (m.segmented) {
+      // Every writable object here is a number of at most 4 bytes, so a segmented download
+      // carries at most 4 (a client may segment any object).
+      if (string_object(m.index) != nullptr) {
+        reply(co::sdo_abort(m.index, m.subindex, co::kAbortReadOnly));
+      } else if (m.size_indicated && m.value > 4) {
+        reply(co::sdo_abort(m.index, m.subindex, co::kAbortLengthMismatch));
+      } else {
+        segmented_ = {};
+        segmented_.active = true;
+        segmented_.upload = false;
+        segmented_.index = m.index;
+        segmented_.subindex = m.subindex;
+        segmented_.size_known = m.size_indicated;
+        segmented_.expected = m.value;
+        reply({co::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
+      }
+      return;
+    }
+    if (string_object(m.index) != nullptr) {
+      reply(co::sdo_abort(m.index, m.subindex, co::kAbortReadOnly));
+    } else if (const std::uint32_t abort = sdo_write(m.index, m.subindex, m.value, m.size, out)) {
       reply(co::sdo_abort(m.index, m.subindex, abort));
     } else {
       reply({co::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
     }
   }
-  // An abort from the client ends nothing here: every transfer is a single frame.
+}
+
+void Cia402DriveEmulator::sdo_upload_segment(const co::SdoMessage& m, co::SdoMessage& r) noexcept {
+  SegmentedTransfer& t = segmented_;
+  if (!t.active || !t.upload) {
+    r = co::sdo_abort(t.index, t.subindex, co::kAbortCommandSpecifier);
+    t.active = false;
+    return;
+  }
+  if (m.toggle != t.toggle) {
+    r = co::sdo_abort(t.index, t.subindex, co::kAbortToggleBit);
+    t.active = false;
+    return;
+  }
+  const std::size_t n = std::min<std::size_t>(7, t.size - t.offset);
+  const bool last = t.offset + n == t.size;
+  r = co::sdo_segment(co::SdoCommand::kUploadSegmentResponse, t.toggle, t.bytes.data() + t.offset,
+                      n, last);
+  t.offset += n;
+  t.toggle = !t.toggle;
+  if (last) t.active = false;
+}
+
+void Cia402DriveEmulator::sdo_download_segment(const co::SdoMessage& m, co::SdoMessage& r,
+                                               DriveFrameSink& out) noexcept {
+  SegmentedTransfer& t = segmented_;
+  if (!t.active || t.upload) {
+    r = co::sdo_abort(t.index, t.subindex, co::kAbortCommandSpecifier);
+    t.active = false;
+    return;
+  }
+  if (m.toggle != t.toggle) {
+    r = co::sdo_abort(t.index, t.subindex, co::kAbortToggleBit);
+    t.active = false;
+    return;
+  }
+  if (t.size + m.length > 4 || (t.size_known && t.size + m.length > t.expected)) {
+    r = co::sdo_abort(t.index, t.subindex, co::kAbortLengthMismatch);
+    t.active = false;
+    return;
+  }
+  for (std::size_t i = 0; i < m.length; ++i) t.bytes[t.size + i] = m.data[i];
+  t.size += m.length;
+  r = co::sdo_segment(co::SdoCommand::kDownloadSegmentResponse, t.toggle);
+  t.toggle = !t.toggle;
+  if (!m.last) return;
+  t.active = false;
+  // The whole value is in: written now, or the last segment is answered with the abort.
+  std::uint32_t abort = 0;
+  if ((t.size_known && t.size != t.expected) || t.size == 0) {
+    abort = co::kAbortLengthMismatch;
+  } else {
+    std::uint32_t v = 0;
+    for (std::size_t i = 0; i < t.size; ++i) v |= std::uint32_t{t.bytes[i]} << (8 * i);
+    abort = sdo_write(t.index, t.subindex, v, static_cast<std::uint8_t>(t.size), out);
+  }
+  if (abort != 0) r = co::sdo_abort(t.index, t.subindex, abort);
+}
+
+const std::string* Cia402DriveEmulator::string_object(std::uint16_t index) const noexcept {
+  switch (index) {
+    case 0x1008:
+      return &options_.device_name;
+    case 0x1009:
+      return &options_.hardware_version;
+    case 0x100A:
+      return &options_.software_version;
+    default:
+      return nullptr;
+  }
 }
 
 std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t sub,
@@ -412,7 +549,7 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
       return 0;
     case ds::kProducerHeartbeat:
       return var(producer_ms_, kU16);
-    case 0x1018:  // identity: vendor-ID 0 (none), product 402, revision 1, serial = node-ID
+    case 0x1018:  // identity: vendor-ID, product code, revision (options), serial = node-ID
       switch (sub) {
         case 0:
           value = 4;
@@ -422,7 +559,8 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
         case 2:
         case 3:
         case 4: {
-          const std::uint32_t identity[4] = {0, 402, 1, options_.node_id};
+          const std::uint32_t identity[4] = {options_.vendor_id, options_.product_code,
+                                             options_.revision, options_.node_id};
           value = identity[sub - 1];
           size = kU32;
           return 0;

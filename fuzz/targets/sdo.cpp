@@ -1,4 +1,4 @@
-// CiA 301 expedited SDO, both directions (requests 0x601..0x67F, responses 0x581..0x5FF), on
+// CiA 301 SDO (expedited and segmented frames), both directions (requests 0x601..0x67F, responses 0x581..0x5FF), on
 // arbitrary frames. An accepted frame decodes to a message whose encoding decodes to the same
 // message (reserved bits may differ from the input, the meaning may not), and a value never has
 // bits beyond its indicated size.
@@ -17,11 +17,15 @@ namespace {
 
 bool same(const canopen::SdoMessage& a, const canopen::SdoMessage& b) {
   return a.command == b.command && a.index == b.index && a.subindex == b.subindex &&
-         a.size == b.size && a.value == b.value;
+         a.size == b.size && a.value == b.value && a.segmented == b.segmented &&
+         a.size_indicated == b.size_indicated && a.toggle == b.toggle && a.last == b.last &&
+         a.length == b.length && a.data == b.data;
 }
 
 void check_value(const canopen::SdoMessage& m) {
   CTRACC_FUZZ_CHECK(m.size <= 4);
+  CTRACC_FUZZ_CHECK(m.length <= 7);
+  for (std::size_t i = m.length; i < m.data.size(); ++i) CTRACC_FUZZ_CHECK(m.data[i] == 0);
   if (m.size >= 1 && m.size <= 3) CTRACC_FUZZ_CHECK((m.value >> (8 * m.size)) == 0);
 }
 
@@ -40,6 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     CTRACC_FUZZ_CHECK(canopen::is_valid_node_id(node));
     CTRACC_FUZZ_CHECK(req.command == canopen::SdoCommand::kDownloadRequest ||
                       req.command == canopen::SdoCommand::kUploadRequest ||
+                      req.command == canopen::SdoCommand::kDownloadSegmentRequest ||
+                      req.command == canopen::SdoCommand::kUploadSegmentRequest ||
                       req.command == canopen::SdoCommand::kAbort);
     check_value(req);
     const can::CanFrame again = canopen::encode_sdo_request(node, req);
@@ -58,6 +64,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     CTRACC_FUZZ_CHECK(canopen::is_valid_node_id(node));
     CTRACC_FUZZ_CHECK(resp.command == canopen::SdoCommand::kDownloadResponse ||
                       resp.command == canopen::SdoCommand::kUploadResponse ||
+                      resp.command == canopen::SdoCommand::kDownloadSegmentResponse ||
+                      resp.command == canopen::SdoCommand::kUploadSegmentResponse ||
                       resp.command == canopen::SdoCommand::kAbort);
     check_value(resp);
     const can::CanFrame again = canopen::encode_sdo_response(node, resp);

@@ -13,11 +13,18 @@ constexpr std::uint8_t kCsShift = 5;
 constexpr std::uint8_t kExpedited = 0x02;
 constexpr std::uint8_t kSizeIndicated = 0x01;
 
+constexpr std::uint8_t kCcsDownloadSegment = 0;
 constexpr std::uint8_t kCcsDownloadInitiate = 1;
 constexpr std::uint8_t kCcsUploadInitiate = 2;
+constexpr std::uint8_t kCcsUploadSegment = 3;
+constexpr std::uint8_t kScsUploadSegment = 0;
+constexpr std::uint8_t kScsDownloadSegment = 1;
 constexpr std::uint8_t kScsUploadInitiate = 2;
 constexpr std::uint8_t kScsDownloadInitiate = 3;
 constexpr std::uint8_t kCsAbort = 4;
+constexpr std::uint8_t kToggle = 0x10;      // segments: t, bit 4
+constexpr std::uint8_t kNoMoreData = 0x01;  // data segments: c, bit 0
+constexpr std::size_t kSegmentBytes = 7;
 
 constexpr std::uint32_t size_mask(std::uint8_t size) noexcept {
   return size >= 4 || size == 0 ? 0xFFFFFFFFu : ((1u << (8 * size)) - 1u);
@@ -40,6 +47,41 @@ can::CanFrame build(std::uint32_t id, std::uint8_t command, const SdoMessage& m,
   return f;
 }
 
+// Initiate of a segmented transfer: cs | s, the size in bytes 4..7 when indicated.
+can::CanFrame build_segmented_initiate(std::uint32_t id, std::uint8_t cs,
+                                       const SdoMessage& m) noexcept {
+  SdoMessage sized = m;
+  sized.size = 4;
+  if (!m.size_indicated) sized.value = 0;
+  return build(id, static_cast<std::uint8_t>(cs << kCsShift | (m.size_indicated ? 1 : 0)), sized,
+               true);
+}
+
+// A segment: cs | t (| n | c with data).
+can::CanFrame build_segment(std::uint32_t id, std::uint8_t cs, const SdoMessage& m,
+                            bool with_data) noexcept {
+  can::CanFrame f = detail::frame(id, 8);
+  std::uint8_t b = static_cast<std::uint8_t>(cs << kCsShift | (m.toggle ? kToggle : 0));
+  if (with_data) {
+    b = static_cast<std::uint8_t>(b | (kSegmentBytes - m.length) << 1 | (m.last ? kNoMoreData : 0));
+    for (std::size_t i = 0; i < m.length; ++i) f.data[1 + i] = m.data[i];
+  }
+  f.data[0] = b;
+  return f;
+}
+
+void decode_segment(const can::CanFrame& frame, SdoCommand command, bool with_data,
+                    SdoMessage& out) noexcept {
+  const std::uint8_t b = frame.data[0];
+  out = {};
+  out.command = command;
+  out.toggle = (b & kToggle) != 0;
+  if (!with_data) return;
+  out.length = static_cast<std::uint8_t>(kSegmentBytes - ((b >> 1) & 0x7));
+  out.last = (b & kNoMoreData) != 0;
+  for (std::size_t i = 0; i < out.length; ++i) out.data[i] = frame.data[1 + i];
+}
+
 DecodeStatus check(const can::CanFrame& frame, std::uint32_t base, std::uint8_t& node) noexcept {
   if (const DecodeStatus s = detail::check_classic_standard(frame); s != DecodeStatus::kOk) {
     return s;
@@ -51,10 +93,15 @@ DecodeStatus check(const can::CanFrame& frame, std::uint32_t base, std::uint8_t&
   return DecodeStatus::kOk;
 }
 
-// Data of an expedited initiate frame; kUnsupported for a segmented (normal) transfer.
-DecodeStatus expedited_data(const can::CanFrame& frame, SdoMessage& out) noexcept {
+// Data of an expedited initiate frame, or the size of a segmented (normal) transfer.
+DecodeStatus initiate_data(const can::CanFrame& frame, SdoMessage& out) noexcept {
   const std::uint8_t b = frame.data[0];
-  if ((b & kExpedited) == 0) return DecodeStatus::kUnsupported;
+  if ((b & kExpedited) == 0) {
+    out.segmented = true;
+    out.size_indicated = (b & kSizeIndicated) != 0;
+    out.value = out.size_indicated ? detail::get_le(frame, 4, 4) : 0;
+    return DecodeStatus::kOk;
+  }
   out.size = (b & kSizeIndicated) != 0 ? static_cast<std::uint8_t>(4 - ((b >> 2) & 0x3)) : 0;
   out.value = detail::get_le(frame, 4, 4) & size_mask(out.size);
   return DecodeStatus::kOk;
@@ -66,6 +113,19 @@ void address(const can::CanFrame& frame, SdoMessage& out) noexcept {
 }
 
 }  // namespace
+
+SdoMessage sdo_segment(SdoCommand command, bool toggle, const std::uint8_t* bytes,
+                       std::size_t length, bool last) noexcept {
+  SdoMessage m;
+  m.command = command;
+  m.toggle = toggle;
+  m.last = last;
+  m.length = static_cast<std::uint8_t>(length <= kSegmentBytes ? length : kSegmentBytes + 1);
+  for (std::size_t i = 0; i < length && i < kSegmentBytes && bytes != nullptr; ++i) {
+    m.data[i] = bytes[i];
+  }
+  return m;
+}
 
 const char* abort_code_text(std::uint32_t code) noexcept {
   // CiA 301 Table 22 (SDO abort codes).
@@ -142,10 +202,16 @@ can::CanFrame encode_sdo_request(std::uint8_t node, const SdoMessage& m) noexcep
   const std::uint32_t id = kSdoRequestBase + node;
   switch (m.command) {
     case SdoCommand::kDownloadRequest:
+      if (m.segmented) return build_segmented_initiate(id, kCcsDownloadInitiate, m);
       if (m.size <= 4) return build(id, expedited_byte(kCcsDownloadInitiate, m.size), m, true);
+      break;
+    case SdoCommand::kDownloadSegmentRequest:
+      if (m.length <= kSegmentBytes) return build_segment(id, kCcsDownloadSegment, m, true);
       break;
     case SdoCommand::kUploadRequest:
       return build(id, kCcsUploadInitiate << kCsShift, m, false);
+    case SdoCommand::kUploadSegmentRequest:
+      return build_segment(id, kCcsUploadSegment, m, false);
     case SdoCommand::kAbort:
       return build(id, kCsAbort << kCsShift, m, true);
     default:
@@ -160,8 +226,14 @@ can::CanFrame encode_sdo_response(std::uint8_t node, const SdoMessage& m) noexce
   switch (m.command) {
     case SdoCommand::kDownloadResponse:
       return build(id, kScsDownloadInitiate << kCsShift, m, false);
+    case SdoCommand::kDownloadSegmentResponse:
+      return build_segment(id, kScsDownloadSegment, m, false);
     case SdoCommand::kUploadResponse:
+      if (m.segmented) return build_segmented_initiate(id, kScsUploadInitiate, m);
       if (m.size <= 4) return build(id, expedited_byte(kScsUploadInitiate, m.size), m, true);
+      break;
+    case SdoCommand::kUploadSegmentResponse:
+      if (m.length <= kSegmentBytes) return build_segment(id, kScsUploadSegment, m, true);
       break;
     case SdoCommand::kAbort:
       return build(id, kCsAbort << kCsShift, m, true);
@@ -180,7 +252,7 @@ DecodeStatus decode_sdo_request(const can::CanFrame& frame, std::uint8_t& node,
   switch (frame.data[0] >> kCsShift) {
     case kCcsDownloadInitiate: {
       m.command = SdoCommand::kDownloadRequest;
-      if (const DecodeStatus s = expedited_data(frame, m); s != DecodeStatus::kOk) return s;
+      if (const DecodeStatus s = initiate_data(frame, m); s != DecodeStatus::kOk) return s;
       break;
     }
     case kCcsUploadInitiate:
@@ -190,8 +262,12 @@ DecodeStatus decode_sdo_request(const can::CanFrame& frame, std::uint8_t& node,
       m.command = SdoCommand::kAbort;
       m.value = detail::get_le(frame, 4, 4);
       break;
-    case 0:  // download segment
-    case 3:  // upload segment
+    case kCcsDownloadSegment:
+      decode_segment(frame, SdoCommand::kDownloadSegmentRequest, true, m);
+      break;
+    case kCcsUploadSegment:
+      decode_segment(frame, SdoCommand::kUploadSegmentRequest, false, m);
+      break;
     case 5:  // block upload
     case 6:  // block download
       return DecodeStatus::kUnsupported;
@@ -215,15 +291,19 @@ DecodeStatus decode_sdo_response(const can::CanFrame& frame, std::uint8_t& node,
       break;
     case kScsUploadInitiate: {
       m.command = SdoCommand::kUploadResponse;
-      if (const DecodeStatus s = expedited_data(frame, m); s != DecodeStatus::kOk) return s;
+      if (const DecodeStatus s = initiate_data(frame, m); s != DecodeStatus::kOk) return s;
       break;
     }
     case kCsAbort:
       m.command = SdoCommand::kAbort;
       m.value = detail::get_le(frame, 4, 4);
       break;
-    case 0:  // upload segment response
-    case 1:  // download segment response
+    case kScsUploadSegment:
+      decode_segment(frame, SdoCommand::kUploadSegmentResponse, true, m);
+      break;
+    case kScsDownloadSegment:
+      decode_segment(frame, SdoCommand::kDownloadSegmentResponse, false, m);
+      break;
     case 5:  // block download
     case 6:  // block upload
       return DecodeStatus::kUnsupported;

@@ -203,6 +203,12 @@ Daemon::~Daemon() {
 void Daemon::start() {
   if (started_.exchange(true)) return;
   bus_->start();
+  {
+    std::vector<std::string> lines = bus_->describe();
+    for (const std::string& line : lines) spdlog::info("bus: {}", line);
+    const std::lock_guard<std::mutex> lock(bus_description_mutex_);
+    bus_description_ = std::move(lines);
+  }
   // Where the robot is, before anything moves.
   traj::HoldReferenceOptions hold;
   hold.position = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(config_.dof()));
@@ -762,6 +768,11 @@ nlohmann::json Daemon::status_json() const {
   const LoopView v = snapshot_.read();
   const rt::LoopStatisticsSnapshot st = stats_.snapshot();
   const hal::BusCounters bc = bus_->counters();
+  nlohmann::json drives = nlohmann::json::array();
+  {
+    const std::lock_guard<std::mutex> lock(bus_description_mutex_);
+    for (const std::string& line : bus_description_) drives.push_back(line);
+  }
   nlohmann::json log = nullptr;
   if (log_) {
     const auto lc = log_->counters();
@@ -808,7 +819,8 @@ nlohmann::json Daemon::status_json() const {
        {{"frames_sent", bc.frames_sent},
         {"frames_received", bc.frames_received},
         {"malformed", bc.malformed_frames},
-        {"errors", bc.bus_errors + bc.send_errors}}}};
+        {"errors", bc.bus_errors + bc.send_errors},
+        {"drives", drives}}}};
 }
 
 nlohmann::json Daemon::dump_json() const {

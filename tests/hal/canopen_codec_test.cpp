@@ -1,6 +1,6 @@
 // CANopen (CiA 301) codecs against literal frames written out from the specification: NMT,
-// heartbeat/boot-up, SYNC, EMCY, expedited SDO, PDO with mapping; malformed frames rejected with
-// a status.
+// heartbeat/boot-up, SYNC, EMCY, expedited and segmented SDO, PDO with mapping; malformed frames
+// rejected with a status.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -219,22 +219,18 @@ TEST(Sdo, ExtraBytesBeyondTheIndicatedSizeAreIgnored) {
 TEST(Sdo, MalformedFrames) {
   std::uint8_t node = 0;
   SdoMessage m;
-  // Segmented upload initiate response (41h: e = 0, s = 1) -> not supported here.
-  EXPECT_EQ(decode_sdo_response(literal(0x585, {0x41, 0x08, 0x10, 0x00, 0x20, 0, 0, 0}), node, m),
-            DecodeStatus::kUnsupported);
-  // Segment and block transfers.
-  EXPECT_EQ(decode_sdo_response(literal(0x585, {0x00, 0, 0, 0, 0, 0, 0, 0}), node, m),
-            DecodeStatus::kUnsupported);
+  // Block transfers (scs 5 and 6, ccs 5 and 6).
   EXPECT_EQ(decode_sdo_response(literal(0x585, {0xC0, 0, 0, 0, 0, 0, 0, 0}), node, m),
+            DecodeStatus::kUnsupported);
+  EXPECT_EQ(decode_sdo_response(literal(0x585, {0xA0, 0, 0, 0, 0, 0, 0, 0}), node, m),
+            DecodeStatus::kUnsupported);
+  EXPECT_EQ(decode_sdo_request(literal(0x605, {0xC0, 0, 0, 0, 0, 0, 0, 0}), node, m),
             DecodeStatus::kUnsupported);
   // scs = 7 does not exist.
   EXPECT_EQ(decode_sdo_response(literal(0x585, {0xE0, 0x60, 0x60, 0, 0, 0, 0, 0}), node, m),
             DecodeStatus::kBadSpecifier);
   EXPECT_EQ(decode_sdo_request(literal(0x605, {0xE3, 0x60, 0x60, 0, 0, 0, 0, 0}), node, m),
             DecodeStatus::kBadSpecifier);
-  // Segmented download initiate (21h).
-  EXPECT_EQ(decode_sdo_request(literal(0x605, {0x21, 0x60, 0x60, 0, 8, 0, 0, 0}), node, m),
-            DecodeStatus::kUnsupported);
   // Wrong DLC, wrong identifiers.
   EXPECT_EQ(decode_sdo_response(literal(0x585, {0x60, 0x60, 0x60, 0x00}), node, m),
             DecodeStatus::kWrongLength);
@@ -244,6 +240,98 @@ TEST(Sdo, MalformedFrames) {
             DecodeStatus::kWrongId);
   EXPECT_EQ(decode_sdo_request(literal(0x585, {0x40, 0x60, 0x60, 0, 0, 0, 0, 0}), node, m),
             DecodeStatus::kWrongId);
+}
+
+// Segmented upload of 1008h:00 = "ctracc-plantd CiA 402 drive" (27 bytes) from node 5, frame by
+// frame as CiA 301 7.2.4.3.6-.8 lay them out: initiate answer 41h (e = 0, s = 1) with the size
+// 1Bh in bytes 4..7; segment requests 60h / 70h (ccs 3, toggle 0 / 1); segments cs 0 | t << 4 |
+// n << 1 | c, the last one 13h (t = 1, n = 1 unused byte, c = 1).
+TEST(Sdo, SegmentedUploadLiteralFrames) {
+  std::uint8_t node = 0;
+  SdoMessage m;
+  ASSERT_EQ(decode_sdo_response(literal(0x585, {0x41, 0x08, 0x10, 0x00, 0x1B, 0, 0, 0}), node, m),
+            DecodeStatus::kOk);
+  EXPECT_EQ(node, 5);
+  EXPECT_EQ(m.command, SdoCommand::kUploadResponse);
+  EXPECT_TRUE(m.segmented);
+  EXPECT_TRUE(m.size_indicated);
+  EXPECT_EQ(m.value, 27u);
+  EXPECT_EQ(m.index, 0x1008);
+  SdoMessage init{SdoCommand::kUploadResponse, 0x1008, 0, 0, 27};
+  init.segmented = init.size_indicated = true;
+  EXPECT_TRUE(same_frame(encode_sdo_response(5, init),
+                         literal(0x585, {0x41, 0x08, 0x10, 0x00, 0x1B, 0, 0, 0})));
+  // Size not indicated: 40h, bytes 4..7 zero.
+  init.size_indicated = false;
+  EXPECT_TRUE(same_frame(encode_sdo_response(5, init),
+                         literal(0x585, {0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0})));
+
+  EXPECT_TRUE(
+      same_frame(encode_sdo_request(5, sdo_segment(SdoCommand::kUploadSegmentRequest, false)),
+                 literal(0x605, {0x60, 0, 0, 0, 0, 0, 0, 0})));
+  EXPECT_TRUE(
+      same_frame(encode_sdo_request(5, sdo_segment(SdoCommand::kUploadSegmentRequest, true)),
+                 literal(0x605, {0x70, 0, 0, 0, 0, 0, 0, 0})));
+  ASSERT_EQ(decode_sdo_request(literal(0x605, {0x70, 0, 0, 0, 0, 0, 0, 0}), node, m),
+            DecodeStatus::kOk);
+  EXPECT_EQ(m.command, SdoCommand::kUploadSegmentRequest);
+  EXPECT_TRUE(m.toggle);
+
+  const char* text = "ctracc-plantd CiA 402 drive";
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(text);
+  const can::CanFrame segments[4] = {
+      literal(0x585, {0x00, 0x63, 0x74, 0x72, 0x61, 0x63, 0x63, 0x2D}),   // "ctracc-"
+      literal(0x585, {0x10, 0x70, 0x6C, 0x61, 0x6E, 0x74, 0x64, 0x20}),   // "plantd "
+      literal(0x585, {0x00, 0x43, 0x69, 0x41, 0x20, 0x34, 0x30, 0x32}),   // "CiA 402"
+      literal(0x585, {0x13, 0x20, 0x64, 0x72, 0x69, 0x76, 0x65, 0x00})};  // " drive"
+  for (int k = 0; k < 4; ++k) {
+    const std::size_t n = k < 3 ? 7 : 6;
+    const SdoMessage seg =
+        sdo_segment(SdoCommand::kUploadSegmentResponse, k % 2 == 1, bytes + 7 * k, n, k == 3);
+    EXPECT_TRUE(same_frame(encode_sdo_response(5, seg), segments[k])) << k;
+    ASSERT_EQ(decode_sdo_response(segments[k], node, m), DecodeStatus::kOk) << k;
+    EXPECT_EQ(m.command, SdoCommand::kUploadSegmentResponse);
+    EXPECT_EQ(m.toggle, k % 2 == 1) << k;
+    EXPECT_EQ(m.last, k == 3) << k;
+    ASSERT_EQ(m.length, n) << k;
+    for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(m.data[i], bytes[7 * k + i]) << k << " " << i;
+  }
+}
+
+// Segmented download of 6040h:00 = 000Fh (2 bytes) to node 5: initiate 21h with the size, answer
+// 60h; one segment 0Bh (t = 0, n = 5, c = 1), answer 20h (scs 1, t = 0).
+TEST(Sdo, SegmentedDownloadLiteralFrames) {
+  EXPECT_TRUE(same_frame(encode_sdo_request(5, sdo_segmented_download(0x6040, 0, 2)),
+                         literal(0x605, {0x21, 0x40, 0x60, 0x00, 0x02, 0, 0, 0})));
+  std::uint8_t node = 0;
+  SdoMessage m;
+  ASSERT_EQ(decode_sdo_request(literal(0x605, {0x21, 0x40, 0x60, 0x00, 0x02, 0, 0, 0}), node, m),
+            DecodeStatus::kOk);
+  EXPECT_EQ(m.command, SdoCommand::kDownloadRequest);
+  EXPECT_TRUE(m.segmented);
+  EXPECT_EQ(m.value, 2u);
+  const std::uint8_t cw[2] = {0x0F, 0x00};
+  EXPECT_TRUE(same_frame(
+      encode_sdo_request(5, sdo_segment(SdoCommand::kDownloadSegmentRequest, false, cw, 2, true)),
+      literal(0x605, {0x0B, 0x0F, 0x00, 0, 0, 0, 0, 0})));
+  ASSERT_EQ(decode_sdo_request(literal(0x605, {0x0B, 0x0F, 0x00, 0, 0, 0, 0, 0}), node, m),
+            DecodeStatus::kOk);
+  EXPECT_EQ(m.command, SdoCommand::kDownloadSegmentRequest);
+  EXPECT_EQ(m.length, 2);
+  EXPECT_TRUE(m.last);
+  EXPECT_FALSE(m.toggle);
+  EXPECT_TRUE(
+      same_frame(encode_sdo_response(5, sdo_segment(SdoCommand::kDownloadSegmentResponse, true)),
+                 literal(0x585, {0x30, 0, 0, 0, 0, 0, 0, 0})));
+  ASSERT_EQ(decode_sdo_response(literal(0x585, {0x20, 0, 0, 0, 0, 0, 0, 0}), node, m),
+            DecodeStatus::kOk);
+  EXPECT_EQ(m.command, SdoCommand::kDownloadSegmentResponse);
+  EXPECT_FALSE(m.toggle);
+  // A segment of more than 7 bytes cannot be encoded: an abort goes out instead.
+  const std::uint8_t eight[8] = {};
+  const can::CanFrame f =
+      encode_sdo_request(5, sdo_segment(SdoCommand::kDownloadSegmentRequest, false, eight, 8));
+  EXPECT_EQ(f.data[0], 0x80);
 }
 
 TEST(Sdo, AbortCodeTexts) {

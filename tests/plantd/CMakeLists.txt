@@ -14,6 +14,7 @@ target_compile_definitions(test_plantd_vcan PRIVATE
   CTRACC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRACC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(test_plantd_vcan ctracc-plantd ctraccd ctraccctl)
 ctracc_add_test(test_drive_emulators SOURCES drive_emulators_test.cpp LIBS ctracc::sim LABELS unit)
+ctracc_add_test(test_sdo_transfer SOURCES sdo_transfer_test.cpp LIBS ctracc::sim LABELS unit)
 ctracc_add_test(test_socketcan_config SOURCES socketcan_config_test.cpp LIBS ctracc::config
                 LABELS unit)
 add_dependencies(test_socketcan_config ctraccd)

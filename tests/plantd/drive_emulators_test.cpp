@@ -69,6 +69,64 @@ struct Drive {
   }
 };
 
+// Segmented upload of 1008h (CiA 301 7.2.4.3.6-.8): "ctracc-plantd CiA 402 drive", 27 bytes in
+// four segments, toggle 0, 1, 0, 1; the last one 13h (t = 1, n = 1, c = 1). A 4-byte string
+// goes expedited. A wrong toggle bit, a segment without a transfer and a write to a read-only
+// string are aborted with the CiA 301 codes.
+TEST(Cia402DriveEmulator, SegmentedUploadOfTheDeviceName) {
+  Drive drive;
+  EXPECT_EQ(drive.ask({0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), "581#41 08 10 00 1B 00 00 00");
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#00 63 74 72 61 63 63 2D");
+  EXPECT_EQ(drive.ask({0x70, 0, 0, 0, 0, 0, 0, 0}), "581#10 70 6C 61 6E 74 64 20");
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#00 43 69 41 20 34 30 32");
+  EXPECT_EQ(drive.ask({0x70, 0, 0, 0, 0, 0, 0, 0}), "581#13 20 64 72 69 76 65 00");
+  // The transfer is over: another segment request is out of place (05040001h).
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#80 08 10 00 01 00 04 05");
+  // Toggle bit not alternated (05030000h): the second request repeats toggle 0.
+  EXPECT_EQ(drive.ask({0x40, 0x09, 0x10, 0x00, 0, 0, 0, 0}), "581#41 09 10 00 08 00 00 00");
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#00 65 6D 75 6C 61 74 65");  // "emulate"
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#80 09 10 00 00 00 03 05");
+  // Strings are read-only (06010002h), whichever way they are written.
+  EXPECT_EQ(drive.ask({0x21, 0x08, 0x10, 0x00, 0x03, 0, 0, 0}), "581#80 08 10 00 02 00 01 06");
+  EXPECT_EQ(drive.ask({0x23, 0x0A, 0x10, 0x00, 0x41, 0x42, 0x43, 0x44}),
+            "581#80 0A 10 00 02 00 01 06");
+  Cia402DriveEmulatorOptions o;
+  o.software_version = "v1.2";
+  Drive short_version(o);
+  EXPECT_EQ(short_version.ask({0x40, 0x0A, 0x10, 0x00, 0, 0, 0, 0}), "581#43 0A 10 00 76 31 2E 32");
+  // The client's abort ends an upload: the next segment request is out of place.
+  EXPECT_EQ(drive.ask({0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0}), "581#41 08 10 00 1B 00 00 00");
+  EXPECT_EQ(drive.ask({0x80, 0x08, 0x10, 0x00, 0x00, 0x00, 0x04, 0x05}), "<0 frames>");
+  EXPECT_EQ(drive.ask({0x60, 0, 0, 0, 0, 0, 0, 0}), "581#80 08 10 00 01 00 04 05");
+}
+
+// Segmented download (7.2.4.3.3-.5) of a number: 1017h = 100 ms in one segment 0Bh (t = 0,
+// n = 5, c = 1), answered 20h; the value is written when the last segment is in. A size that
+// does not fit the object is refused at the initiate (06070010h), a wrong toggle too (05030000h).
+TEST(Cia402DriveEmulator, SegmentedDownloadOfANumber) {
+  Drive drive;
+  EXPECT_EQ(drive.ask({0x21, 0x17, 0x10, 0x00, 0x02, 0, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 0u);
+  EXPECT_EQ(drive.ask({0x0B, 0x64, 0x00, 0, 0, 0, 0, 0}), "581#20 00 00 00 00 00 00 00");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 100u);
+  // Two segments of one byte each: toggle 0 then 1.
+  EXPECT_EQ(drive.ask({0x21, 0x17, 0x10, 0x00, 0x02, 0, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x0C, 0xC8, 0, 0, 0, 0, 0, 0}), "581#20 00 00 00 00 00 00 00");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 100u);  // not yet
+  EXPECT_EQ(drive.ask({0x1D, 0x00, 0, 0, 0, 0, 0, 0}), "581#30 00 00 00 00 00 00 00");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 200u);
+  // Wrong toggle.
+  EXPECT_EQ(drive.ask({0x21, 0x17, 0x10, 0x00, 0x02, 0, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x1B, 0x2C, 0x01, 0, 0, 0, 0, 0}), "581#80 17 10 00 00 00 03 05");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 200u);
+  // 8 bytes for a 2-byte object.
+  EXPECT_EQ(drive.ask({0x21, 0x17, 0x10, 0x00, 0x08, 0, 0, 0}), "581#80 17 10 00 10 00 07 06");
+  // The announced size is 2, the segments carry 1: refused at the last one.
+  EXPECT_EQ(drive.ask({0x21, 0x17, 0x10, 0x00, 0x02, 0, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x0D, 0x05, 0, 0, 0, 0, 0, 0}), "581#80 17 10 00 10 00 07 06");
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 200u);
+}
+
 TEST(Cia402DriveEmulator, BootsWithABootUpMessageIntoPreOperational) {
   Drive drive;
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#00"});
@@ -111,8 +169,10 @@ TEST(Cia402DriveEmulator, SdoAbortsWithTheCodesOfCiA301) {
   EXPECT_EQ(drive.ask({0x40, 0x17, 0x10, 0x01, 0, 0, 0, 0}), "581#80 17 10 01 11 00 09 06");
   // Four bytes into the 16-bit controlword: 06070010h length mismatch.
   EXPECT_EQ(drive.ask({0x23, 0x40, 0x60, 0x00, 0x06, 0, 0, 0}), "581#80 40 60 00 10 00 07 06");
-  // A segmented download (21h: no e bit) is not supported: 05040001h.
-  EXPECT_EQ(drive.ask({0x21, 0x00, 0x10, 0x00, 8, 0, 0, 0}), "581#80 00 10 00 01 00 04 05");
+  // A segmented download of 8 bytes into 1000h (4 bytes): 06070010h at the initiate.
+  EXPECT_EQ(drive.ask({0x21, 0x00, 0x10, 0x00, 8, 0, 0, 0}), "581#80 00 10 00 10 00 07 06");
+  // A block download (ccs 6) is not supported: 05040001h.
+  EXPECT_EQ(drive.ask({0xC2, 0x00, 0x10, 0x00, 8, 0, 0, 0}), "581#80 00 10 00 01 00 04 05");
   // Two consumer entries for one node: 06040043h.
   drive.ask({0x23, 0x16, 0x10, 0x01, 0x2C, 0x01, 0x7F, 0x00});
   EXPECT_EQ(drive.ask({0x23, 0x16, 0x10, 0x02, 0x2C, 0x01, 0x7F, 0x00}),

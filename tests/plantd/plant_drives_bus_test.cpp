@@ -79,6 +79,17 @@ TEST(PlantDrivesBus, CiA402StartUpConfiguresAndEnablesTheEmulatedDrives) {
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(0), 2.5);
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(1), 1.5);
   EXPECT_TRUE(rig.drives->cyclic_started());  // the start-up SYNC
+  // The identity of each drive, read at start (1008h/1009h/100Ah in segments, 1018h:01..04).
+  const std::vector<std::string> lines = rig.bus->describe();
+  ASSERT_EQ(lines.size(), 3u);  // one interface, two drives
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::string serial = "serial " + std::to_string(rig.drives->cia402(k)->node_id());
+    EXPECT_NE(lines[1 + k].find("vendor 00000000h, product 402, revision 1, " + serial +
+                                "; 'ctracc-plantd CiA 402 drive', hardware 'emulated', "
+                                "software 'ctracc-plantd'"),
+              std::string::npos)
+        << lines[1 + k];
+  }
 
   // The first reading is the plant where it stands, in SI units through the drive units.
   EXPECT_EQ(rig.bus->read(rig.state), BusStatus::kOk);

@@ -161,6 +161,9 @@ class Daemon final : public ControlHandler {
   double period_s_;
   /// Set by start(); atomic because the control socket's thread may already ask for status.
   std::atomic<std::int64_t> start_time_ns_{0};
+  /// The bus's description after its start (status "bus.drives"); guarded, same reason.
+  mutable std::mutex bus_description_mutex_;
+  std::vector<std::string> bus_description_;
   std::uint64_t reloads_applied_ = 0;
   std::uint64_t reloads_refused_ = 0;
   std::string summary_;

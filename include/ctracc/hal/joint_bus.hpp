@@ -106,6 +106,11 @@ class JointBus {
   }
 
   virtual BusCounters counters() const noexcept = 0;
+
+  /// Not real-time, after start(): one line per interface and per drive saying what it is
+  /// (protocol, PDO maps, rated torque, the drive's identity), for the start-up log and
+  /// `ctraccctl status`. Empty where there is nothing to say.
+  virtual std::vector<std::string> describe() const { return {}; }
 };
 
 }  // namespace ctracc::hal

@@ -64,8 +64,8 @@ class SocketCanBus final : public JointBus {
   /// The plan the bus runs (interfaces, dispatch tables, PDO maps, bus load per interface).
   const BusPlan& plan() const noexcept { return plan_; }
   /// Lines describing the configuration in use after start(): per interface the bus load, per
-  /// joint the protocol, PDO maps and rated torque (for the daemon's start-up log).
-  std::vector<std::string> describe() const;
+  /// joint the protocol, PDO maps, rated torque and (CiA 402) the identity the drive reported.
+  std::vector<std::string> describe() const override;
 
   /// Interfaces in use, in the order of first appearance among the joints.
   const std::vector<std::string>& interfaces() const noexcept { return interface_names_; }

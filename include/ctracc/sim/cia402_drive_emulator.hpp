@@ -8,7 +8,9 @@
 // the torque the power stage applies.
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "ctracc/hal/can/frame.hpp"
 #include "ctracc/hal/protocol/cia402_drive.hpp"
@@ -28,6 +30,15 @@ struct Cia402DriveEmulatorOptions {
   std::uint32_t device_type = 0x00020192;   ///< 1000h: servo drive (0002h), profile 402 (0192h)
   std::uint32_t rated_torque_mNm = 1000;    ///< 6076h
   std::uint16_t producer_heartbeat_ms = 0;  ///< 1017h at power-on
+  /// Identity: 1008h manufacturer device name, 1009h hardware and 100Ah software version
+  /// (VISIBLE_STRING, constant; uploaded in segments when longer than 4 bytes), and 1018h
+  /// vendor-ID, product code, revision (the serial number is the node-ID).
+  std::string device_name = "ctracc-plantd CiA 402 drive";
+  std::string hardware_version = "emulated";
+  std::string software_version = "ctracc-plantd";
+  std::uint32_t vendor_id = 0;
+  std::uint32_t product_code = 402;
+  std::uint32_t revision = 1;
 };
 
 /// Counters of one emulated CiA 402 drive.
@@ -117,6 +128,20 @@ class Cia402DriveEmulator {
     bool active = false;
     std::uint8_t sync_count = 0;  ///< TPDO: SYNCs since the last transmission
   };
+  // The SDO transfer in segments under way (CiA 301 §7.2.4.3): one at a time; a new initiate
+  // or the client's abort ends it.
+  struct SegmentedTransfer {
+    bool active = false;
+    bool upload = true;
+    std::uint16_t index = 0;
+    std::uint8_t subindex = 0;
+    bool toggle = false;  ///< expected in the next segment
+    bool size_known = false;
+    std::size_t expected = 0;  ///< download: announced size
+    std::size_t offset = 0;    ///< upload: bytes sent so far
+    std::size_t size = 0;      ///< upload: bytes to send; download: bytes received
+    std::array<std::uint8_t, hal::protocol::canopen::kMaxSdoTransferBytes> bytes{};
+  };
   struct Consumer {
     std::uint32_t entry = 0;  ///< node << 16 | ms
     bool armed = false;       ///< monitoring starts with the first heartbeat received
@@ -133,6 +158,13 @@ class Cia402DriveEmulator {
   /// Upload: the value and its size in bytes, or an abort code.
   std::uint32_t sdo_read(std::uint16_t index, std::uint8_t sub, std::uint32_t& value,
                          std::uint8_t& size) const noexcept;
+  /// A VISIBLE_STRING object (1008h, 1009h, 100Ah), or nullptr.
+  const std::string* string_object(std::uint16_t index) const noexcept;
+  void sdo_upload_segment(const hal::protocol::canopen::SdoMessage& m,
+                          hal::protocol::canopen::SdoMessage& reply) noexcept;
+  void sdo_download_segment(const hal::protocol::canopen::SdoMessage& m,
+                            hal::protocol::canopen::SdoMessage& reply,
+                            DriveFrameSink& out) noexcept;
   /// Download: 0 or an abort code.
   std::uint32_t sdo_write(std::uint16_t index, std::uint8_t sub, std::uint32_t value,
                           std::uint8_t size, DriveFrameSink& out) noexcept;
@@ -170,6 +202,7 @@ class Cia402DriveEmulator {
   bool has_pending_ = false;
   std::int64_t last_heartbeat_ns_ = 0;
   Cia402DriveCounters counters_;
+  SegmentedTransfer segmented_;
 };
 
 }  // namespace ctracc::sim
