@@ -213,6 +213,8 @@ void Cia402Channel::start(ChannelLink& link) {
   values_ = {};
   emcy_code_ = 0;
   recover_until_ns_ = 0;
+  service_ = nullptr;  // a transfer of an earlier run ended with its stop()
+  service_phase_ = ServicePhase::kNone;
   const auto nmt = [&](co::NmtCommand cmd) {
     link.send(co::encode_nmt(cmd, n), at + ": NMT " + co::to_string(cmd));
   };
@@ -380,6 +382,21 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
     case FrameKind::kSdoResponse: {
       co::SdoMessage m;
       if (co::decode_sdo_response(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      if (service_ != nullptr && service_phase_ == ServicePhase::kWaiting) {
+        switch (service_->on_response(m)) {
+          case co::SdoClientTransfer::Step::kSend:
+            service_phase_ = ServicePhase::kSendRequest;
+            break;
+          case co::SdoClientTransfer::Step::kDone:
+            service_phase_ = ServicePhase::kEnded;
+            break;
+          case co::SdoClientTransfer::Step::kFailed:
+            service_phase_ =
+                service_->aborted_by_server() ? ServicePhase::kEnded : ServicePhase::kSendAbort;
+            break;
+        }
+        return FrameUse::kUsed;
+      }
       if (!sdo_pending_ || sdo_done_) return FrameUse::kLate;
       sdo_reply_ = m;
       sdo_done_ = true;
@@ -523,6 +540,47 @@ void Cia402Channel::request_power(bool on, std::int64_t until) noexcept {
   } else if (recover_until_ns_ == 0) {
     controlword_ = ds::cw::kDisableOperation;  // transition 5; 605Ch says how
   }  // else: a fault reset on its way now ends in Switched on (controlword_toward)
+}
+
+bool Cia402Channel::begin_service(co::SdoClientTransfer* t) noexcept {
+  if (t == nullptr) return false;
+  service_ = t;
+  service_phase_ = ServicePhase::kSendRequest;
+  return true;
+}
+
+std::size_t Cia402Channel::service_frames(bool expired, can::CanFrame* out,
+                                          ServiceEnd& end) noexcept {
+  end = ServiceEnd::kRunning;
+  const std::uint8_t node = plan_.options.node_id;
+  std::size_t n = 0;
+  switch (service_phase_) {
+    case ServicePhase::kNone:
+      end = ServiceEnd::kEnded;
+      return 0;
+    case ServicePhase::kSendRequest:
+      out[n++] = co::encode_sdo_request(node, service_->request());
+      service_phase_ = ServicePhase::kWaiting;
+      break;
+    case ServicePhase::kWaiting:
+      if (expired) {
+        out[n++] = co::encode_sdo_request(node, service_->timeout_abort());
+        end = ServiceEnd::kTimedOut;
+      }
+      break;
+    case ServicePhase::kSendAbort:
+      out[n++] = co::encode_sdo_request(node, service_->request());  // the client's abort
+      end = ServiceEnd::kEnded;
+      break;
+    case ServicePhase::kEnded:
+      end = ServiceEnd::kEnded;
+      break;
+  }
+  if (end != ServiceEnd::kRunning) {
+    service_ = nullptr;
+    service_phase_ = ServicePhase::kNone;
+  }
+  return n;
 }
 
 std::string Cia402Channel::describe() const {

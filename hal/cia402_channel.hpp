@@ -44,6 +44,8 @@ class Cia402Channel final : public DriveChannel {
   bool request_fault_reset(std::int64_t until) noexcept override;
   bool can_leave_power() const noexcept override { return true; }
   void request_power(bool on, std::int64_t until) noexcept override;
+  bool begin_service(protocol::canopen::SdoClientTransfer* t) noexcept override;
+  std::size_t service_frames(bool expired, can::CanFrame* out, ServiceEnd& end) noexcept override;
   std::string describe() const override;
   double rated_torque_Nm() const noexcept override { return rated_Nm_; }
   const DriveIdentity& identity() const noexcept { return identity_; }
@@ -94,6 +96,10 @@ class Cia402Channel final : public DriveChannel {
   std::uint32_t tpdo_seen_ = 0;  // bit per TPDO received since expect_first_feedback()
 
   bool sdo_pending_ = false, sdo_done_ = false;
+  // The transfer of begin_service() (SdoService), driven by write() and the SDO answers.
+  enum class ServicePhase : std::uint8_t { kNone, kSendRequest, kWaiting, kSendAbort, kEnded };
+  protocol::canopen::SdoClientTransfer* service_ = nullptr;
+  ServicePhase service_phase_ = ServicePhase::kNone;
   protocol::canopen::SdoMessage sdo_reply_;
 };
 

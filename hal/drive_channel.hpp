@@ -13,6 +13,7 @@
 
 #include "ctracc/hal/bus_plan.hpp"
 #include "ctracc/hal/can/frame.hpp"
+#include "ctracc/hal/protocol/sdo_transfer.hpp"
 
 namespace ctracc::hal {
 
@@ -86,6 +87,23 @@ class DriveChannel {
   virtual void request_power(bool on, std::int64_t until) noexcept {
     (void)on;
     (void)until;
+  }
+
+  /// Loop thread: the SDO transfer `t` (begun, owned by the caller until service_frames() says
+  /// it has ended) runs on this drive from the next write() on. false: no SDO here.
+  virtual bool begin_service(protocol::canopen::SdoClientTransfer* t) noexcept {
+    (void)t;
+    return false;
+  }
+  enum class ServiceEnd : std::uint8_t { kRunning, kEnded, kTimedOut };
+  /// Loop thread, per write(): the frame the transfer needs now (0 or 1, into `out`) and whether
+  /// it has ended. `expired`: the answer awaited did not come in time; the timeout abort goes
+  /// out and it ends with kTimedOut.
+  virtual std::size_t service_frames(bool expired, can::CanFrame* out, ServiceEnd& end) noexcept {
+    (void)expired;
+    (void)out;
+    end = ServiceEnd::kEnded;
+    return 0;
   }
 
   /// One line for the start-up log (protocol, maps, rated torque).

@@ -96,7 +96,7 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
   }
   // Frame buffers sized once: every command frame of a tick plus SYNC and heartbeat per
   // interface (and the stop's SDO fallback), and room to drain a few ticks of feedback per call.
-  std::size_t frames = plan_.interfaces.size() * 3 + 8;
+  std::size_t frames = plan_.interfaces.size() * 3 + 8 + 1;  // + an SDO service frame
   for (const auto& c : channels_) frames += c->max_command_frames() + 2;
   tx_.resize(frames);
   rx_.resize(std::max<std::size_t>(256, channels_.size() * 16));
@@ -322,7 +322,9 @@ BusStatus SocketCanBus::write(const Eigen::Ref<const Eigen::VectorXd>& tau) noex
     tx_[n] = co::encode_sync();
     tx_[n++].interface = static_cast<std::uint8_t>(transport_index_[i]);
   }
-  maybe_send_heartbeat(clock_(), tx_.data(), n);
+  const std::int64_t now = clock_();
+  n += service_tick(now, &tx_[n]);  // after the SYNC: the cyclic exchange goes first
+  maybe_send_heartbeat(now, tx_.data(), n);
   const can::SendResult r = transport_->send(std::span<const can::CanFrame>(tx_.data(), n));
   frames_sent_.fetch_add(r.sent, std::memory_order_relaxed);
   if (r.sent != n || r.status != can::TransportStatus::kOk) {
@@ -376,7 +378,70 @@ bool SocketCanBus::request_power(bool on) noexcept {
 void SocketCanBus::stop() noexcept {
   if (!started_) return;
   started_ = false;
+  // A transfer under way ends here (no more write() to drive it), as a timeout. Only the
+  // thread that drives the bus leaves kSdoRunning, so a plain store publishes it.
+  if (sdo_.state.load(std::memory_order_acquire) == kSdoRunning) {
+    sdo_.timed_out = true;
+    sdo_.state.store(kSdoFinished, std::memory_order_release);
+  }
   shutdown_drives();
+}
+
+std::size_t SocketCanBus::service_tick(std::int64_t now, can::CanFrame* out) noexcept {
+  int state = sdo_.state.load(std::memory_order_acquire);
+  if (state == kSdoPending) {
+    if (!sdo_.state.compare_exchange_strong(state, kSdoRunning, std::memory_order_acq_rel)) {
+      return 0;  // withdrawn by cancel_sdo() just now
+    }
+    if (!channels_[sdo_.joint]->begin_service(&sdo_.transfer)) {
+      sdo_.timed_out = false;
+      sdo_.state.store(kSdoFinished, std::memory_order_release);
+      return 0;
+    }
+    sdo_deadline_ns_ = 0;
+    state = kSdoRunning;
+  }
+  if (state != kSdoRunning) return 0;
+  const bool expired = sdo_deadline_ns_ != 0 && now >= sdo_deadline_ns_;
+  DriveChannel::ServiceEnd end = DriveChannel::ServiceEnd::kRunning;
+  const std::size_t n = channels_[sdo_.joint]->service_frames(expired, out, end);
+  for (std::size_t f = 0; f < n; ++f) out[f].interface = transport_interface(sdo_.joint);
+  if (end == DriveChannel::ServiceEnd::kRunning) {
+    if (n > 0) sdo_deadline_ns_ = now + sdo_.timeout_ns;  // a request went out: await its answer
+    return n;
+  }
+  sdo_.timed_out = end == DriveChannel::ServiceEnd::kTimedOut;
+  sdo_.state.store(kSdoFinished, std::memory_order_release);
+  return n;
+}
+
+bool SocketCanBus::submit_sdo(std::size_t joint, const co::SdoClientTransfer& transfer,
+                              double answer_timeout_s) noexcept {
+  if (joint >= channels_.size() || plan_.joints[joint].options.protocol != DriveProtocol::kCia402 ||
+      !(answer_timeout_s > 0)) {
+    return false;
+  }
+  const int state = sdo_.state.load(std::memory_order_acquire);
+  if (state == kSdoPending || state == kSdoRunning) return false;
+  sdo_.transfer = transfer;
+  sdo_.joint = joint;
+  sdo_.timeout_ns = to_ns(answer_timeout_s);
+  sdo_.timed_out = false;
+  sdo_.state.store(kSdoPending, std::memory_order_release);
+  return true;
+}
+
+bool SocketCanBus::collect_sdo(co::SdoClientTransfer& out, bool& timed_out) noexcept {
+  if (sdo_.state.load(std::memory_order_acquire) != kSdoFinished) return false;
+  out = sdo_.transfer;
+  timed_out = sdo_.timed_out;
+  sdo_.state.store(kSdoIdle, std::memory_order_release);
+  return true;
+}
+
+bool SocketCanBus::cancel_sdo() noexcept {
+  int pending = kSdoPending;
+  return sdo_.state.compare_exchange_strong(pending, kSdoIdle, std::memory_order_acq_rel);
 }
 
 BusCounters SocketCanBus::counters() const noexcept {

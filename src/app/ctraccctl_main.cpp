@@ -8,6 +8,7 @@
 
 #include "ctracc/app/build_info.hpp"
 #include "ctracc/app/control_client.hpp"
+#include "ctracc/app/sdo_value.hpp"
 #include "ctracc/app/seconds_option.hpp"
 #include "ctracc/app/vector_parsing.hpp"
 
@@ -50,10 +51,15 @@ int main(int argc, char** argv) {
       {"events",
        "the last events (state changes, faults, overruns, commands, reloads), one a line "
        "(--follow: and every new one)"},
+      {"sdo",
+       "read or write an object of a CiA 402 drive: sdo read NODE INDEX:SUB [--type T], sdo "
+       "write NODE INDEX:SUB VALUE --type T (NODE: a node-ID or a joint name; reads while "
+       "disabled or faulted, writes while disabled)"},
   };
   std::string to, max_velocity, max_acceleration, play_file;
   double duration_s = 0.0;
   bool play_loop = false;
+  std::string sdo_op, sdo_node, sdo_address, sdo_value, sdo_type = "auto", sdo_interface;
   for (const auto& c : commands) {
     CLI::App* sub = app.add_subcommand(c.name, c.help);
     sub->add_flag("--json", invocation.json, "print the daemon's reply as one JSON object");
@@ -90,6 +96,25 @@ int main(int argc, char** argv) {
       sub->add_flag("--loop", play_loop,
                     "repeat the file for ever (its last row must repeat its first; the spline "
                     "is periodic, so velocity and acceleration are continuous across the wrap)");
+    }
+    if (std::string(c.name) == "sdo") {
+      sub->add_option("OP", sdo_op, "read or write")
+          ->required()
+          ->check(CLI::IsMember({"read", "write"}));
+      sub->add_option("NODE", sdo_node, "the drive's node-ID (1..127) or its joint's name")
+          ->required();
+      sub->add_option("INDEX:SUB", sdo_address,
+                      "the object, hexadecimal: 6041:00, 0x1018:2, 1008 (sub-index 0)")
+          ->required();
+      sub->add_option("VALUE", sdo_value,
+                      "write: a number (decimal or 0x hex), the text (string) or hex bytes "
+                      "(bytes)");
+      sub->add_option("--type", sdo_type,
+                      "u8, u16, u32, i8, i16, i32, string, bytes; auto (read only): a number up "
+                      "to 4 bytes, else the text or the bytes")
+          ->capture_default_str();
+      sub->add_option("--interface", sdo_interface,
+                      "the CAN interface, when the node-ID is on more than one");
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
@@ -130,6 +155,39 @@ int main(int argc, char** argv) {
     }
     invocation.arguments["file"] = path.lexically_normal().string();
     if (play_loop) invocation.arguments["loop"] = true;
+  }
+  if (invocation.command == "sdo") {
+    // The address, the type and the value's form are checked here; the daemon checks them
+    // again, and the drive has the last word.
+    try {
+      const SdoAddress a = parse_sdo_address(sdo_address);
+      const SdoValueType type = parse_sdo_type(sdo_type);
+      nlohmann::json& r = invocation.arguments;
+      r["op"] = sdo_op;
+      r["index"] = a.index;
+      r["sub"] = a.subindex;
+      r["type"] = sdo_type;
+      const bool numeric =
+          !sdo_node.empty() && sdo_node.find_first_not_of("0123456789") == std::string::npos;
+      if (numeric && sdo_node.size() <= 3) {
+        r["node"] = std::stoi(sdo_node);
+      } else {
+        r["joint"] = sdo_node;
+      }
+      if (!sdo_interface.empty()) r["interface"] = sdo_interface;
+      if (sdo_op == "write") {
+        if (sdo_value.empty() && type != SdoValueType::kString) {
+          throw std::invalid_argument("write needs a VALUE");
+        }
+        (void)encode_sdo_value(type, sdo_value);  // its form and range, before sending
+        r["value"] = sdo_value;
+      } else if (!sdo_value.empty()) {
+        throw std::invalid_argument("read takes no VALUE");
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "ctraccctl: sdo: " << e.what() << '\n';
+      return kCtlExitUsage;
+    }
   }
   return run_ctl_command(invocation, std::cout, std::cerr);
 }

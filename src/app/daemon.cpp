@@ -928,9 +928,10 @@ nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
     if (cmd == "reset") return command(kCommandReset, "reset");
     if (cmd == "dump") return dump_json();
     if (cmd == "events") return events_json(request);
+    if (cmd == "sdo") return sdo(request);
     return error_reply(fmt::format(
         "unknown command '{}' (status, stats, enable, move, track, play, hold, teach, disable, "
-        "estop, reset, reload, dump, events)",
+        "estop, reset, reload, dump, events, sdo)",
         cmd));
   } catch (const std::exception& e) {
     return error_reply(e.what());

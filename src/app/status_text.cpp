@@ -316,6 +316,26 @@ std::string render_status(const json& reply) {
 std::string render_command_reply(const std::string& command, const json& reply) {
   std::string out = command + ": ok";
   if (!reply.is_object()) return out;
+  if (command == "sdo" && reply.contains("index") && reply["index"].is_number_unsigned()) {
+    // "joint 'j1' (node 1 on can0) 1008h:00h = 'ctracc-plantd CiA 402 drive' (27 bytes: 63 ...)"
+    const auto index = reply["index"].get<unsigned>();
+    const auto sub = reply.value("sub", 0u);
+    std::string line = fmt::format("joint {} (node {} on {}) {:04X}h:{:02X}h",
+                                   value_text(reply.value("joint", json("?"))),
+                                   number_text(reply.value("node", json(0))),
+                                   value_text(reply.value("interface", json("?"))), index, sub);
+    if (!reply.contains("value")) return line + " written";
+    const json& v = reply["value"];
+    line += " = " + (v.is_string() && reply.value("type", std::string()) != "bytes"
+                         ? "'" + v.get<std::string>() + "'"
+                         : value_text(v));
+    if (v.is_number_unsigned()) line += fmt::format(" ({:X}h)", v.get<std::uint64_t>());
+    if (reply.contains("bytes") && reply.contains("size")) {
+      line +=
+          fmt::format(" ({} bytes: {})", number_text(reply["size"]), value_text(reply["bytes"]));
+    }
+    return line;
+  }
   if (reply.contains("state")) out += ", state " + value_text(reply["state"]);
   if (reply.contains("approach_s") && reply["approach_s"].is_number()) {
     out += fmt::format(", approach move {:.2f} s", reply["approach_s"].get<double>());

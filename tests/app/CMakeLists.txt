@@ -14,3 +14,4 @@ ctracc_add_test(test_app_version SOURCES version_test.cpp LIBS ctracc::app LABEL
 target_compile_definitions(test_app_version PRIVATE CTRACC_EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd)
 ctracc_add_test(test_app_event_log SOURCES event_log_test.cpp LIBS ctracc::app LABELS unit)
+ctracc_add_test(test_app_sdo_value SOURCES sdo_value_test.cpp LIBS ctracc::app LABELS unit)

@@ -628,3 +628,99 @@ TEST(PlantDrivesBus, WithoutBrakesTheUnpoweredArmFalls) {
 }  // namespace
 
 }  // namespace ctracc::test
+
+namespace ctracc::test {
+namespace {
+
+namespace sdo = hal::protocol::canopen;
+
+// Runs a transfer through the bus's SDO service while the loop ticks; returns the ticks it took
+// (-1: it did not end within `max_ticks`).
+int run_service(PlantRig& rig, const sdo::SdoClientTransfer& request, std::size_t joint,
+                sdo::SdoClientTransfer& result, bool& timed_out, int max_ticks = 200) {
+  hal::SdoService* service = rig.bus->sdo_service();
+  EXPECT_NE(service, nullptr);
+  EXPECT_TRUE(service->submit_sdo(joint, request, 0.05));
+  EXPECT_FALSE(service->submit_sdo(joint, request, 0.05)) << "one transfer at a time";
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  for (int k = 1; k <= max_ticks; ++k) {
+    EXPECT_EQ(rig.tick(tau), BusStatus::kOk) << k;  // the cyclic exchange goes on
+    if (service->collect_sdo(result, timed_out)) return k;
+  }
+  return -1;
+}
+
+// ctraccctl sdo's path: a segmented upload, a download and a missing object through the loop's
+// read()/write(), one request per tick, while the drives keep their cyclic exchange; a silent
+// drive times out after the answer timeout, aborted with 05040000h; nothing allocates.
+TEST(PlantDrivesBus, SdoServiceRunsTransfersThroughTheCyclicExchange) {
+  PlantRig rig(two_cia402(), settings_with_rated(), paper_plant({0.1, 0.1}, false));
+  rig.start_and_freeze();
+  sdo::SdoClientTransfer t, result;
+  bool timed_out = true;
+  t.begin_upload(0x1008, 0);
+  // Initiate + 4 segments, one request per write(), each answered by the next read(); the
+  // sixth write() finds the transfer done.
+  EXPECT_EQ(run_service(rig, t, 1, result, timed_out), 6);
+  EXPECT_FALSE(timed_out);
+  ASSERT_EQ(result.size(), 27u) << result.failure();
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(result.data()), result.size()),
+            "ctracc-plantd CiA 402 drive");
+
+  const std::uint8_t ms[2] = {0xFA, 0x00};  // 250 ms
+  t.begin_download(0x1017, 0, ms, 2);
+  EXPECT_GT(run_service(rig, t, 0, result, timed_out), 0);
+  EXPECT_FALSE(result.aborted_by_server());
+  EXPECT_EQ(rig.drives->cia402(0)->producer_heartbeat_ms(), 250);
+  EXPECT_EQ(rig.drives->cia402(1)->producer_heartbeat_ms(), 100);  // the other one untouched
+
+  t.begin_upload(0x2345, 0);
+  EXPECT_GT(run_service(rig, t, 0, result, timed_out), 0);
+  EXPECT_TRUE(result.aborted_by_server());
+  EXPECT_EQ(result.abort_code(), sdo::kAbortNoObject);
+
+  // Only CiA 402 joints, only one at a time, and a withdrawn request never runs.
+  hal::SdoService* service = rig.bus->sdo_service();
+  EXPECT_FALSE(service->submit_sdo(2, t, 0.05));
+  ASSERT_TRUE(service->submit_sdo(0, t, 0.05));
+  EXPECT_TRUE(service->cancel_sdo());
+  const std::uint64_t requests = rig.drives->cia402(0)->counters().sdo_requests;
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(2);
+  for (int k = 0; k < 5; ++k) rig.tick(zero);
+  EXPECT_EQ(rig.drives->cia402(0)->counters().sdo_requests, requests);
+  EXPECT_FALSE(service->collect_sdo(result, timed_out));
+
+  // No allocation on the loop's side of a whole transfer.
+  t.begin_upload(0x1009, 0);
+  ASSERT_TRUE(service->submit_sdo(1, t, 0.05));
+  {
+    NoAllocationScope scope;
+    for (int k = 0; k < 10; ++k) rig.tick(zero);
+    EXPECT_EQ(scope.allocations(), 0u);
+  }
+  ASSERT_TRUE(service->collect_sdo(result, timed_out));
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(result.data()), result.size()), "emulated");
+}
+
+TEST(PlantDrivesBus, SdoServiceTimesOutOnASilentDrive) {
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.faults.silent_joint = 1;
+  s.faults.silent_after_s = 0.1;
+  PlantRig rig(two_cia402(), s, paper_plant({0.1, 0.1}, false));
+  rig.start_and_freeze();
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(2);
+  for (int k = 0; k < 30; ++k) rig.tick(zero);  // past 0.1 s: node 2 is silent
+  sdo::SdoClientTransfer t, result;
+  t.begin_upload(0x1008, 0);
+  hal::SdoService* service = rig.bus->sdo_service();
+  ASSERT_TRUE(service->submit_sdo(1, t, 0.05));  // 50 ms = 12.5 ticks at 250 Hz
+  bool timed_out = false;
+  int ticks = 0;
+  for (; ticks < 100 && !service->collect_sdo(result, timed_out); ++ticks) rig.tick(zero);
+  EXPECT_TRUE(timed_out);
+  EXPECT_GE(ticks, 13);  // sent at tick 1, due 50 ms later
+  EXPECT_LE(ticks, 15);
+}
+
+}  // namespace
+}  // namespace ctracc::test

@@ -122,6 +122,10 @@ class Pair {
             .c_str());
     return WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   }
+  /// `ctraccctl --socket S CMD`: what it prints, stdout and stderr.
+  std::string ctl_text(const std::string& cmd) const {
+    return run(kApp + "ctraccctl --socket " + socket() + " --timeout 10 " + cmd + " 2>&1");
+  }
   /// The same request straight over the socket: cheap enough to poll (starting ctraccctl costs
   /// tens of ms of CPU in the VM, which the daemon and plantd share).
   nlohmann::json poll_status() const { return control_request(socket(), {{"cmd", "status"}}, 2); }
@@ -570,6 +574,54 @@ void capture(const std::string& config, const std::string& name) {
             << " ticks of the middle half answered before the next request\n";
   EXPECT_GT(ticks, 100u);
   EXPECT_GT(whole, 0u) << "no tick with its answers before the next request";
+}
+
+// `ctraccctl sdo` against the emulated drives while the loop runs: the device name comes in
+// segments through the kernel's CAN stack, a write changes the drive (read back), a missing
+// object is the drive's abort with its CiA 301 text, the status shows each drive's identity,
+// and nothing is written while the arm is powered.
+TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
+  REQUIRE_VCAN();
+  Pair pair("sdo");
+  pair.start_plantd(kCia402Brakes);
+  pair.start_daemon(kCia402Brakes, {});
+  nlohmann::json s;
+  ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
+  const nlohmann::json& drives = s["bus"]["drives"];
+  ASSERT_TRUE(drives.is_array()) << s.dump();
+  ASSERT_EQ(drives.size(), 3u) << drives.dump();  // the interface, two drives
+  EXPECT_NE(drives[1].get<std::string>().find("serial 1; 'ctracc-plantd CiA 402 drive'"),
+            std::string::npos)
+      << drives.dump();
+
+  std::string out = pair.ctl_text("sdo read 1 1008");
+  EXPECT_NE(out.find("1008h:00h = 'ctracc-plantd CiA 402 drive' (27 bytes: 63 74 72"),
+            std::string::npos)
+      << out;
+  out = pair.ctl_text("sdo read joint2 1018:4");
+  EXPECT_NE(out.find("(node 2 on vcan0) 1018h:04h = 2 (2h) (4 bytes: 02 00 00 00)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(pair.ctl("sdo write 2 1017 250 --type u16"), 0);
+  out = pair.ctl_text("sdo read 2 1017:0 --type u16");
+  EXPECT_NE(out.find("1017h:00h = 250"), std::string::npos) << out;
+  out = pair.ctl_text("sdo read 1 2345");
+  EXPECT_NE(out.find("aborted by the drive with 06020000h (object does not exist in the object "
+                     "dictionary)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(pair.ctl("sdo read 1 2345"), 1);
+  EXPECT_EQ(pair.ctl("sdo write 1 1017 70000 --type u16"), 2) << "out of range: usage error";
+  // Powered: no writes.
+  EXPECT_EQ(pair.ctl("enable"), 0);
+  ASSERT_TRUE(pair.wait_state("holding", 10.0, &s)) << s.dump();
+  out = pair.ctl_text("sdo write 2 1017 100 --type u16");
+  EXPECT_NE(out.find("cannot sdo write while holding (disable first"), std::string::npos) << out;
+  out = pair.ctl_text("sdo read 2 1017 --type u16");
+  EXPECT_NE(out.find("cannot sdo read while holding"), std::string::npos) << out;
+  // The cyclic exchange was not disturbed: no fault at any point.
+  s = pair.status();
+  EXPECT_TRUE(s["fault"].is_null()) << s.dump();
 }
 
 TEST(PlantdVcan, CandumpCapturesTicksOfBothProtocols) {

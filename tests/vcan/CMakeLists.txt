@@ -134,9 +134,9 @@ if(TARGET test_plantd_vcan)
             --gtest_filter=PlantdVcan.MitDriveFault*:PlantdVcan.*Dropped*:PlantdVcan.*DaemonDies*
     FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
   # The motion interface through the CiA 402 power state machine: enable, move, disable with
-  # the emulated drives' brakes.
+  # the emulated drives' brakes; ctraccctl sdo while disabled.
   ctracc_add_vcan_test(vcan_plantd_motion
-    COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*
+    COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*:PlantdVcan.Cia402Sdo*
     FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
   set_tests_properties(vcan_plantd_motion PROPERTIES PROCESSORS 2)
   # candump beside the pair: the captures of docs/PROTOCOLS.md land in <build>/tests/vcan/

@@ -80,9 +80,9 @@ struct CtlInvocation {
 };
 
 /// The commands ctraccctl knows, in the order of its help.
-inline constexpr const char* kCtlCommands[] = {"status", "enable", "move",    "track", "play",
-                                               "hold",   "teach",  "disable", "estop", "reset",
-                                               "reload", "stats",  "dump",    "events"};
+inline constexpr const char* kCtlCommands[] = {"status", "enable", "move",    "track",  "play",
+                                               "hold",   "teach",  "disable", "estop",  "reset",
+                                               "reload", "stats",  "dump",    "events", "sdo"};
 
 /// Runs one ctraccctl command: sends {"cmd": command}, prints the reply to `out` (status and
 /// stats as text, or as JSON with `json`; dump as CSV), errors as one line on `err` prefixed

@@ -103,6 +103,8 @@ class Daemon final : public ControlHandler {
   nlohmann::json enable();
   nlohmann::json hold();
   nlohmann::json teach();
+  /// One SDO transfer to a CiA 402 drive (src/app/daemon_sdo.cpp).
+  nlohmann::json sdo(const nlohmann::json& request);
   /// Records an operator command and its outcome as an event (with the peer's uid and pid).
   void record_command(const nlohmann::json& request, const nlohmann::json& reply) noexcept;
   nlohmann::json dispatch(const nlohmann::json& request) noexcept;

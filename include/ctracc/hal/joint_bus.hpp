@@ -111,6 +111,10 @@ class JointBus {
   /// (protocol, PDO maps, rated torque, the drive's identity), for the start-up log and
   /// `ctraccctl status`. Empty where there is nothing to say.
   virtual std::vector<std::string> describe() const { return {}; }
+
+  /// SDO access to the drives while the bus runs (ctraccctl sdo), or nullptr where the backend
+  /// has none.
+  virtual class SdoService* sdo_service() noexcept { return nullptr; }
 };
 
 }  // namespace ctracc::hal

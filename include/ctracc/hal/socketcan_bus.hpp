@@ -17,6 +17,8 @@
 #include "ctracc/hal/bus_plan.hpp"
 #include "ctracc/hal/can/transport.hpp"
 #include "ctracc/hal/joint_bus.hpp"
+#include "ctracc/hal/protocol/sdo_transfer.hpp"
+#include "ctracc/hal/sdo_service.hpp"
 #include "ctracc/hal/socketcan_options.hpp"
 
 namespace ctracc::hal {
@@ -24,7 +26,7 @@ namespace ctracc::hal {
 class DriveChannel;
 
 /// JointBus over SocketCAN (or any CanTransport).
-class SocketCanBus final : public JointBus {
+class SocketCanBus final : public JointBus, public SdoService {
  public:
   using Options = SocketCanBusOptions;
   /// CLOCK_MONOTONIC ns; replaceable for tests.
@@ -61,6 +63,13 @@ class SocketCanBus final : public JointBus {
   /// back within enable_timeout_s reports "not enabled" again.
   bool request_power(bool on) noexcept override;
 
+  /// SDO transfers to the CiA 402 drives while the bus runs (one request frame per write()).
+  SdoService* sdo_service() noexcept override { return this; }
+  bool submit_sdo(std::size_t joint, const protocol::canopen::SdoClientTransfer& transfer,
+                  double answer_timeout_s) noexcept override;
+  bool collect_sdo(protocol::canopen::SdoClientTransfer& out, bool& timed_out) noexcept override;
+  bool cancel_sdo() noexcept override;
+
   /// The plan the bus runs (interfaces, dispatch tables, PDO maps, bus load per interface).
   const BusPlan& plan() const noexcept { return plan_; }
   /// Lines describing the configuration in use after start(): per interface the bus load, per
@@ -87,6 +96,22 @@ class SocketCanBus final : public JointBus {
   void maybe_send_heartbeat(std::int64_t now, can::CanFrame* out, std::size_t& n) noexcept;
   std::uint8_t transport_interface(std::size_t joint) const noexcept;
   void shutdown_drives() noexcept;
+  /// write()'s part of the SDO service: takes a submitted transfer, adds its frame (if any).
+  std::size_t service_tick(std::int64_t now, can::CanFrame* out) noexcept;
+
+  // The SDO service's hand-over: the control thread writes the transfer while the state is
+  // idle or finished and publishes it as pending; the loop takes it (running), and publishes
+  // it finished. The atomic orders every access to the rest.
+  enum SdoSlotState : int { kSdoIdle, kSdoPending, kSdoRunning, kSdoFinished };
+  struct SdoSlot {
+    std::atomic<int> state{kSdoIdle};
+    protocol::canopen::SdoClientTransfer transfer;
+    std::size_t joint = 0;
+    std::int64_t timeout_ns = 0;
+    bool timed_out = false;
+  };
+  SdoSlot sdo_;
+  std::int64_t sdo_deadline_ns_ = 0;  // loop thread: the answer awaited is due by then
 
   BusPlan plan_;
   std::unique_ptr<can::CanTransport> transport_;
