@@ -24,3 +24,6 @@ ctracc_add_test(test_plantd_systemd SOURCES plantd_systemd_test.cpp LABELS unit)
 add_dependencies(test_plantd_systemd ctracc-plantd)
 ctracc_add_test(test_closed_loop_over_can SOURCES closed_loop_over_can_test.cpp LIBS ctracc::app
                 LABELS integration)
+# The SDO service's hand-over between threads (also run under ThreadSanitizer).
+ctracc_add_test(test_sdo_service_threads SOURCES sdo_service_threads_test.cpp LIBS ctracc::sim
+                LABELS unit threads)
