@@ -419,18 +419,26 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
   }
 }
 
+bool Cia402DriveEmulator::segment_in_order(const co::SdoMessage& m, bool upload,
+                                           co::SdoMessage& r) noexcept {
+  SegmentedTransfer& t = segmented_;
+  // A segment without its transfer (or of the other direction), or with the toggle bit of the
+  // previous one: aborted, and the transfer with it (CiA 301 7.2.4.3).
+  std::uint32_t abort = 0;
+  if (!t.active || t.upload != upload) {
+    abort = co::kAbortCommandSpecifier;
+  } else if (m.toggle != t.toggle) {
+    abort = co::kAbortToggleBit;
+  }
+  if (abort == 0) return true;
+  r = co::sdo_abort(t.index, t.subindex, abort);
+  t.active = false;
+  return false;
+}
+
 void Cia402DriveEmulator::sdo_upload_segment(const co::SdoMessage& m, co::SdoMessage& r) noexcept {
   SegmentedTransfer& t = segmented_;
-  if (!t.active || !t.upload) {
-    r = co::sdo_abort(t.index, t.subindex, co::kAbortCommandSpecifier);
-    t.active = false;
-    return;
-  }
-  if (m.toggle != t.toggle) {
-    r = co::sdo_abort(t.index, t.subindex, co::kAbortToggleBit);
-    t.active = false;
-    return;
-  }
+  if (!segment_in_order(m, true, r)) return;
   const std::size_t n = std::min<std::size_t>(7, t.size - t.offset);
   const bool last = t.offset + n == t.size;
   r = co::sdo_segment(co::SdoCommand::kUploadSegmentResponse, t.toggle, t.bytes.data() + t.offset,
@@ -443,16 +451,7 @@ void Cia402DriveEmulator::sdo_upload_segment(const co::SdoMessage& m, co::SdoMes
 void Cia402DriveEmulator::sdo_download_segment(const co::SdoMessage& m, co::SdoMessage& r,
                                                DriveFrameSink& out) noexcept {
   SegmentedTransfer& t = segmented_;
-  if (!t.active || t.upload) {
-    r = co::sdo_abort(t.index, t.subindex, co::kAbortCommandSpecifier);
-    t.active = false;
-    return;
-  }
-  if (m.toggle != t.toggle) {
-    r = co::sdo_abort(t.index, t.subindex, co::kAbortToggleBit);
-    t.active = false;
-    return;
-  }
+  if (!segment_in_order(m, false, r)) return;
   if (t.size + m.length > 4 || (t.size_known && t.size + m.length > t.expected)) {
     r = co::sdo_abort(t.index, t.subindex, co::kAbortLengthMismatch);
     t.active = false;

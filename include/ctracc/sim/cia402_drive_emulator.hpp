@@ -160,6 +160,9 @@ class Cia402DriveEmulator {
                          std::uint8_t& size) const noexcept;
   /// A VISIBLE_STRING object (1008h, 1009h, 100Ah), or nullptr.
   const std::string* string_object(std::uint16_t index) const noexcept;
+  /// Whether segment `m` continues the transfer under way; else `r` is the abort.
+  bool segment_in_order(const hal::protocol::canopen::SdoMessage& m, bool upload,
+                        hal::protocol::canopen::SdoMessage& r) noexcept;
   void sdo_upload_segment(const hal::protocol::canopen::SdoMessage& m,
                           hal::protocol::canopen::SdoMessage& reply) noexcept;
   void sdo_download_segment(const hal::protocol::canopen::SdoMessage& m,
