@@ -30,6 +30,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+# The CAN interfaces' bit rate and controller state over rtnetlink (hal/can/interface_info.cpp).
+pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
 
 # Modules, in dependency order (docs/ARCHITECTURE.md, "Modules"). Sources of `hal` and `sim` live in the
 # top-level folders of the same name; their headers, like every module's, in include/ctracc/<module>/.

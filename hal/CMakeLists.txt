@@ -8,6 +8,7 @@ set(CTRACC_HAL_SOURCES
   mit_channel.cpp
   socketcan_bus.cpp
   can/error_frame.cpp
+  can/interface_info.cpp
   can/memory_transport.cpp
   can/socketcan_transport.cpp
   protocol/cia402_drive.cpp
@@ -29,4 +30,5 @@ endif()
 
 ctracc_module(hal
   SOURCES ${CTRACC_HAL_SOURCES}
-  PUBLIC_DEPS Eigen3::Eigen)
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS PkgConfig::SOCKETCAN)

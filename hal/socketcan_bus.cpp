@@ -69,7 +69,8 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
                            Clock clock)
     : plan_(plan_bus(std::move(options))),
       transport_(std::move(transport)),
-      clock_(clock != nullptr ? clock : &monotonic_ns) {
+      clock_(clock != nullptr ? clock : &monotonic_ns),
+      reads_kernel_(!transport_ || plan_.options.interface_reader) {
   for (const InterfacePlan& ifc : plan_.interfaces) interface_names_.push_back(ifc.name);
   for (const JointPlan& j : plan_.joints) {
     if (j.options.protocol == DriveProtocol::kCia402) {
@@ -238,11 +239,48 @@ void SocketCanBus::wait_first_feedback() {
   }
 }
 
+can::CanInterfaceReader SocketCanBus::reader() const {
+  if (plan_.options.interface_reader) return plan_.options.interface_reader;
+  return &can::read_can_interface;
+}
+
+void SocketCanBus::check_interfaces() {
+  interface_lines_.clear();
+  if (!reads_kernel_) return;  // in-memory: no kernel
+  const can::CanInterfaceReader read = reader();
+  for (const InterfacePlan& ifc : plan_.interfaces) {
+    const can::CanInterfaceInfo info = read(ifc.name);
+    const auto configured = static_cast<std::uint32_t>(std::llround(ifc.options.bitrate_bps));
+    if (info.bittiming_known && info.bitrate_bps != configured) {
+      throw HalError("SocketCAN bus: " + ifc.name + " runs at " + std::to_string(info.bitrate_bps) +
+                     " bit/s, but hal.socketcan.interfaces gives bitrate_bps " +
+                     std::to_string(configured) + " (set it with `ip link set " + ifc.name +
+                     " type can bitrate " + std::to_string(configured) +
+                     "`; the daemon does not change the interface)");
+    }
+    if (info.state_known && (info.state == "bus-off" || info.state == "stopped")) {
+      throw HalError("SocketCAN bus: " + ifc.name + ": the CAN controller is " + info.state +
+                     " (bring it up, or restart it: `ip link set " + ifc.name +
+                     " type can restart`)");
+    }
+    interface_lines_.push_back(info.describe());
+  }
+}
+
+std::vector<std::string> SocketCanBus::link_report() const {
+  std::vector<std::string> lines;
+  if (!reads_kernel_) return lines;  // an in-memory bus has no kernel interfaces
+  const can::CanInterfaceReader read = reader();
+  for (const InterfacePlan& ifc : plan_.interfaces) lines.push_back(read(ifc.name).describe());
+  return lines;
+}
+
 void SocketCanBus::start() {
   if (started_) return;
   for (const InterfacePlan& ifc : plan_.interfaces) {
     if (!ifc.load.ok) throw HalError("SocketCAN bus: " + ifc.load.message);
   }
+  check_interfaces();
   open_transport();
   try {
     // Forget whatever is queued from before (answers to an earlier stop()).
@@ -458,6 +496,7 @@ BusCounters SocketCanBus::counters() const noexcept {
 std::vector<std::string> SocketCanBus::describe() const {
   std::vector<std::string> lines;
   for (const InterfacePlan& ifc : plan_.interfaces) lines.push_back(ifc.load.message);
+  for (const std::string& l : interface_lines_) lines.push_back(l);
   for (const auto& c : channels_) lines.push_back(c->describe());
   return lines;
 }

@@ -769,10 +769,12 @@ nlohmann::json Daemon::status_json() const {
   const rt::LoopStatisticsSnapshot st = stats_.snapshot();
   const hal::BusCounters bc = bus_->counters();
   nlohmann::json drives = nlohmann::json::array();
+  nlohmann::json links = nlohmann::json::array();
   {
     const std::lock_guard<std::mutex> lock(bus_description_mutex_);
     for (const std::string& line : bus_description_) drives.push_back(line);
   }
+  for (const std::string& line : bus_->link_report()) links.push_back(line);
   nlohmann::json log = nullptr;
   if (log_) {
     const auto lc = log_->counters();
@@ -820,7 +822,8 @@ nlohmann::json Daemon::status_json() const {
         {"frames_received", bc.frames_received},
         {"malformed", bc.malformed_frames},
         {"errors", bc.bus_errors + bc.send_errors},
-        {"drives", drives}}}};
+        {"drives", drives},
+        {"interfaces", links}}}};
 }
 
 nlohmann::json Daemon::dump_json() const {

@@ -289,12 +289,14 @@ std::string render_status(const json& reply) {
       }
       std::string text;
       for (std::size_t i = 0; i < parts.size(); ++i) text += (i == 0 ? "" : ", ") + parts[i];
-      const std::string extra =
-          extra_fields(*v, {"frames_sent", "frames_received", "malformed", "errors", "drives"});
+      const std::string extra = extra_fields(
+          *v, {"frames_sent", "frames_received", "malformed", "errors", "drives", "interfaces"});
       lines.add("bus", text.empty() && !extra.empty() ? extra.substr(2) : text + extra);
       // What the bus said at start: a line per interface and per drive.
-      if (const auto d = v->find("drives"); d != v->end() && d->is_array()) {
-        for (const json& line : *d) lines.add("  drive", value_text(line));
+      for (const char* key : {"interfaces", "drives"}) {
+        if (const auto d = v->find(key); d != v->end() && d->is_array()) {
+          for (const json& line : *d) lines.add_raw("  " + value_text(line));
+        }
       }
     } else {
       lines.add("bus", value_text(*v));

@@ -701,3 +701,84 @@ TEST(SocketCanBus, AnMitJointCannotLeavePowerThroughBrakes) {
 
 }  // namespace
 }  // namespace ctracc::hal
+
+namespace ctracc::hal {
+namespace {
+
+// The kernel's view of the interfaces at start (a reader standing in for rtnetlink): a bit rate
+// other than the configured one refuses the start, naming both and the command that sets it; a
+// controller in bus-off too; vcan's missing bit timing is said, not refused.
+TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
+  const auto with_reader = [](std::uint32_t bitrate, const char* state, bool timing) {
+    SocketCanBus::Options o;
+    o.joints = {cia_joint("a", 1)};
+    o.interfaces = {{"can0", 1e6, false}};
+    o.interface_reader = [=](const std::string& name) {
+      can::CanInterfaceInfo i;
+      i.name = name;
+      i.bittiming_known = timing;
+      i.bitrate_bps = bitrate;
+      i.sample_point_permille = 875;
+      i.state_known = true;
+      i.state = state;
+      i.counters_known = true;
+      i.tx_errors = 3;
+      return i;
+    };
+    return o;
+  };
+  {
+    Rig rig(with_reader(500000, "error-active", true));
+    rig.add_drive(1);
+    try {
+      rig.bus->start();
+      FAIL() << "started at the wrong bit rate";
+    } catch (const HalError& e) {
+      EXPECT_STREQ(e.what(),
+                   "SocketCAN bus: can0 runs at 500000 bit/s, but hal.socketcan.interfaces gives "
+                   "bitrate_bps 1000000 (set it with `ip link set can0 type can bitrate "
+                   "1000000`; the daemon does not change the interface)");
+    }
+    EXPECT_TRUE(rig.link->sent().empty()) << "nothing sent before the check";
+  }
+  {
+    Rig rig(with_reader(1000000, "bus-off", true));
+    rig.add_drive(1);
+    try {
+      rig.bus->start();
+      FAIL() << "started on a bus-off controller";
+    } catch (const HalError& e) {
+      EXPECT_NE(std::string(e.what()).find("can0: the CAN controller is bus-off"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+  {
+    Rig rig(with_reader(1000000, "error-active", true));
+    rig.add_drive(1);
+    rig.bus->start();
+    const std::vector<std::string> lines = rig.bus->describe();
+    ASSERT_GE(lines.size(), 2u);
+    EXPECT_EQ(lines[1],
+              "can0: 1000000 bit/s (sample point 87.5 %), error-active, tx errors 3, rx errors 0");
+    EXPECT_EQ(rig.bus->link_report(), std::vector<std::string>{lines[1]});
+  }
+  {
+    Rig rig(with_reader(0, "error-active", false));  // vcan: no bit timing
+    rig.add_drive(1);
+    rig.bus->start();
+    EXPECT_EQ(rig.bus->describe()[1],
+              "can0: no bit timing (a virtual interface, e.g. vcan, has none), error-active, tx "
+              "errors 3, rx errors 0");
+  }
+  // An in-memory bus without a reader has no kernel interfaces to report.
+  SocketCanBus::Options o;
+  o.joints = {cia_joint("a", 1)};
+  Rig rig(o);
+  rig.add_drive(1);
+  rig.bus->start();
+  EXPECT_TRUE(rig.bus->link_report().empty());
+}
+
+}  // namespace
+}  // namespace ctracc::hal

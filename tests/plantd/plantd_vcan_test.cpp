@@ -589,10 +589,15 @@ TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
   ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
   const nlohmann::json& drives = s["bus"]["drives"];
   ASSERT_TRUE(drives.is_array()) << s.dump();
-  ASSERT_EQ(drives.size(), 3u) << drives.dump();  // the interface, two drives
-  EXPECT_NE(drives[1].get<std::string>().find("serial 1; 'ctracc-plantd CiA 402 drive'"),
+  ASSERT_EQ(drives.size(), 4u) << drives.dump();  // bus load, the interface, two drives
+  EXPECT_EQ(drives[1], "vcan0: no bit timing (a virtual interface, e.g. vcan, has none)");
+  EXPECT_NE(drives[2].get<std::string>().find("serial 1; 'ctracc-plantd CiA 402 drive'"),
             std::string::npos)
       << drives.dump();
+  // What the kernel says of vcan0 (rtnetlink): a virtual interface, no bit timing.
+  const nlohmann::json& links = s["bus"]["interfaces"];
+  ASSERT_EQ(links.size(), 1u) << s.dump();
+  EXPECT_EQ(links[0].get<std::string>().rfind("vcan0: no bit timing", 0), 0u) << links.dump();
 
   std::string out = pair.ctl_text("sdo read 1 1008");
   EXPECT_NE(out.find("1008h:00h = 'ctracc-plantd CiA 402 drive' (27 bytes: 63 74 72"),

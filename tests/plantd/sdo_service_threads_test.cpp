@@ -12,8 +12,8 @@
 #include <thread>
 
 #include "ctracc/hal/can/memory_transport.hpp"
-#include "ctracc/hal/protocol/sdo_transfer.hpp"
 #include "ctracc/hal/protocol/cob_id.hpp"
+#include "ctracc/hal/protocol/sdo_transfer.hpp"
 #include "ctracc/hal/sdo_service.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/sim/cia402_drive_emulator.hpp"

@@ -112,6 +112,10 @@ class JointBus {
   /// `ctraccctl status`. Empty where there is nothing to say.
   virtual std::vector<std::string> describe() const { return {}; }
 
+  /// Not real-time, any thread: one line per interface with what the kernel says of it now (bit
+  /// rate, CAN controller state, error counters), for `ctraccctl status`.
+  virtual std::vector<std::string> link_report() const { return {}; }
+
   /// SDO access to the drives while the bus runs (ctraccctl sdo), or nullptr where the backend
   /// has none.
   virtual class SdoService* sdo_service() noexcept { return nullptr; }

@@ -70,6 +70,9 @@ class SocketCanBus final : public JointBus, public SdoService {
   bool collect_sdo(protocol::canopen::SdoClientTransfer& out, bool& timed_out) noexcept override;
   bool cancel_sdo() noexcept override;
 
+  /// What the kernel says of each interface now (any thread; reads nothing the loop writes).
+  std::vector<std::string> link_report() const override;
+
   /// The plan the bus runs (interfaces, dispatch tables, PDO maps, bus load per interface).
   const BusPlan& plan() const noexcept { return plan_; }
   /// Lines describing the configuration in use after start(): per interface the bus load, per
@@ -87,6 +90,10 @@ class SocketCanBus final : public JointBus, public SdoService {
  private:
   class Link;
   void open_transport();
+  /// The kernel's view of each interface before start: a bit rate other than the configured
+  /// one, a controller in bus-off or stopped, refuse the start.
+  void check_interfaces();
+  can::CanInterfaceReader reader() const;
   void wait_first_feedback();
   /// Receives and dispatches frames, keeping the host heartbeat going, until `done()` or
   /// `timeout_s`; returns done(). Start-up only (the one deadline loop of the bus).
@@ -116,10 +123,13 @@ class SocketCanBus final : public JointBus, public SdoService {
   BusPlan plan_;
   std::unique_ptr<can::CanTransport> transport_;
   Clock clock_;
+  /// The interfaces are the kernel's (SocketCAN opened here), or a reader was given.
+  const bool reads_kernel_;
   std::vector<std::string> interface_names_;
   std::vector<std::unique_ptr<DriveChannel>> channels_;  ///< one per joint, plan_.joints order
   std::vector<std::size_t> transport_index_;             ///< per plan_.interfaces entry
   std::vector<can::CanFrame> rx_, tx_;
+  std::vector<std::string> interface_lines_;  ///< check_interfaces(), for describe()
   bool started_ = false;
   std::int64_t last_heartbeat_ns_ = 0;
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "ctracc/hal/can/interface_info.hpp"
 #include "ctracc/hal/protocol/joint_units.hpp"
 #include "ctracc/hal/protocol/mit.hpp"
 #include "ctracc/hal/protocol/pdo.hpp"
@@ -65,9 +66,8 @@ struct SocketCanJointOptions {
 /// Settings of one CAN interface (interfaces not listed use the defaults).
 struct SocketCanInterfaceOptions {
   std::string name;
-  double bitrate_bps =
-      1e6;                 ///< for the bus-load check (the kernel's bit timing is set by `ip link`)
-  bool fd_frames = false;  ///< open the socket with CAN_RAW_FD_FRAMES
+  double bitrate_bps = 1e6;  ///< bus-load check; the interface must run at it (checked at start)
+  bool fd_frames = false;    ///< open the socket with CAN_RAW_FD_FRAMES
 };
 
 struct SocketCanBusOptions {
@@ -85,6 +85,9 @@ struct SocketCanBusOptions {
   bool enable_at_start = true;
   int receive_buffer_bytes = 256 * 1024;
   bool kernel_timestamps = true;
+  /// How the interfaces' bit rate and state are read (the kernel's, by default, when the bus
+  /// opens SocketCAN itself; over a given transport only when set).
+  can::CanInterfaceReader interface_reader;
 };
 
 }  // namespace ctracc::hal
