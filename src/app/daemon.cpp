@@ -194,6 +194,12 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
   // loop starts (its socket file, like the control socket's, before other threads run).
   if (config_.streaming.enabled)
     stream_ = std::make_unique<StreamChannel>(config_.dof(), config_.streaming.queue_records);
+  // The event log exists before the control socket does: a command that arrives while start()
+  // runs is refused ("the loop is not running") and recorded like any other.
+  EventLogOptions event_options;
+  event_options.history = config_.telemetry.event_history;
+  event_options.ring_records = config_.telemetry.event_ring_records;
+  events_ = std::make_unique<EventLog>(event_options, config_.nominal.joint_names());
 }
 
 Daemon::~Daemon() {
@@ -234,10 +240,6 @@ void Daemon::start() {
   loop_options.machine.teach_blend_s = config_.teach.blend_s;
   loop_ = std::make_unique<DaemonLoop>(*cycle_, *bus_, stats_, snapshot_, loop_options);
   if (stream_) loop_->attach_stream(*stream_);
-  EventLogOptions event_options;
-  event_options.history = config_.telemetry.event_history;
-  event_options.ring_records = config_.telemetry.event_ring_records;
-  events_ = std::make_unique<EventLog>(event_options, config_.nominal.joint_names());
   loop_->attach_events(events_->ring());
   if (config_.run.enable_on_start) {
     // Enable, then the configured trajectory through its approach, before the first tick.

@@ -48,10 +48,14 @@ class DaemonProcess {
     } while (std::chrono::steady_clock::now() < deadline);
     return status;
   }
+  /// Waits until the loop has run (a tick counted: before that, the state is the start's
+  /// "disabled" and every command is refused "the loop is not running") and is in `state`.
   bool wait_for_state(const std::string& state, double timeout_s) const {
-    const auto s =
-        wait_for([&](const nlohmann::json& j) { return j.value("state", "") == state; }, timeout_s);
-    return !s.is_null() && s.value("state", "") == state;
+    const auto in_state = [&](const nlohmann::json& j) {
+      return j.value("state", "") == state && j.value("ticks", std::uint64_t{0}) > 0;
+    };
+    const auto s = wait_for(in_state, timeout_s);
+    return !s.is_null() && in_state(s);
   }
 
   void signal(int sig) const { process_.signal(sig); }
