@@ -5,6 +5,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "bus_text.hpp"
 #include "ctracc/hal/can/frame.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 #include "ctracc/hal/protocol/cob_id.hpp"
@@ -15,14 +16,9 @@ namespace ctracc::hal {
 namespace co = protocol::canopen;
 namespace ds = protocol::cia402;
 namespace mit = protocol::mit;
+using detail::hex;
 
 namespace {
-
-std::string hex3(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%03Xh", v);
-  return buf;
-}
 
 // Who uses which CAN-ID, per interface. A shared claim (NMT, SYNC, the host heartbeat, an MIT
 // master id) may be made again by the same owner; anything else twice is a collision.
@@ -32,7 +28,7 @@ class IdClaims {
     auto& m = ids_[iface];
     auto [it, inserted] = m.emplace(id, owner);
     if (inserted || (shared && it->second == owner)) return;
-    std::string msg = "SocketCAN bus: CAN-ID " + hex3(id) + " on " + iface + " is used by " +
+    std::string msg = "SocketCAN bus: CAN-ID " + hex(id, 3) + " on " + iface + " is used by " +
                       it->second + " and by " + owner;
     if (id == co::kNmtId) {
       // 0x000 is also the default MIT master id.
@@ -165,7 +161,7 @@ void plan_mit(std::uint16_t k, JointPlan& j, InterfacePlan& ifc, IdClaims& ids,
   }
   ifc.mit_by_motor[n] = static_cast<std::int16_t>(k);
   ids.claim(ifc.name, n, at + " command", false);
-  ids.claim(ifc.name, master, "MIT replies to master " + hex3(master), true);
+  ids.claim(ifc.name, master, "MIT replies to master " + hex(master, 3), true);
   if (ifc.by_id[master].kind == FrameKind::kNone) {
     add_entry(ifc, master, {FrameKind::kMitReply, 0, 0});
   }

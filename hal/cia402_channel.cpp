@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "bus_text.hpp"
 #include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 #include "ctracc/hal/protocol/cia402_objects.hpp"
@@ -16,28 +17,15 @@ namespace ctracc::hal {
 
 namespace co = protocol::canopen;
 namespace ds = protocol::cia402;
+using detail::hex;
+using detail::seconds_text;
+using detail::to_ns;
 using protocol::DecodeStatus;
 
 namespace {
 
-std::string hex(std::uint32_t v, int digits) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%0*Xh", digits, v);
-  return buf;
-}
-
 std::string object_name(std::uint16_t index, std::uint8_t sub) {
   return hex(index, 4) + ":" + hex(sub, 2).substr(0, 2);
-}
-
-std::string seconds(double s) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%g s", s);
-  return buf;
-}
-
-std::int64_t to_ns(double s) noexcept {
-  return static_cast<std::int64_t>(std::llround(s * 1e9));
 }
 
 // CiA 301 1016h/1017h times are 16-bit milliseconds.
@@ -118,7 +106,7 @@ void Cia402Channel::run_transfer(ChannelLink& link, co::SdoClientTransfer& t,
     sdo_pending_ = false;
     if (!answered) {
       send_abort(t.timeout_abort());  // CiA 301: the client ends the transfer with 05040000h
-      throw HalError(context + ": no answer within " + seconds(bus_.response_timeout_s));
+      throw HalError(context + ": no answer within " + seconds_text(bus_.response_timeout_s));
     }
     switch (t.on_response(sdo_reply_)) {
       case co::SdoClientTransfer::Step::kSend:
@@ -318,7 +306,7 @@ void Cia402Channel::walk_to_operation(ChannelLink& link) {
     }
     if (link.now_ns() >= deadline) {
       throw HalError(at + ": not in " + (enable ? "Operation enabled" : "Switched on") + " after " +
-                     seconds(bus_.enable_timeout_s) + " (state " + ds::to_string(s) +
+                     seconds_text(bus_.enable_timeout_s) + " (state " + ds::to_string(s) +
                      ", statusword " + hex(sw, 4) + ")");
     }
     const std::uint16_t next = controlword_toward(s, last, c.fault_reset, enable);

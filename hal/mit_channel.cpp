@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "bus_text.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 
 namespace ctracc::hal {
@@ -18,9 +19,8 @@ void MitChannel::special(ChannelLink& link, mit::Special s, const char* what) {
   fresh_ = false;
   link.send(mit::encode_special(plan_.options.node_id, s), at + ": " + what);
   if (!link.wait_until([this] { return fresh_; }, bus_.response_timeout_s)) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g s", bus_.response_timeout_s);
-    throw HalError(at + ": no reply to " + what + " within " + buf);
+    throw HalError(at + ": no reply to " + what + " within " +
+                   detail::seconds_text(bus_.response_timeout_s));
   }
 }
 
@@ -83,9 +83,7 @@ std::size_t MitChannel::encode_shutdown(can::CanFrame* out) noexcept {
 }
 
 std::string MitChannel::describe() const {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%03Xh", plan_.options.mit.master_id);
-  return plan_.where + ": mit, replies to " + buf;
+  return plan_.where + ": mit, replies to " + detail::hex(plan_.options.mit.master_id, 3);
 }
 
 }  // namespace ctracc::hal

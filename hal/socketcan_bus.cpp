@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include "bus_text.hpp"
 #include "cia402_channel.hpp"
 #include "ctracc/hal/can/socketcan_transport.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
@@ -17,6 +18,7 @@
 namespace ctracc::hal {
 
 namespace co = protocol::canopen;
+using detail::to_ns;
 
 namespace {
 
@@ -24,16 +26,6 @@ std::int64_t monotonic_ns() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-std::int64_t to_ns(double s) noexcept {
-  return static_cast<std::int64_t>(std::llround(s * 1e9));
-}
-
-std::string hex3(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%03Xh", v);
-  return buf;
 }
 
 }  // namespace
@@ -48,8 +40,8 @@ class SocketCanBus::Link final : public ChannelLink {
     const can::SendResult r = bus_.transport_->send(std::span<const can::CanFrame>(&f, 1));
     if (r.sent != 1) {
       ++bus_.send_errors_;
-      throw HalError(context + ": could not send " + hex3(f.id) + " (" + can::to_string(r.status) +
-                     ")");
+      throw HalError(context + ": could not send " + detail::hex(f.id, 3) + " (" +
+                     can::to_string(r.status) + ")");
     }
     ++bus_.frames_sent_;
   }
