@@ -81,15 +81,17 @@ expect "--icount beyond 10 refused" 125 "$?"
 expect "--icount with KVM refused" 125 "$?"
 expect "--icount refusals say why" 2 "$(grep -c -e "expected 0..10 or off" -e "needs TCG" usage.txt)"
 
-# 5. On the counting clock (--icount) the guest's idle time costs no wall time: 30 s of guest
-# sleep, boot included, end well within 30 s of the host's clock (measured: 14.5 s).
+# 5. On the counting clock (--icount) the guest's idle time costs no wall time: 90 s of guest
+# sleep, boot included, end well within 90 s of the host's clock (measured: 14.5 s idle for a
+# 30 s sleep, 40 s with the host's two cores busy, which a 30 s sleep could not tell apart from
+# a real-time clock; without --icount it takes at least 90 s).
 start=$(date +%s)
-"$runner" "${cache[@]}" --mode vm --icount 0 -- /bin/sh -c 'sleep 30; cut -d. -f1 /proc/uptime' \
+"$runner" "${cache[@]}" --mode vm --icount 0 --timeout 300 -- /bin/sh -c 'sleep 90; cut -d. -f1 /proc/uptime' \
   >icount.txt 2>>stderr.txt
 expect "--icount run exit status" 0 "$?"
 elapsed=$(($(date +%s) - start))
-expect "guest slept 30 s" yes "$( (($(cat icount.txt) >= 30)) && echo yes)"
-expect "in less wall time than that" yes "$( ((elapsed < 28)) && echo yes || echo "no: $elapsed s")"
+expect "guest slept 90 s" yes "$( (($(cat icount.txt) >= 90)) && echo yes)"
+expect "in less wall time than that" yes "$( ((elapsed < 75)) && echo yes || echo "no: $elapsed s")"
 
 # 6. The runner never fails inside itself (its ERR trap would say "internal error").
 expect "no internal errors" "" "$(cat stderr.txt timeout.txt setup.txt usage.txt missing.txt | grep 'internal error')"
