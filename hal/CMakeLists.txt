@@ -4,6 +4,7 @@ set(CTRACC_HAL_SOURCES
   bus_load.cpp
   bus_plan.cpp
   cia402_channel.cpp
+  drive_fault.cpp
   joint_bus.cpp
   mit_channel.cpp
   socketcan_bus.cpp
@@ -16,6 +17,7 @@ set(CTRACC_HAL_SOURCES
   protocol/cia402_state.cpp
   protocol/decode_status.cpp
   protocol/emcy.cpp
+  protocol/emcy_text.cpp
   protocol/joint_units.cpp
   protocol/mit.cpp
   protocol/nmt.cpp

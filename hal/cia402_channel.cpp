@@ -279,6 +279,8 @@ void Cia402Channel::start(ChannelLink& link) {
   }
   emcy_code_ = 0;
   restarted_ = not_operational_ = false;
+  heartbeat_lost_reported_ = false;
+  reported_nmt_ = static_cast<std::uint8_t>(co::NmtState::kOperational);
 }
 
 // Power state machine (CiA 402 figure of the drive states) by SDO to Operation enabled, or to
@@ -353,17 +355,37 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
       emcy_code_ = m.error_code;  // 0000h: error reset / no error
       // A new error while recovering: the recovery has failed, report it at once.
       if (m.error_code != 0) recover_until_ns_ = 0;
+      BusEvent e;
+      e.kind = BusEventKind::kEmcy;
+      e.stamp_ns = stamp;
+      e.code = m.error_code;
+      e.error_register = m.error_register;
+      e.manufacturer = m.manufacturer;
+      report(e);
       return FrameUse::kUsed;
     }
     case FrameKind::kHeartbeat: {
       co::NmtState s{};
       if (co::decode_heartbeat(f, node, s) != DecodeStatus::kOk) return FrameUse::kMalformed;
       last_heartbeat_ns_ = stamp;
+      if (heartbeat_lost_reported_) {
+        heartbeat_lost_reported_ = false;
+        report(BusEvent{.kind = BusEventKind::kHeartbeatBack, .stamp_ns = stamp});
+      }
       if (s == co::NmtState::kBootUp) {
         boot_seen_ = true;
-        if (started) restarted_ = true;
+        if (started) {
+          if (!restarted_) report(BusEvent{.kind = BusEventKind::kRestarted, .stamp_ns = stamp});
+          restarted_ = true;
+        }
       } else if (started) {
         not_operational_ = s != co::NmtState::kOperational;
+        // Each change of the state it reports, once (a heartbeat repeats it every period).
+        const auto raw = static_cast<std::uint8_t>(s);
+        if (raw != reported_nmt_) {
+          reported_nmt_ = raw;
+          report(BusEvent{.kind = BusEventKind::kNmtState, .stamp_ns = stamp, .nmt_state = raw});
+        }
       }
       return FrameUse::kUsed;
     }
@@ -422,6 +444,14 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
 std::uint32_t Cia402Channel::fault_code(std::int64_t now) noexcept {
   const bool heartbeat_lost =
       heartbeat_timeout_ns_ > 0 && now - last_heartbeat_ns_ > heartbeat_timeout_ns_;
+  if (heartbeat_lost && !heartbeat_lost_reported_) {
+    heartbeat_lost_reported_ = true;
+    BusEvent e;
+    e.kind = BusEventKind::kHeartbeatLost;
+    e.stamp_ns = now;
+    e.value = static_cast<std::uint32_t>((now - last_heartbeat_ns_) / 1'000'000);
+    report(e);
+  }
   const std::uint16_t sw = values_.statusword;
   const ds::State st = ds::state_from_statusword(sw);
   if (recover_until_ns_ != 0) {

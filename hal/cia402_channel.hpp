@@ -78,6 +78,9 @@ class Cia402Channel final : public DriveChannel {
   std::uint16_t controlword_;
   std::uint32_t emcy_code_ = 0;
   bool restarted_ = false, not_operational_ = false, boot_seen_ = false;
+  // What the events have said (each change once): heartbeat lost, the NMT state last reported.
+  bool heartbeat_lost_reported_ = false;
+  std::uint8_t reported_nmt_ = 0x05;  // operational
   // request_fault_reset() / request_power(true): on the way back until this time (0 = not).
   std::int64_t recover_until_ns_ = 0;
   // request_power(): false = held in Switched on (disable operation), its brake closed.

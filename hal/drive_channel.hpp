@@ -11,6 +11,7 @@
 #include <functional>
 #include <string>
 
+#include "bus_event_queue.hpp"
 #include "ctracc/hal/bus_plan.hpp"
 #include "ctracc/hal/can/frame.hpp"
 #include "ctracc/hal/protocol/sdo_transfer.hpp"
@@ -110,6 +111,23 @@ class DriveChannel {
   virtual std::string describe() const = 0;
   /// Rated torque in use (CiA 402, after start()), N·m; 0 where the protocol has none.
   virtual double rated_torque_Nm() const noexcept { return 0.0; }
+
+  /// Where this channel's events go (the bus's queue), and the joint they name.
+  void attach_events(BusEventQueue* queue, std::uint32_t joint) noexcept {
+    events_ = queue;
+    joint_ = joint;
+  }
+
+ protected:
+  void report(BusEvent e) noexcept {
+    if (events_ == nullptr) return;
+    e.joint = joint_;
+    events_->push(e);
+  }
+
+ private:
+  BusEventQueue* events_ = nullptr;
+  std::uint32_t joint_ = 0;
 };
 
 }  // namespace ctracc::hal

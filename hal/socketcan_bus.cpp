@@ -62,7 +62,8 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
     : plan_(plan_bus(std::move(options))),
       transport_(std::move(transport)),
       clock_(clock != nullptr ? clock : &monotonic_ns),
-      reads_kernel_(!transport_ || plan_.options.interface_reader) {
+      reads_kernel_(!transport_ || plan_.options.interface_reader),
+      events_(std::make_unique<BusEventQueue>()) {
   for (const InterfacePlan& ifc : plan_.interfaces) interface_names_.push_back(ifc.name);
   for (const JointPlan& j : plan_.joints) {
     if (j.options.protocol == DriveProtocol::kCia402) {
@@ -70,6 +71,8 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
     } else {
       channels_.push_back(std::make_unique<MitChannel>(j, plan_.options));
     }
+    channels_.back()->attach_events(events_.get(),
+                                    static_cast<std::uint32_t>(channels_.size() - 1));
   }
   transport_index_.assign(plan_.interfaces.size(), 0);
   if (transport_) {
@@ -483,6 +486,14 @@ BusCounters SocketCanBus::counters() const noexcept {
   c.bus_errors = bus_errors_.load(std::memory_order_relaxed);
   c.late_replies = late_replies_.load(std::memory_order_relaxed);
   return c;
+}
+
+std::size_t SocketCanBus::take_events(BusEvent* out, std::size_t max) noexcept {
+  return events_->take(out, max);
+}
+
+std::uint64_t SocketCanBus::events_lost() const noexcept {
+  return events_->lost();
 }
 
 std::vector<std::string> SocketCanBus::describe() const {

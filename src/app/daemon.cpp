@@ -17,6 +17,7 @@
 #include "ctracc/app/vector_parsing.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/config/reference_limit_check.hpp"
+#include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/rt/monotonic_clock.hpp"
@@ -76,13 +77,17 @@ std::unique_ptr<hal::JointBus> make_bus(const config::Config& c, bool free_runni
 
 nlohmann::json fault_json(const safety::FaultRecord& f) {
   if (f.cause == safety::FaultCause::kNone) return nullptr;
-  return {{"cause", safety::to_string(f.cause)},
-          {"joint", f.joint >= 0 ? nlohmann::json(f.joint + 1) : nlohmann::json()},
-          {"value", f.value},
-          {"limit", f.limit},
-          {"code", f.code},
-          {"tick", f.tick},
-          {"time_s", f.time_s}};
+  nlohmann::json j = {{"cause", safety::to_string(f.cause)},
+                      {"joint", f.joint >= 0 ? nlohmann::json(f.joint + 1) : nlohmann::json()},
+                      {"value", f.value},
+                      {"limit", f.limit},
+                      {"code", f.code},
+                      {"tick", f.tick},
+                      {"time_s", f.time_s}};
+  // What the drive's code means (an EMCY code in words), beside the number.
+  if (f.cause == safety::FaultCause::kDriveFault)
+    j["code_text"] = hal::describe_drive_fault(f.code);
+  return j;
 }
 
 nlohmann::json latency_json(const rt::LatencySnapshot& s) {
@@ -198,6 +203,7 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
   // runs is refused ("the loop is not running") and recorded like any other.
   EventLogOptions event_options;
   event_options.history = config_.telemetry.event_history;
+  event_options.emcy_history = config_.telemetry.emcy_history;
   event_options.ring_records = config_.telemetry.event_ring_records;
   events_ = std::make_unique<EventLog>(event_options, config_.nominal.joint_names());
 }
@@ -777,6 +783,23 @@ nlohmann::json Daemon::status_json() const {
     for (const std::string& line : bus_description_) drives.push_back(line);
   }
   for (const std::string& line : bus_->link_report()) links.push_back(line);
+  // Each drive's last EMCYs (the event log keeps them), oldest first.
+  nlohmann::json emcy = nlohmann::json::array();
+  const std::vector<std::vector<EventRecord>> history = events_->emcy_history();
+  const std::vector<std::string> names = config_.nominal.joint_names();
+  for (std::size_t j = 0; j < history.size(); ++j) {
+    for (const EventRecord& r : history[j]) {
+      nlohmann::json e = {{"joint", j < names.size() ? names[j] : std::to_string(j + 1)},
+                          {"time", r.time}};
+      for (const auto& [key, value] : r.fields) {
+        if (key == "EMCY_CODE") e["code"] = value;
+        if (key == "EMCY_TEXT") e["text"] = value;
+        if (key == "ERROR_REGISTER") e["error_register"] = value;
+        if (key == "MANUFACTURER") e["manufacturer"] = value;
+      }
+      emcy.push_back(std::move(e));
+    }
+  }
   nlohmann::json log = nullptr;
   if (log_) {
     const auto lc = log_->counters();
@@ -825,7 +848,9 @@ nlohmann::json Daemon::status_json() const {
         {"malformed", bc.malformed_frames},
         {"errors", bc.bus_errors + bc.send_errors},
         {"drives", drives},
-        {"interfaces", links}}}};
+        {"interfaces", links},
+        {"emcy", emcy},
+        {"events_lost", bus_->events_lost()}}}};
 }
 
 nlohmann::json Daemon::dump_json() const {

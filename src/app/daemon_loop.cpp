@@ -296,6 +296,20 @@ void DaemonLoop::push_event(const LoopEvent& event) noexcept {
 }
 
 void DaemonLoop::report_events(const rt::TickTiming& timing, double loop_t) noexcept {
+  // The drives' events first: an EMCY comes before the fault it latched. Taken even without an
+  // event ring, so that the bus's queue does not fill; at most the queue's 64 a tick.
+  std::array<hal::BusEvent, 16> drive{};
+  for (std::size_t n = drive.size(); n == drive.size();) {
+    n = bus_.take_events(drive.data(), drive.size());
+    for (std::size_t k = 0; k < n && events_ != nullptr; ++k) {
+      LoopEvent e;
+      e.kind = LoopEventKind::kDrive;
+      e.tick = tick_;
+      e.loop_time_s = loop_t;
+      e.drive = drive[k];
+      push_event(e);
+    }
+  }
   if (events_ == nullptr) return;
   const safety::Guard& guard = cycle_.guard();
   if (guard.faulted() && !reported_fault_) {

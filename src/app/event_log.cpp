@@ -8,10 +8,15 @@
 #include <systemd/sd-journal.h>
 #include <time.h>
 
+#include <algorithm>
 #include <array>
 #include <cctype>
 #include <chrono>
 #include <cstdlib>
+
+#include "ctracc/hal/drive_fault.hpp"
+#include "ctracc/hal/protocol/emcy_text.hpp"
+#include "ctracc/hal/protocol/nmt.hpp"
 
 namespace ctracc::app {
 namespace {
@@ -39,6 +44,57 @@ std::string wall_time_now() {
 std::string joint_name(const std::vector<std::string>& joints, int j) {
   return j >= 0 && static_cast<std::size_t>(j) < joints.size() ? joints[static_cast<std::size_t>(j)]
                                                                : fmt::format("joint {}", j + 1);
+}
+
+// What a drive did (hal::BusEvent), in the operator's words.
+void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>& joints,
+                          EventRecord& r) {
+  namespace co = hal::protocol::canopen;
+  const int j = static_cast<int>(d.joint);
+  const std::string who = fmt::format("'{}' (joint {})", joint_name(joints, j), j + 1);
+  r.event = "drive";
+  r.fields.emplace_back("JOINT", std::to_string(j + 1));
+  r.fields.emplace_back("DRIVE_EVENT", hal::to_string(d.kind));
+  switch (d.kind) {
+    case hal::BusEventKind::kEmcy: {
+      // Code 0000h: the drive's error is reset (CiA 301 7.2.7); anything else is an error.
+      r.priority = d.code == 0 ? 5 : 3;
+      const std::string code = co::describe_emcy_code(d.code);
+      r.message =
+          fmt::format("EMCY from {}: {}; error register {:02X}h ({}); manufacturer bytes {}", who,
+                      code, d.error_register, co::describe_error_register(d.error_register),
+                      co::manufacturer_bytes_text(d.manufacturer));
+      r.fields.emplace_back("EMCY_CODE", fmt::format("{:04X}", d.code));
+      r.fields.emplace_back("EMCY_TEXT", code.substr(6));  // without "2310h "
+      r.fields.emplace_back("ERROR_REGISTER", fmt::format("{:02X}", d.error_register));
+      std::string bytes = co::manufacturer_bytes_text(d.manufacturer);
+      bytes.erase(std::remove(bytes.begin(), bytes.end(), ' '), bytes.end());
+      r.fields.emplace_back("MANUFACTURER", bytes);
+      break;
+    }
+    case hal::BusEventKind::kHeartbeatLost:
+      r.priority = 3;
+      r.message = fmt::format("heartbeat of {} lost: none for {} ms", who, d.value);
+      r.fields.emplace_back("SILENT_MS", std::to_string(d.value));
+      break;
+    case hal::BusEventKind::kHeartbeatBack:
+      r.priority = 5;
+      r.message = fmt::format("heartbeat of {} back", who);
+      break;
+    case hal::BusEventKind::kRestarted:
+      r.priority = 3;
+      r.message = fmt::format(
+          "drive of {} restarted (boot-up message): its configuration is lost, the daemon must "
+          "start the bus again",
+          who);
+      break;
+    case hal::BusEventKind::kNmtState:
+      r.priority = d.nmt_state == static_cast<std::uint8_t>(co::NmtState::kOperational) ? 5 : 4;
+      r.message = fmt::format("drive of {} reports NMT state {} ({:02X}h)", who,
+                              co::to_string(static_cast<co::NmtState>(d.nmt_state)), d.nmt_state);
+      r.fields.emplace_back("NMT_STATE", co::to_string(static_cast<co::NmtState>(d.nmt_state)));
+      break;
+  }
 }
 
 }  // namespace
@@ -87,6 +143,11 @@ EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::strin
       r.fields.emplace_back("VALUE", fmt::format("{:.17g}", e.fault.value));
       r.fields.emplace_back("LIMIT", fmt::format("{:.17g}", e.fault.limit));
       if (e.fault.code != 0) r.fields.emplace_back("CODE", fmt::format("0x{:x}", e.fault.code));
+      if (e.fault.cause == safety::FaultCause::kDriveFault) {
+        const std::string text = hal::describe_drive_fault(e.fault.code);
+        r.message += ": " + text;
+        r.fields.emplace_back("CODE_TEXT", text);
+      }
       break;
     case LoopEventKind::kOverruns:
       r.event = "overruns";
@@ -95,6 +156,9 @@ EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::strin
                               e.count, e.count == 1 ? "" : "s", e.loop_time_s);
       r.fields.emplace_back("MISSED_PERIODS", std::to_string(e.count));
       break;
+    case LoopEventKind::kDrive:
+      describe_drive_event(e.drive, joints, r);
+      break;
   }
   return r;
 }
@@ -102,7 +166,8 @@ EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::strin
 EventLog::EventLog(Options options, std::vector<std::string> joint_names)
     : options_(options),
       joints_(std::move(joint_names)),
-      ring_(rt::SpscRingOptions{options.ring_records}, kLoopEventWidth) {
+      ring_(rt::SpscRingOptions{options.ring_records}, kLoopEventWidth),
+      emcy_(joints_.size()) {
   switch (options_.sink) {
     case Options::Sink::kAuto:
       journal_ = stderr_is_journal();
@@ -146,8 +211,11 @@ void EventLog::run() {
 void EventLog::drain() {
   const std::lock_guard<std::mutex> consumer(drain_mutex_);
   std::array<double, kLoopEventWidth> record{};
-  while (ring_.try_pop(record))
-    emit(describe_loop_event(decode_loop_event(record.data()), joints_));
+  while (ring_.try_pop(record)) {
+    const LoopEvent e = decode_loop_event(record.data());
+    const bool emcy = e.kind == LoopEventKind::kDrive && e.drive.kind == hal::BusEventKind::kEmcy;
+    emit(describe_loop_event(e, joints_), emcy ? static_cast<int>(e.drive.joint) : -1);
+  }
 }
 
 void EventLog::record(std::string event, int priority, std::string message,
@@ -162,13 +230,18 @@ void EventLog::record(std::string event, int priority, std::string message,
   emit(std::move(r));
 }
 
-void EventLog::emit(EventRecord r) {
+void EventLog::emit(EventRecord r, int emcy_joint) {
   r.time = wall_time_now();
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     r.sequence = ++sequence_;
     history_.push_back(r);
     while (history_.size() > options_.history) history_.pop_front();
+    if (emcy_joint >= 0 && static_cast<std::size_t>(emcy_joint) < emcy_.size()) {
+      std::deque<EventRecord>& h = emcy_[static_cast<std::size_t>(emcy_joint)];
+      h.push_back(r);
+      while (h.size() > options_.emcy_history) h.pop_front();
+    }
   }
   if (options_.sink == Options::Sink::kNone) return;
   if (journal_) {
@@ -187,6 +260,13 @@ void EventLog::emit(EventRecord r) {
   } else {
     spdlog::info("{}", line);
   }
+}
+
+std::vector<std::vector<EventRecord>> EventLog::emcy_history() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::vector<EventRecord>> out;
+  for (const std::deque<EventRecord>& h : emcy_) out.emplace_back(h.begin(), h.end());
+  return out;
 }
 
 std::vector<EventRecord> EventLog::since(std::uint64_t after, std::size_t max) const {

@@ -289,13 +289,25 @@ std::string render_status(const json& reply) {
       }
       std::string text;
       for (std::size_t i = 0; i < parts.size(); ++i) text += (i == 0 ? "" : ", ") + parts[i];
-      const std::string extra = extra_fields(
-          *v, {"frames_sent", "frames_received", "malformed", "errors", "drives", "interfaces"});
+      const std::string extra = extra_fields(*v, {"frames_sent", "frames_received", "malformed",
+                                                  "errors", "drives", "interfaces", "emcy"});
       lines.add("bus", text.empty() && !extra.empty() ? extra.substr(2) : text + extra);
       // What the bus said at start: a line per interface and per drive.
       for (const char* key : {"interfaces", "drives"}) {
         if (const auto d = v->find(key); d != v->end() && d->is_array()) {
           for (const json& line : *d) lines.add_raw("  " + value_text(line));
+        }
+      }
+      // The drives' last EMCYs, oldest first: "EMCY j1 2310h continuous over-current (...)".
+      if (const auto e = v->find("emcy"); e != v->end() && e->is_array()) {
+        for (const json& x : *e) {
+          if (!x.is_object()) continue;
+          const auto field = [&x](const char* k) {
+            return x.contains(k) ? value_text(x[k]) : std::string("?");
+          };
+          lines.add_raw("  EMCY " + field("time") + " " + field("joint") + ": " + field("code") +
+                        "h " + field("text") + "; error register " + field("error_register") +
+                        "h; manufacturer " + field("manufacturer"));
         }
       }
     } else {

@@ -112,6 +112,8 @@ TelemetryConfig read_telemetry(YamlMap m, std::size_t n) {
       static_cast<std::size_t>(m.integer_in("keep_logs", static_cast<long>(t.keep_logs), 0, 100));
   t.event_history = static_cast<std::size_t>(
       m.integer_in("event_history", static_cast<long>(t.event_history), 1, 65536));
+  t.emcy_history = static_cast<std::size_t>(
+      m.integer_in("emcy_history", static_cast<long>(t.emcy_history), 1, 1024));
   const long events =
       m.integer_in("event_ring_records", static_cast<long>(t.event_ring_records), 16, 65536);
   if ((events & (events - 1)) != 0)

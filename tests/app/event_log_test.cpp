@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <string>
 
@@ -94,6 +95,109 @@ TEST(EventLog, WordsAndJournalFieldsOfEachKind) {
   o.loop_time_s = 10.0;
   EXPECT_EQ(ctracc::app::describe_loop_event(o, {}).message,
             "3 loop periods missed since the last report (t = 10.000 s)");
+}
+
+LoopEvent emcy_event(std::uint32_t joint, std::uint16_t code) {
+  LoopEvent e;
+  e.kind = LoopEventKind::kDrive;
+  e.tick = 4242;
+  e.loop_time_s = 16.968;
+  e.drive.kind = ctracc::hal::BusEventKind::kEmcy;
+  e.drive.joint = joint;
+  e.drive.code = code;
+  e.drive.error_register = 0x03;
+  e.drive.manufacturer = {0xAA, 0x0B, 0x00, 0xDD, 0xFF};
+  return e;
+}
+
+TEST(EventLog, ADriveEventSurvivesTheRingWithAllItsBytes) {
+  std::array<double, ctracc::app::kLoopEventWidth> r{};
+  LoopEvent e = emcy_event(5, 0x2310);
+  e.drive.value = 4000000000u;  // a u32 near its top is exact too
+  e.drive.nmt_state = 0x7F;
+  ctracc::app::encode_loop_event(e, r.data());
+  const LoopEvent back = ctracc::app::decode_loop_event(r.data());
+  EXPECT_EQ(back.kind, LoopEventKind::kDrive);
+  EXPECT_EQ(back.tick, 4242u);
+  EXPECT_EQ(back.drive.kind, ctracc::hal::BusEventKind::kEmcy);
+  EXPECT_EQ(back.drive.joint, 5u);
+  EXPECT_EQ(back.drive.code, 0x2310);
+  EXPECT_EQ(back.drive.error_register, 0x03);
+  EXPECT_EQ(back.drive.manufacturer, e.drive.manufacturer);
+  EXPECT_EQ(back.drive.value, 4000000000u);
+  EXPECT_EQ(back.drive.nmt_state, 0x7F);
+}
+
+TEST(EventLog, DriveEventsInWordsWithTheirJournalFields) {
+  const std::vector<std::string> joints = {"shoulder", "elbow"};
+  const EventRecord e = ctracc::app::describe_loop_event(emcy_event(1, 0x2310), joints);
+  EXPECT_EQ(e.event, "drive");
+  EXPECT_EQ(e.priority, 3);
+  EXPECT_EQ(e.message,
+            "EMCY from 'elbow' (joint 2): 2310h continuous over-current (current, device output "
+            "side); error register 03h (generic, current); manufacturer bytes AA 0B 00 DD FF");
+  const std::vector<std::string> j = ctracc::app::journal_fields(e);
+  const auto has = [&](const std::string& field) {
+    return std::find(j.begin(), j.end(), field) != j.end();
+  };
+  EXPECT_TRUE(has("CTRACC_EVENT=drive"));
+  EXPECT_TRUE(has("CTRACC_DRIVE_EVENT=emcy"));
+  EXPECT_TRUE(has("CTRACC_JOINT=2"));
+  EXPECT_TRUE(has("CTRACC_EMCY_CODE=2310"));
+  EXPECT_TRUE(has("CTRACC_EMCY_TEXT=continuous over-current (current, device output side)"));
+  EXPECT_TRUE(has("CTRACC_ERROR_REGISTER=03"));
+  EXPECT_TRUE(has("CTRACC_MANUFACTURER=AA0B00DDFF"));
+  // The reset of the error is a notice, not an error.
+  EXPECT_EQ(ctracc::app::describe_loop_event(emcy_event(0, 0x0000), joints).priority, 5);
+
+  LoopEvent h;
+  h.kind = LoopEventKind::kDrive;
+  h.drive.kind = ctracc::hal::BusEventKind::kHeartbeatLost;
+  h.drive.joint = 0;
+  h.drive.value = 251;
+  EXPECT_EQ(ctracc::app::describe_loop_event(h, joints).message,
+            "heartbeat of 'shoulder' (joint 1) lost: none for 251 ms");
+  h.drive.kind = ctracc::hal::BusEventKind::kNmtState;
+  h.drive.nmt_state = 0x7F;
+  const EventRecord n = ctracc::app::describe_loop_event(h, joints);
+  EXPECT_EQ(n.message, "drive of 'shoulder' (joint 1) reports NMT state pre-operational (7Fh)");
+  EXPECT_EQ(n.priority, 4);
+
+  // A drive fault names its code in words.
+  LoopEvent f = fault_event();
+  f.fault.cause = ctracc::safety::FaultCause::kDriveFault;
+  const EventRecord fr = ctracc::app::describe_loop_event(f, joints);
+  EXPECT_NE(fr.message.find(": EMCY 2310h continuous over-current (current, device output side)"),
+            std::string::npos)
+      << fr.message;
+}
+
+TEST(EventLog, EachDriveKeepsItsLastEmcys) {
+  EventLogOptions o;
+  o.emcy_history = 2;
+  o.ring_records = 16;
+  o.sink = EventLogOptions::Sink::kNone;
+  EventLog log(o, {"j1", "j2"});
+  push(log, emcy_event(1, 0x2310));
+  push(log, emcy_event(0, 0x3210));
+  push(log, emcy_event(1, 0x0000));
+  push(log, emcy_event(1, 0x4310));
+  LoopEvent h;
+  h.kind = LoopEventKind::kDrive;
+  h.drive.kind = ctracc::hal::BusEventKind::kHeartbeatLost;
+  h.drive.joint = 1;
+  push(log, h);                      // not an EMCY: not in the history
+  push(log, emcy_event(7, 0x2310));  // a joint the log does not know: only in the events
+  log.start();
+  log.stop();
+  const std::vector<std::vector<EventRecord>> hist = log.emcy_history();
+  ASSERT_EQ(hist.size(), 2u);
+  ASSERT_EQ(hist[0].size(), 1u);
+  EXPECT_NE(hist[0][0].message.find("3210h"), std::string::npos);
+  ASSERT_EQ(hist[1].size(), 2u);  // the last 2 of 3
+  EXPECT_NE(hist[1][0].message.find("0000h"), std::string::npos);
+  EXPECT_NE(hist[1][1].message.find("4310h"), std::string::npos);
+  EXPECT_EQ(log.since(0, 100).size(), 6u);
 }
 
 TEST(EventLog, HistoryKeepsTheLastInOrderAndLoopEventsComeFirst) {

@@ -283,6 +283,21 @@ TEST(TelemetryKeys, KeepLogs) {
   }
 }
 
+TEST(TelemetryKeys, EmcyHistory) {
+  EXPECT_EQ(load_config_file(kPaper).telemetry.emcy_history, 16u);
+  {
+    VariantFile v(kPaper, {{"run:\n", "telemetry:\n  emcy_history: 1024\nrun:\n"}});
+    EXPECT_EQ(load_config_file(v.path()).telemetry.emcy_history, 1024u);
+  }
+  {
+    VariantFile v(kPaper, {{"run:\n", "telemetry:\n  emcy_history: 0\nrun:\n"}});
+    EXPECT_EQ(error_of(v.path()), v.path() +
+                                      ": telemetry.emcy_history: 0 is out of range [1, 1024] "
+                                      "(line " +
+                                      std::to_string(v.line_of("  emcy_history")) + ")");
+  }
+}
+
 TEST(RuleBases, InputNamesAreWholeNumbers) {
   const auto check = [](const std::string& input) {
     VariantFile v(kPaper,

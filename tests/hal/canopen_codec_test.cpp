@@ -8,8 +8,10 @@
 
 #include "allocation_counter.hpp"
 #include "codec_test_support.hpp"
+#include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/protocol/cob_id.hpp"
 #include "ctracc/hal/protocol/emcy.hpp"
+#include "ctracc/hal/protocol/emcy_text.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
 #include "ctracc/hal/protocol/pdo.hpp"
 #include "ctracc/hal/protocol/sdo.hpp"
@@ -129,6 +131,58 @@ TEST(Emcy, LiteralFrames) {
   EXPECT_EQ(decode_emcy(literal(0x080, {0, 0, 0, 0, 0, 0, 0, 0}), node, m),
             DecodeStatus::kWrongId);  // that is SYNC
   EXPECT_EQ(decode_emcy(literal(0x100, {0, 0, 0, 0, 0, 0, 0, 0}), node, m), DecodeStatus::kWrongId);
+}
+
+// The words for an EMCY: the specific code where CiA 301 or the drive profile defines one, then
+// its class from CiA 301's table of error code classes (sub-class by the high byte, else the
+// class by the high nibble).
+TEST(Emcy, CodeTextsNameTheCodeAndItsClass) {
+  EXPECT_EQ(describe_emcy_code(0x2310),
+            "2310h continuous over-current (current, device output side)");
+  EXPECT_EQ(describe_emcy_code(0x3210), "3210h DC link over-voltage (voltage inside the device)");
+  EXPECT_EQ(describe_emcy_code(0x8130),
+            "8130h life guard error or heartbeat error (communication)");
+  EXPECT_EQ(describe_emcy_code(0x8611), "8611h following error (positioning controller)");
+  EXPECT_EQ(describe_emcy_code(0x8250), "8250h RPDO timeout (protocol error)");
+  // Codes without a specific meaning here: the sub-class, else the class.
+  EXPECT_EQ(describe_emcy_code(0x2399), "2399h current, device output side");
+  EXPECT_EQ(describe_emcy_code(0x2A01), "2A01h current");
+  EXPECT_EQ(describe_emcy_code(0x5530), "5530h device hardware");
+  EXPECT_EQ(describe_emcy_code(0xFF12), "FF12h device specific");
+  EXPECT_EQ(describe_emcy_code(0xB000), "B000h reserved class");
+  // 00xxh: error reset or no error (CiA 301), whatever the low byte.
+  EXPECT_EQ(describe_emcy_code(0x0000), "0000h error reset or no error");
+  EXPECT_EQ(describe_emcy_code(0x0042), "0042h error reset or no error");
+  EXPECT_EQ(emcy_code_meaning(0x2399), nullptr);
+  EXPECT_STREQ(emcy_code_meaning(0x2320), "short circuit or earth leakage");
+}
+
+TEST(Emcy, ErrorRegisterBitsAndManufacturerBytes) {
+  // 1001h bit by bit (CiA 301): 0 generic, 1 current, 2 voltage, 3 temperature, 4
+  // communication, 5 device profile, 6 reserved, 7 manufacturer.
+  EXPECT_EQ(describe_error_register(0x00), "none");
+  EXPECT_EQ(describe_error_register(0x01), "generic");
+  EXPECT_EQ(describe_error_register(0x03), "generic, current");
+  EXPECT_EQ(describe_error_register(0x14), "voltage, communication");
+  EXPECT_EQ(describe_error_register(0xA8),
+            "temperature, device profile specific, "
+            "manufacturer specific");
+  EXPECT_EQ(describe_error_register(0x40), "reserved bit 6");
+  EXPECT_EQ(manufacturer_bytes_text({0xAA, 0x0B, 0x00, 0xDD, 0xEE}), "AA 0B 00 DD EE");
+}
+
+TEST(Emcy, DriveFaultCodesInWords) {
+  // A JointState::drive_fault code: the EMCY code in words, or the bus's own codes.
+  EXPECT_EQ(hal::describe_drive_fault(0x2310),
+            "EMCY 2310h continuous over-current (current, device output side)");
+  EXPECT_EQ(hal::describe_drive_fault(hal::kDriveFaultStatusword),
+            "statusword fault bit set, no EMCY code");
+  EXPECT_EQ(hal::describe_drive_fault(hal::kDriveFaultHeartbeatLost),
+            "no heartbeat within the consumer time");
+  EXPECT_EQ(hal::describe_drive_fault(hal::kDriveFaultRestarted),
+            "the drive restarted (boot-up message) and lost its configuration");
+  EXPECT_EQ(hal::describe_drive_fault(0x20000), "backend code 131072");
+  EXPECT_EQ(hal::describe_drive_fault(0), "none");
 }
 
 // ---- SDO, expedited (CiA 301 §7.2.4.3.3 download, §7.2.4.3.6 upload, abort) ----

@@ -5,12 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
 
 #include "allocation_counter.hpp"
 #include "ctracc/hal/drive_fault.hpp"
+#include "ctracc/hal/protocol/emcy.hpp"
+#include "ctracc/hal/protocol/nmt.hpp"
 #include "ctracc/safety/guard.hpp"
 #include "plant_drives_rig.hpp"
 
@@ -360,6 +363,141 @@ TEST(PlantDrivesBus, SilencedNodeGoesStaleThenItsHeartbeatIsLost) {
   EXPECT_EQ(guard.fault().cause, safety::FaultCause::kStaleFeedback);  // 10 ticks come first
   EXPECT_EQ(guard.fault().joint, 1);
   EXPECT_GT(rig.drives->counters().frames_suppressed, 0u);
+}
+
+// The drives' events (JointBus::take_events), which the loop passes to the event log: the EMCY
+// of a drive fault with its code, error register and bytes, at the tick its fault is reported;
+// the EMCY 0000h of the fault reset; each once.
+TEST(PlantDrivesBus, EmcyOfAFaultAndOfItsResetAreEventsOfTheirJoint) {
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.faults.fault_joint = 1;
+  s.faults.fault_after_s = 0.1;
+  s.faults.fault_code = 0x2310;  // continuous over-current
+  PlantRig rig(two_cia402(), s, paper_plant({0.1, 0.1}));
+  rig.start_and_freeze();
+  std::array<hal::BusEvent, 8> ev{};
+  ASSERT_EQ(rig.bus->take_events(ev.data(), ev.size()), 0u);  // a clean start says nothing
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  std::vector<hal::BusEvent> seen;
+  int fault_tick = -1, event_tick = -1;
+  for (int k = 0; k < 50; ++k) {
+    const std::int64_t before = rig_now();
+    rig.tick(tau);
+    const std::size_t n = rig.bus->take_events(ev.data(), ev.size());
+    if (n > 0 && event_tick < 0) {
+      event_tick = k;
+      EXPECT_GE(ev[0].stamp_ns, before);  // stamped with its frame's arrival
+      EXPECT_LE(ev[0].stamp_ns, rig_now());
+    }
+    seen.insert(seen.end(), ev.begin(), ev.begin() + static_cast<std::ptrdiff_t>(n));
+    if (fault_tick < 0 && rig.state.drive_fault[1] != 0) fault_tick = k;
+  }
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kEmcy);
+  EXPECT_EQ(seen[0].joint, 1u);
+  EXPECT_EQ(seen[0].code, 0x2310);
+  EXPECT_EQ(seen[0].error_register, 0x01);  // the emulator's generic error bit
+  EXPECT_EQ(seen[0].manufacturer, (std::array<std::uint8_t, 5>{}));
+  EXPECT_EQ(event_tick, fault_tick);  // the event and the fault in the same read()
+  EXPECT_NEAR(fault_tick, 25, 2);     // 0.1 s at 250 Hz
+
+  ASSERT_TRUE(rig.bus->request_fault_reset());
+  seen.clear();
+  for (int k = 0; k < 30; ++k) {
+    rig.tick(tau);
+    const std::size_t n = rig.bus->take_events(ev.data(), ev.size());
+    seen.insert(seen.end(), ev.begin(), ev.begin() + static_cast<std::ptrdiff_t>(n));
+  }
+  ASSERT_EQ(seen.size(), 1u);  // EMCY 0000h: error reset (CiA 301)
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kEmcy);
+  EXPECT_EQ(seen[0].joint, 1u);
+  EXPECT_EQ(seen[0].code, 0);
+  EXPECT_EQ(rig.bus->events_lost(), 0u);
+}
+
+// A heartbeat lost is one event (not one per tick) with how long the drive has been silent; a
+// heartbeat again is "back"; a boot-up while running is "restarted"; another NMT state in the
+// heartbeat is reported once per change. Taking them allocates nothing.
+TEST(PlantDrivesBus, HeartbeatLostBackRestartAndNmtStateAreEventsOnce) {
+  sim::DriveEmulatorSettings s = settings_with_rated();
+  s.faults.silent_joint = 1;
+  s.faults.silent_after_s = 0.1;
+  PlantRig rig(two_cia402(), s, paper_plant({0.1, 0.1}));
+  rig.start_and_freeze();
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  std::vector<hal::BusEvent> seen;
+  const auto run = [&](int ticks) {
+    NoAllocationScope scope;
+    std::array<hal::BusEvent, 8> got{};
+    std::array<hal::BusEvent, 64> all{};
+    std::size_t count = 0;
+    for (int k = 0; k < ticks; ++k) {
+      rig.tick(tau);
+      const std::size_t n = rig.bus->take_events(got.data(), got.size());
+      for (std::size_t i = 0; i < n && count < all.size(); ++i) all[count++] = got[i];
+    }
+    EXPECT_EQ(scope.allocations(), 0u);
+    seen.insert(seen.end(), all.begin(), all.begin() + static_cast<std::ptrdiff_t>(count));
+  };
+  run(150);  // 0.6 s: silent from 0.1 s, lost 2.5 x 100 ms after its last heartbeat
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kHeartbeatLost);
+  EXPECT_EQ(seen[0].joint, 1u);
+  EXPECT_GE(seen[0].value, 250u);  // ms since the last heartbeat, past the consumer time
+  EXPECT_LE(seen[0].value, 250u + 8u);
+
+  // The drive's heartbeats again (sent here by hand: the emulated one stays silent).
+  const auto from_drive = [&](co::NmtState st) {
+    hal::can::CanFrame f = co::encode_heartbeat(2, st);
+    f.interface = 0;
+    f.stamp_ns = rig_now();
+    ASSERT_TRUE(rig.link->inject(f));
+  };
+  seen.clear();
+  from_drive(co::NmtState::kOperational);
+  run(1);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kHeartbeatBack);
+  EXPECT_EQ(seen[0].joint, 1u);
+
+  seen.clear();
+  from_drive(co::NmtState::kPreOperational);
+  run(1);
+  from_drive(co::NmtState::kPreOperational);  // the same state again: no second event
+  run(1);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kNmtState);
+  EXPECT_EQ(seen[0].nmt_state, 0x7F);
+
+  seen.clear();
+  from_drive(co::NmtState::kBootUp);
+  run(1);
+  from_drive(co::NmtState::kBootUp);
+  run(1);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0].kind, hal::BusEventKind::kRestarted);
+  EXPECT_EQ(rig.state.drive_fault[1], hal::kDriveFaultRestarted);
+}
+
+// The bus keeps 64 events for the loop; more, untaken, are dropped and counted.
+TEST(PlantDrivesBus, EventsBeyondTheQueueAreCountedAsLost) {
+  PlantRig rig(two_cia402(), settings_with_rated(), paper_plant({0.1, 0.1}, false));
+  rig.start_and_freeze();
+  for (int i = 0; i < 70; ++i) {
+    co::EmcyMessage m;
+    m.error_code = static_cast<std::uint16_t>(0xFF00 + i);
+    hal::can::CanFrame f = co::encode_emcy(1, m);
+    f.interface = 0;
+    f.stamp_ns = rig_now();
+    ASSERT_TRUE(rig.link->inject(f));
+  }
+  rig.tick(Eigen::VectorXd::Zero(2));
+  std::array<hal::BusEvent, 100> ev{};
+  ASSERT_EQ(rig.bus->take_events(ev.data(), ev.size()), 64u);
+  EXPECT_EQ(ev[0].code, 0xFF00);  // oldest first
+  EXPECT_EQ(ev[63].code, 0xFF00 + 63);
+  EXPECT_EQ(rig.bus->events_lost(), 6u);
+  EXPECT_EQ(rig.bus->take_events(ev.data(), ev.size()), 0u);
 }
 
 TEST(PlantDrivesBus, StopSilencesEveryDrive) {

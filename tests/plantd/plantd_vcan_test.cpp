@@ -304,6 +304,27 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   nlohmann::json s;
   ASSERT_TRUE(pair.wait_state("faulted", 30.0, &s)) << s.dump();
   EXPECT_EQ(s["fault"]["code"], 0x3210) << s.dump();
+  EXPECT_EQ(s["fault"].value("code_text", ""),
+            "EMCY 3210h DC link over-voltage (voltage inside the device)")
+      << s.dump();
+  // The drive's EMCY in its history (bus.emcy), once the event log has taken it (every 10 ms).
+  const auto emcys = [](std::size_t n) {
+    return [n](const nlohmann::json& st) {
+      return st.contains("bus") && st["bus"].contains("emcy") && st["bus"]["emcy"].size() >= n;
+    };
+  };
+  ASSERT_TRUE(pair.wait_status(emcys(1), 5.0, &s)) << s.dump();
+  const nlohmann::json first = s["bus"]["emcy"][0];
+  EXPECT_EQ(first.value("joint", ""), s["joints"][1]) << s.dump();
+  EXPECT_EQ(first.value("code", ""), "3210") << s.dump();
+  EXPECT_EQ(first.value("text", ""), "DC link over-voltage (voltage inside the device)");
+  EXPECT_EQ(first.value("error_register", ""), "01");  // the emulator's generic error bit
+  EXPECT_EQ(first.value("manufacturer", ""), "0000000000");
+  const std::string status_text = pair.ctl_text("status");
+  EXPECT_NE(status_text.find(": 3210h DC link over-voltage (voltage inside the device); error "
+                             "register 01h"),
+            std::string::npos)
+      << status_text;
   EXPECT_EQ(pair.ctl("reset"), 0);
   ASSERT_TRUE(pair.wait_state("disabled", 10.0, &s)) << s.dump();
   // Longer than the drive's way back (a few ticks) and than the enable timeout it has for it.
@@ -311,6 +332,10 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   s = pair.status();
   EXPECT_EQ(s.value("state", ""), "disabled") << s.dump();
   EXPECT_TRUE(s["fault"].is_null()) << s.dump();
+  // The reset's EMCY 0000h ("error reset", CiA 301) follows the fault's.
+  ASSERT_EQ(s["bus"]["emcy"].size(), 2u) << s.dump();
+  EXPECT_EQ(s["bus"]["emcy"][1].value("code", ""), "0000") << s.dump();
+  EXPECT_EQ(s["bus"]["emcy"][1].value("text", ""), "error reset or no error");
   EXPECT_EQ(pair.ctl("enable"), 0);
   ASSERT_TRUE(pair.wait_state("holding", 30.0, &s)) << s.dump();
   EXPECT_EQ(pair.ctl("track"), 0);
@@ -325,6 +350,12 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   const std::string events = pair.plantd().err() + pair.plantd().out();
   std::cout << d.out() << events;
   EXPECT_NE(events.find("(node 2 on vcan0): fault reset"), std::string::npos) << events;
+  // The daemon logged the EMCY as it came, in words (an event "drive").
+  EXPECT_NE(d.err().find("drive: EMCY from '" + s["joints"][1].get<std::string>() +
+                         "' (joint 2): 3210h DC link over-voltage (voltage inside the device); "
+                         "error register 01h (generic); manufacturer bytes 00 00 00 00 00"),
+            std::string::npos)
+      << d.err();
 }
 
 TEST(PlantdVcan, Cia402SilentNodeLatchesStaleFeedback) {

@@ -42,6 +42,7 @@ EventRecord describe_loop_event(const LoopEvent& event, const std::vector<std::s
 
 struct EventLogOptions {
   std::size_t history = 256;       ///< events kept for `ctraccctl events`
+  std::size_t emcy_history = 16;   ///< EMCYs kept per drive for `ctraccctl status`
   std::size_t ring_records = 256;  ///< the loop's ring (a power of two)
   /// Where events go: kAuto = the journal when stderr is the journal, else stderr.
   enum class Sink { kAuto, kStderr, kJournal, kNone } sink = Sink::kAuto;
@@ -66,6 +67,8 @@ class EventLog {
   void record(std::string event, int priority, std::string message,
               std::vector<std::pair<std::string, std::string>> fields = {});
 
+  /// Per joint, the last EMCYs (events "drive" with DRIVE_EVENT emcy), oldest first.
+  std::vector<std::vector<EventRecord>> emcy_history() const;
   /// Up to `max` events with a sequence after `after`, oldest first.
   std::vector<EventRecord> since(std::uint64_t after, std::size_t max) const;
   /// Loop events lost to a full ring.
@@ -74,7 +77,8 @@ class EventLog {
  private:
   void run();
   void drain();
-  void emit(EventRecord record);
+  /// `emcy_joint` >= 0: the record is that joint's EMCY, kept in its history too.
+  void emit(EventRecord record, int emcy_joint = -1);
 
   Options options_;
   std::vector<std::string> joints_;
@@ -85,6 +89,7 @@ class EventLog {
   std::mutex drain_mutex_;
   mutable std::mutex mutex_;
   std::deque<EventRecord> history_;
+  std::vector<std::deque<EventRecord>> emcy_;  ///< per joint
   std::uint64_t sequence_ = 0;
   std::atomic<bool> stopping_{false};
   std::thread thread_;

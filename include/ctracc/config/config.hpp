@@ -135,6 +135,8 @@ struct TelemetryConfig {
   std::size_t keep_logs = 5;
   /// Events kept for `ctraccctl events` (docs/OPERATIONS.md, "Events").
   std::size_t event_history = 256;
+  /// EMCYs kept per drive for `ctraccctl status` (bus.emcy).
+  std::size_t emcy_history = 16;
   /// The loop's event ring (a power of two): events the loop may report faster than the event
   /// log's thread drains them (every 10 ms).
   std::size_t event_ring_records = 256;

@@ -3,6 +3,7 @@
 // code (CiA 301 EMCY codes are 16-bit, so codes above 0xFFFF cannot collide with them).
 
 #include <cstdint>
+#include <string>
 
 namespace ctracc::hal {
 
@@ -17,5 +18,9 @@ inline constexpr std::uint32_t kDriveFaultHeartbeatLost = 0x10002;
 inline constexpr std::uint32_t kDriveFaultRestarted = 0x10003;
 /// The drive's heartbeat reports an NMT state other than operational.
 inline constexpr std::uint32_t kDriveFaultNotOperational = 0x10004;
+
+/// What a JointState::drive_fault code means: an EMCY code in words (CiA 301/402, see
+/// protocol/emcy_text.hpp), or the bus's own codes above. Not real-time.
+std::string describe_drive_fault(std::uint32_t code);
 
 }  // namespace ctracc::hal

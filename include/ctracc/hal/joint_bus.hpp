@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "ctracc/hal/bus_event.hpp"
+
 namespace ctracc::hal {
 
 /// Feedback of all joints in SI units (rad, rad/s, N·m; m, m/s, N for prismatic joints),
@@ -106,6 +108,17 @@ class JointBus {
   }
 
   virtual BusCounters counters() const noexcept = 0;
+
+  /// rt-safe, loop thread (after read()): up to `max` of the drives' events since the last
+  /// call (EMCYs, heartbeat lost and back, reboots), oldest first, into `out`; returns how
+  /// many. Those of start() come with the first call. A backend without such events has none.
+  virtual std::size_t take_events(BusEvent* out, std::size_t max) noexcept {
+    (void)out;
+    (void)max;
+    return 0;
+  }
+  /// Events the backend dropped because the loop did not take them in time.
+  virtual std::uint64_t events_lost() const noexcept { return 0; }
 
   /// Not real-time, after start(): one line per interface and per drive saying what it is
   /// (protocol, PDO maps, rated torque, the drive's identity), for the start-up log and

@@ -24,6 +24,7 @@
 namespace ctracc::hal {
 
 class DriveChannel;
+class BusEventQueue;
 
 /// JointBus over SocketCAN (or any CanTransport).
 class SocketCanBus final : public JointBus, public SdoService {
@@ -49,6 +50,8 @@ class SocketCanBus final : public JointBus, public SdoService {
   BusStatus write(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept override;  // rt-safe
   void stop() noexcept override;
   BusCounters counters() const noexcept override;
+  std::size_t take_events(BusEvent* out, std::size_t max) noexcept override;  // rt-safe
+  std::uint64_t events_lost() const noexcept override;
   /// rt-safe. CiA 402 drives: fault reset (controlword bit 7, rising edge) and the power state
   /// machine back to Operation Enabled through the cyclic RPDO, within enable_timeout_s; EMCY
   /// 0000h from the drive clears its EMCY code. Not for a drive that rebooted, left NMT
@@ -126,6 +129,7 @@ class SocketCanBus final : public JointBus, public SdoService {
   /// The interfaces are the kernel's (SocketCAN opened here), or a reader was given.
   const bool reads_kernel_;
   std::vector<std::string> interface_names_;
+  std::unique_ptr<BusEventQueue> events_;  ///< the channels' events until take_events()
   std::vector<std::unique_ptr<DriveChannel>> channels_;  ///< one per joint, plan_.joints order
   std::vector<std::size_t> transport_index_;             ///< per plan_.interfaces entry
   std::vector<can::CanFrame> rx_, tx_;
