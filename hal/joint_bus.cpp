@@ -30,6 +30,8 @@ const char* to_string(BusEventKind kind) noexcept {
       return "restarted";
     case BusEventKind::kNmtState:
       return "nmt_state";
+    case BusEventKind::kLinkState:
+      return "link_state";
   }
   return "unknown";
 }

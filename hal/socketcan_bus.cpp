@@ -75,6 +75,7 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
                                     static_cast<std::uint32_t>(channels_.size() - 1));
   }
   transport_index_.assign(plan_.interfaces.size(), 0);
+  link_states_.assign(plan_.interfaces.size(), can::LinkState::kErrorActive);
   if (transport_) {
     for (std::size_t i = 0; i < plan_.interfaces.size(); ++i) {
       bool found = false;
@@ -316,9 +317,22 @@ BusStatus SocketCanBus::read(JointState& state) noexcept {
   }
   const std::int64_t now = clock_();
   std::uint64_t error_frames = 0;
-  for (const std::size_t t : transport_index_) {
+  for (std::size_t i = 0; i < transport_index_.size(); ++i) {
+    const std::size_t t = transport_index_[i];
     error_frames += transport_->counters(t).error_frames;
-    if (transport_->link_state(t) == can::LinkState::kBusOff) bus_error = true;
+    const can::LinkState ls = transport_->link_state(t);
+    if (ls == can::LinkState::kBusOff) bus_error = true;
+    // The controller's fault confinement state (ISO 11898-1), from the kernel's error frames:
+    // each change is an event.
+    if (ls != link_states_[i]) {
+      link_states_[i] = ls;
+      BusEvent e;
+      e.kind = BusEventKind::kLinkState;
+      e.link = static_cast<std::uint32_t>(i);
+      e.stamp_ns = now;
+      e.value = static_cast<std::uint32_t>(ls);
+      events_->push(e);
+    }
   }
   bus_errors_.store(error_frames, std::memory_order_relaxed);
 

@@ -205,6 +205,7 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
   event_options.history = config_.telemetry.event_history;
   event_options.emcy_history = config_.telemetry.emcy_history;
   event_options.ring_records = config_.telemetry.event_ring_records;
+  event_options.interfaces = bus_->interface_names();
   events_ = std::make_unique<EventLog>(event_options, config_.nominal.joint_names());
 }
 

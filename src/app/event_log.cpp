@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cstdlib>
 
+#include "ctracc/hal/can/error_frame.hpp"
 #include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/protocol/emcy_text.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
@@ -47,6 +48,36 @@ std::string joint_name(const std::vector<std::string>& joints, int j) {
 }
 
 // What a drive did (hal::BusEvent), in the operator's words.
+// A CAN controller's fault confinement state (ISO 11898-1), from the kernel's error frames.
+void describe_link_event(const hal::BusEvent& d, const std::vector<std::string>& interfaces,
+                         EventRecord& r) {
+  const auto state = static_cast<hal::can::LinkState>(d.value);
+  const std::string name =
+      d.link < interfaces.size() ? interfaces[d.link] : fmt::format("#{}", d.link + 1);
+  r.event = "bus";
+  r.fields.emplace_back("INTERFACE", name);
+  r.fields.emplace_back("LINK_STATE", hal::can::to_string(state));
+  switch (state) {
+    case hal::can::LinkState::kBusOff:
+      r.priority = 3;
+      r.message = fmt::format(
+          "CAN interface {}: bus-off, the controller no longer sends or receives (wiring, "
+          "termination, bit rate?)",
+          name);
+      break;
+    case hal::can::LinkState::kErrorPassive:
+    case hal::can::LinkState::kErrorWarning:
+      r.priority = 4;
+      r.message = fmt::format("CAN interface {}: controller {} (error counters rising)", name,
+                              hal::can::to_string(state));
+      break;
+    case hal::can::LinkState::kErrorActive:
+      r.priority = 5;
+      r.message = fmt::format("CAN interface {}: controller error-active again", name);
+      break;
+  }
+}
+
 void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>& joints,
                           EventRecord& r) {
   namespace co = hal::protocol::canopen;
@@ -94,6 +125,8 @@ void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>
                               co::to_string(static_cast<co::NmtState>(d.nmt_state)), d.nmt_state);
       r.fields.emplace_back("NMT_STATE", co::to_string(static_cast<co::NmtState>(d.nmt_state)));
       break;
+    case hal::BusEventKind::kLinkState:
+      break;  // describe_link_event
   }
 }
 
@@ -118,7 +151,8 @@ std::vector<std::string> journal_fields(const EventRecord& r) {
   return out;
 }
 
-EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::string>& joints) {
+EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::string>& joints,
+                                const std::vector<std::string>& interfaces) {
   EventRecord r;
   r.fields.emplace_back("TICK", std::to_string(e.tick));
   r.fields.emplace_back("LOOP_TIME_S", fmt::format("{:.3f}", e.loop_time_s));
@@ -157,7 +191,11 @@ EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::strin
       r.fields.emplace_back("MISSED_PERIODS", std::to_string(e.count));
       break;
     case LoopEventKind::kDrive:
-      describe_drive_event(e.drive, joints, r);
+      if (e.drive.kind == hal::BusEventKind::kLinkState) {
+        describe_link_event(e.drive, interfaces, r);
+      } else {
+        describe_drive_event(e.drive, joints, r);
+      }
       break;
   }
   return r;
@@ -214,7 +252,8 @@ void EventLog::drain() {
   while (ring_.try_pop(record)) {
     const LoopEvent e = decode_loop_event(record.data());
     const bool emcy = e.kind == LoopEventKind::kDrive && e.drive.kind == hal::BusEventKind::kEmcy;
-    emit(describe_loop_event(e, joints_), emcy ? static_cast<int>(e.drive.joint) : -1);
+    emit(describe_loop_event(e, joints_, options_.interfaces),
+         emcy ? static_cast<int>(e.drive.joint) : -1);
   }
 }
 

@@ -10,7 +10,7 @@ void encode_drive(const hal::BusEvent& d, double* r) noexcept {
   r[3] = static_cast<double>(d.kind);
   r[4] = static_cast<double>(d.nmt_state);
   r[5] = static_cast<double>(d.value);
-  r[6] = static_cast<double>(d.joint);
+  r[6] = static_cast<double>(d.kind == hal::BusEventKind::kLinkState ? d.link : d.joint);
   r[7] = static_cast<double>(d.code);
   r[8] = static_cast<double>(d.error_register);
   std::uint64_t bytes = 0;
@@ -24,7 +24,11 @@ hal::BusEvent decode_drive(const double* r) noexcept {
   d.kind = static_cast<hal::BusEventKind>(static_cast<int>(r[3]));
   d.nmt_state = static_cast<std::uint8_t>(r[4]);
   d.value = static_cast<std::uint32_t>(r[5]);
-  d.joint = static_cast<std::uint32_t>(r[6]);
+  if (d.kind == hal::BusEventKind::kLinkState) {
+    d.link = static_cast<std::uint32_t>(r[6]);
+  } else {
+    d.joint = static_cast<std::uint32_t>(r[6]);
+  }
   d.code = static_cast<std::uint16_t>(r[7]);
   d.error_register = static_cast<std::uint8_t>(r[8]);
   const auto bytes = static_cast<std::uint64_t>(r[9]);

@@ -11,6 +11,8 @@
 #include <array>
 #include <string>
 
+#include "ctracc/hal/can/error_frame.hpp"
+
 namespace {
 
 using ctracc::app::DaemonState;
@@ -170,6 +172,34 @@ TEST(EventLog, DriveEventsInWordsWithTheirJournalFields) {
   EXPECT_NE(fr.message.find(": EMCY 2310h continuous over-current (current, device output side)"),
             std::string::npos)
       << fr.message;
+}
+
+TEST(EventLog, ControllerStatesInWordsNameTheInterface) {
+  LoopEvent e;
+  e.kind = LoopEventKind::kDrive;
+  e.drive.kind = ctracc::hal::BusEventKind::kLinkState;
+  e.drive.link = 1;
+  e.drive.value = static_cast<std::uint32_t>(ctracc::hal::can::LinkState::kBusOff);
+  std::array<double, ctracc::app::kLoopEventWidth> r{};
+  ctracc::app::encode_loop_event(e, r.data());
+  const LoopEvent back = ctracc::app::decode_loop_event(r.data());
+  EXPECT_EQ(back.drive.link, 1u);
+  const EventRecord b = ctracc::app::describe_loop_event(back, {"j1"}, {"can0", "can1"});
+  EXPECT_EQ(b.event, "bus");
+  EXPECT_EQ(b.priority, 3);
+  EXPECT_EQ(b.message,
+            "CAN interface can1: bus-off, the controller no longer sends or receives (wiring, "
+            "termination, bit rate?)");
+  const std::vector<std::string> j = ctracc::app::journal_fields(b);
+  EXPECT_NE(std::find(j.begin(), j.end(), "CTRACC_LINK_STATE=bus-off"), j.end());
+  EXPECT_NE(std::find(j.begin(), j.end(), "CTRACC_INTERFACE=can1"), j.end());
+  e.drive.value = static_cast<std::uint32_t>(ctracc::hal::can::LinkState::kErrorPassive);
+  EXPECT_EQ(ctracc::app::describe_loop_event(e, {}, {"can0", "can1"}).message,
+            "CAN interface can1: controller error-passive (error counters rising)");
+  e.drive.value = static_cast<std::uint32_t>(ctracc::hal::can::LinkState::kErrorActive);
+  const EventRecord a = ctracc::app::describe_loop_event(e, {}, {});
+  EXPECT_EQ(a.message, "CAN interface #2: controller error-active again");
+  EXPECT_EQ(a.priority, 5);
 }
 
 TEST(EventLog, EachDriveKeepsItsLastEmcys) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
+#include "ctracc/hal/can/error_frame.hpp"
 #include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/protocol/emcy.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
@@ -477,6 +478,47 @@ TEST(PlantDrivesBus, HeartbeatLostBackRestartAndNmtStateAreEventsOnce) {
   ASSERT_EQ(seen.size(), 1u);
   EXPECT_EQ(seen[0].kind, hal::BusEventKind::kRestarted);
   EXPECT_EQ(rig.state.drive_fault[1], hal::kDriveFaultRestarted);
+}
+
+// The CAN controller's state from the kernel's error frames (linux/can/error.h): each change of
+// an interface's state is one event naming the interface, and bus-off is also a bus error.
+TEST(PlantDrivesBus, ControllerStateChangesAreEventsOfTheirInterface) {
+  PlantRig rig({cia402_joint("a", 1, "mem1"), cia402_joint("b", 2, "mem1")}, settings_with_rated(),
+               paper_plant({0.1, 0.1}, false));
+  rig.start_and_freeze();
+  ASSERT_EQ(rig.bus->interface_names(), (std::vector<std::string>{"mem1"}));
+  const auto error_frame = [&](std::uint32_t cls, std::uint8_t controller) {
+    hal::can::CanFrame f{};
+    f.id = cls;
+    f.len = 8;
+    f.flags = hal::can::kErrorFrame;
+    f.data[1] = controller;
+    f.interface = 1;  // mem1 of the transport
+    f.stamp_ns = rig_now();
+    ASSERT_TRUE(rig.link->inject(f));
+  };
+  std::array<hal::BusEvent, 8> ev{};
+  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  const auto next = [&](hal::BusStatus* status = nullptr) {
+    const hal::BusStatus st = rig.tick(tau);
+    if (status != nullptr) *status = st;
+    return rig.bus->take_events(ev.data(), ev.size());
+  };
+  error_frame(hal::can::kErrController, hal::can::kCtrlTxPassive);
+  ASSERT_EQ(next(), 1u);
+  EXPECT_EQ(ev[0].kind, hal::BusEventKind::kLinkState);
+  EXPECT_EQ(ev[0].link, 0u);
+  EXPECT_EQ(ev[0].value, static_cast<std::uint32_t>(hal::can::LinkState::kErrorPassive));
+  error_frame(hal::can::kErrController, hal::can::kCtrlTxPassive);  // the same state: nothing
+  EXPECT_EQ(next(), 0u);
+  error_frame(hal::can::kErrBusOff, 0);
+  hal::BusStatus st = hal::BusStatus::kOk;
+  ASSERT_EQ(next(&st), 1u);
+  EXPECT_EQ(ev[0].value, static_cast<std::uint32_t>(hal::can::LinkState::kBusOff));
+  EXPECT_EQ(st, hal::BusStatus::kBusError);
+  error_frame(hal::can::kErrRestarted, 0);
+  ASSERT_EQ(next(&st), 1u);
+  EXPECT_EQ(ev[0].value, static_cast<std::uint32_t>(hal::can::LinkState::kErrorActive));
 }
 
 // The bus keeps 64 events for the loop; more, untaken, are dropped and counted.

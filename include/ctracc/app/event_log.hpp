@@ -38,11 +38,14 @@ std::vector<std::string> journal_fields(const EventRecord& record);
 
 /// The operator's words for a loop event ("state holding -> teach", "fault: ..."), with its
 /// fields and priority; joint numbers as the configuration counts them (1, 2, ...).
-EventRecord describe_loop_event(const LoopEvent& event, const std::vector<std::string>& joints);
+EventRecord describe_loop_event(const LoopEvent& event, const std::vector<std::string>& joints,
+                                const std::vector<std::string>& interfaces = {});
 
 struct EventLogOptions {
-  std::size_t history = 256;       ///< events kept for `ctraccctl events`
-  std::size_t emcy_history = 16;   ///< EMCYs kept per drive for `ctraccctl status`
+  std::size_t history = 256;      ///< events kept for `ctraccctl events`
+  std::size_t emcy_history = 16;  ///< EMCYs kept per drive for `ctraccctl status`
+  /// The bus's interfaces, for the words of a link-state event (else "#N").
+  std::vector<std::string> interfaces;
   std::size_t ring_records = 256;  ///< the loop's ring (a power of two)
   /// Where events go: kAuto = the journal when stderr is the journal, else stderr.
   enum class Sink { kAuto, kStderr, kJournal, kNone } sink = Sink::kAuto;

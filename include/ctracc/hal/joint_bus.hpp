@@ -125,6 +125,9 @@ class JointBus {
   /// `ctraccctl status`. Empty where there is nothing to say.
   virtual std::vector<std::string> describe() const { return {}; }
 
+  /// The bus's interfaces (BusEvent::link indexes them); empty where it has none.
+  virtual std::vector<std::string> interface_names() const { return {}; }
+
   /// Not real-time, any thread: one line per interface with what the kernel says of it now (bit
   /// rate, CAN controller state, error counters), for `ctraccctl status`.
   virtual std::vector<std::string> link_report() const { return {}; }

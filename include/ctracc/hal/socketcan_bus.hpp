@@ -81,6 +81,7 @@ class SocketCanBus final : public JointBus, public SdoService {
   /// Lines describing the configuration in use after start(): per interface the bus load, per
   /// joint the protocol, PDO maps, rated torque and (CiA 402) the identity the drive reported.
   std::vector<std::string> describe() const override;
+  std::vector<std::string> interface_names() const override { return interface_names_; }
 
   /// Interfaces in use, in the order of first appearance among the joints.
   const std::vector<std::string>& interfaces() const noexcept { return interface_names_; }
@@ -132,6 +133,7 @@ class SocketCanBus final : public JointBus, public SdoService {
   std::unique_ptr<BusEventQueue> events_;  ///< the channels' events until take_events()
   std::vector<std::unique_ptr<DriveChannel>> channels_;  ///< one per joint, plan_.joints order
   std::vector<std::size_t> transport_index_;             ///< per plan_.interfaces entry
+  std::vector<can::LinkState> link_states_;  ///< per plan_.interfaces entry, as last reported
   std::vector<can::CanFrame> rx_, tx_;
   std::vector<std::string> interface_lines_;  ///< check_interfaces(), for describe()
   bool started_ = false;
