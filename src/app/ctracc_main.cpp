@@ -6,13 +6,13 @@
 
 #include "ctracc/app/analysis_commands.hpp"
 #include "ctracc/app/build_info.hpp"
+#include "ctracc/app/cli_command.hpp"
 #include "ctracc/app/model_command.hpp"
 
 int main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctracc: offline tools of the CTRACC joint-servo controller"};
   app.set_version_flag("--version", version_text("ctracc"), "print the version and git revision");
-  app.require_subcommand(1);
 
   ModelCommandArgs model_args;
   CLI::App* model =
@@ -63,11 +63,16 @@ int main(int argc, char** argv) {
   report->add_option("--out-dir", report_args.out_dir, "Directory for the plots");
   report->add_flag("--json", report_args.json, "Print one JSON object with the metrics");
 
+  expect_one_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
+  }
+  if (const std::string problem = command_problem(app, "ctracc"); !problem.empty()) {
+    std::cerr << problem << "\n";
+    return 2;
   }
   if (model->parsed()) return run_model_command(model_args, std::cout, std::cerr);
   if (riccati->parsed()) return run_riccati_command(riccati_args, std::cout, std::cerr);

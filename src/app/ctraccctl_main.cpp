@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ctracc/app/build_info.hpp"
+#include "ctracc/app/cli_command.hpp"
 #include "ctracc/app/control_client.hpp"
 #include "ctracc/app/sdo_value.hpp"
 #include "ctracc/app/seconds_option.hpp"
@@ -18,7 +19,6 @@ int main(int argc, char** argv) {
   CLI::App app{"ctraccctl: control a running ctraccd through its control socket"};
   app.set_version_flag("--version", version_text("ctraccctl"),
                        "print the version and git revision");
-  app.require_subcommand(1, 1);
   app.add_option("--socket", invocation.client.socket_path, "control socket of the daemon")
       ->capture_default_str();
   app.add_option("--timeout", invocation.client.timeout_s, "seconds to wait for a reply")
@@ -118,11 +118,16 @@ int main(int argc, char** argv) {
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
+  expect_one_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e, std::cout, std::cerr);
     return code == 0 ? kCtlExitOk : kCtlExitUsage;
+  }
+  if (const std::string problem = command_problem(app, "ctraccctl"); !problem.empty()) {
+    std::cerr << problem << "\n";
+    return kCtlExitUsage;
   }
   if (invocation.command == "move") {
     // The numbers are checked here (finite, well formed); the daemon checks them against the

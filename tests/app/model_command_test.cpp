@@ -161,4 +161,18 @@ TEST(ModelCommand, MissingRequiredOptionIsStatus2) {
   EXPECT_NE(r.err.find("--q"), std::string::npos) << r.err;
 }
 
+TEST(ModelCommand, AnUnknownCommandIsNamedWithTheCommandsThereAre) {
+  const std::string commands =
+      "; the commands: model, riccati, sim, compare, report (ctracc --help)\n";
+  Result r = run("bogus");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc: unknown command 'bogus'" + commands);
+  r = run("");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctracc: a command is required" + commands);
+  r = run("sim --config x.yaml extra");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("extra"), std::string::npos) << r.err;
+}
+
 }  // namespace

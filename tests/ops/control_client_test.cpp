@@ -415,11 +415,23 @@ TEST(ControlClient, TheBinaryExitCodes) {
   EXPECT_EQ(r.status, 0);
   EXPECT_NE(r.out.find("/run/ctracc/ctracc.sock"), std::string::npos) << "the default socket";
   for (const char* bad : {"", "bogus", "status extra", "status --out x.csv", "--timeout 0 status",
-                          "--socket", "stats --jsn"}) {
+                          "--socket", "stats --jsn", "--bogus status", "status --bogus"}) {
     r = test::run_command(kCtl + " " + bad);
     EXPECT_EQ(r.status, 2) << "'" << bad << "': " << r.err;
     EXPECT_FALSE(r.err.empty()) << bad;
   }
+  // An unknown word is named, with the commands there are (not CLI11's "A subcommand is
+  // required").
+  const std::string commands =
+      "; the commands: status, enable, move, track, play, hold, teach, disable, estop, reset, "
+      "reload, stats, dump, events, sdo (ctraccctl --help)\n";
+  r = test::run_command(kCtl + " bogus");
+  EXPECT_EQ(r.err, "ctraccctl: unknown command 'bogus'" + commands);
+  r = test::run_command(kCtl);
+  EXPECT_EQ(r.err, "ctraccctl: a command is required" + commands);
+  r = test::run_command(kCtl + " --bogus status");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "ctraccctl: unknown option '--bogus' (ctraccctl --help)\n");
   TempDirectory dir;
   r = test::run_command(kCtl + " --socket " + dir.file("none.sock") + " status");
   EXPECT_EQ(r.status, 3);
