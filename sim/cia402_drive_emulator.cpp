@@ -88,6 +88,8 @@ Cia402DriveEmulator::Cia402DriveEmulator(Options options) : options_(std::move(o
   const std::string at = "emulated CiA 402 drive node " + std::to_string(options_.node_id);
   if (!co::is_valid_node_id(options_.node_id)) throw EmulatorError(at + ": node-ID must be 1..127");
   if (options_.rated_torque_mNm == 0) throw EmulatorError(at + ": rated torque (6076h) is 0");
+  if ((options_.defects.sdo_abort_index != 0) != (options_.defects.sdo_abort_code != 0))
+    throw EmulatorError(at + ": an SDO abort injection needs both an index and an abort code");
   if (options_.stored_pdos.rpdos.size() > kPdos || options_.stored_pdos.tpdos.size() > kPdos)
     throw EmulatorError(at + ": at most 4 RPDOs and 4 TPDOs");
   // The stored mapping is written through the drive's own SDO handler, with the sequence the
@@ -120,6 +122,7 @@ Cia402DriveEmulator::Cia402DriveEmulator(Options options) : options_(std::move(o
   stored_tpdos_ = tpdos_;
   stored_valid_ = true;
   reset_application();
+  heartbeat_muted_ = options_.defects.mute_heartbeat;
 }
 
 void Cia402DriveEmulator::reset_communication() noexcept {
@@ -153,6 +156,7 @@ void Cia402DriveEmulator::reset_application() noexcept {
   error_code_ = 0;
   controlword_ = 0;
   mode_ = kModeNone;
+  requested_mode_ = kModeNone;
   quick_stop_option_ = 2;
   disable_operation_option_ = 1;
   target_torque_ = 0;
@@ -258,6 +262,7 @@ void Cia402DriveEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
     std::uint8_t from = 0;
     co::NmtState state{};
     if (co::decode_heartbeat(f, from, state) != DecodeStatus::kOk) return;
+    ++counters_.heartbeats_received;
     for (Consumer& c : consumers_) {
       if ((c.entry & 0xFFFF) != 0 && ((c.entry >> 16) & 0xFF) == from) {
         c.armed = true;  // monitoring starts with the first heartbeat (CiA 301 §7.2.8.3.2.1)
@@ -390,6 +395,11 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
       reply({co::SdoCommand::kUploadResponse, m.index, m.subindex, size, value});
     }
   } else if (m.command == co::SdoCommand::kDownloadRequest) {
+    const Cia402DriveDefects& defects = options_.defects;
+    if (defects.sdo_abort_index != 0 && m.index == defects.sdo_abort_index) {
+      reply(co::sdo_abort(m.index, m.subindex, defects.sdo_abort_code));  // injected
+      return;
+    }
     if (m.segmented) {
       // Every writable object here is a number of at most 4 bytes, so a segmented download
       // carries at most 4 (a client may segment any object).
@@ -574,6 +584,7 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
     case ds::kStatuswordIndex:
       return var(sm_.statusword(), kU16);
     case ds::kModesOfOperation:
+      return var(static_cast<std::uint8_t>(requested_mode_), kU8);
     case ds::kModesOfOperationDisplayIndex:
       return var(static_cast<std::uint8_t>(mode_), kU8);
     case 0x6064:
@@ -664,7 +675,8 @@ std::uint32_t Cia402DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t s
       if (mode != kModeNone && mode != ds::kModeCyclicSynchronousTorque) {
         return co::kAbortValueRange;
       }
-      mode_ = mode;
+      requested_mode_ = mode;
+      if (!options_.defects.mode_stuck) mode_ = mode;
       return 0;
     }
     case ds::kTargetTorqueIndex:
@@ -812,7 +824,8 @@ void Cia402DriveEmulator::sync_transmit(DriveFrameSink& out) noexcept {
 
 void Cia402DriveEmulator::poll(std::int64_t now_ns, DriveFrameSink& out) noexcept {
   if (nmt_ == co::NmtState::kBootUp) return;
-  if (producer_ms_ > 0 && now_ns - last_heartbeat_ns_ >= std::int64_t{producer_ms_} * 1'000'000) {
+  if (producer_ms_ > 0 && !heartbeat_muted_ &&
+      now_ns - last_heartbeat_ns_ >= std::int64_t{producer_ms_} * 1'000'000) {
     last_heartbeat_ns_ = now_ns;
     send(co::encode_heartbeat(options_.node_id, nmt_), DriveFrameSink::Kind::kService, out);
     ++counters_.heartbeats;

@@ -69,6 +69,8 @@ void MitActuatorEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
     }
   }
   if (faulted_) return;
+  reported_position_rad_ = position_rad - zero_rad_;
+  reported_velocity_rad_s_ = velocity_rad_s;
   hal::can::CanFrame reply =
       mit::encode_reply(options_.master_id, options_.motor_id, position_rad - zero_rad_,
                         velocity_rad_s, torque_Nm_, options_.ranges);

@@ -76,11 +76,24 @@ PlantDrives::PlantDrives(Plant plant, Options options)
   if (!(f.drop_fraction >= 0.0 && f.drop_fraction <= 1.0))
     throw EmulatorError("plant drives: drop_fraction must be in [0, 1]");
   if (!(f.delay_s >= 0.0)) throw EmulatorError("plant drives: delay_s must be >= 0");
-  for (int joint : {f.silent_joint, f.fault_joint}) {
+  for (int joint : {f.silent_joint, f.fault_joint, f.mute_heartbeat_joint, f.mode_stuck_joint,
+                    f.sdo_abort_joint, f.device_type_joint}) {
     if (joint >= static_cast<int>(n))
       throw EmulatorError(
           fmt::format("plant drives: fault injection names joint {} of {}", joint + 1, n));
   }
+  for (int joint :
+       {f.mute_heartbeat_joint, f.mode_stuck_joint, f.sdo_abort_joint, f.device_type_joint}) {
+    if (joint >= 0 &&
+        options_.joints[static_cast<std::size_t>(joint)].protocol != hal::DriveProtocol::kCia402)
+      throw EmulatorError(fmt::format(
+          "plant drives: fault injection for CiA 402 drives names joint {}, an MIT joint",
+          joint + 1));
+  }
+  if (f.sdo_abort_joint >= 0 && (f.sdo_abort_index == 0 || f.sdo_abort_code == 0))
+    throw EmulatorError("plant drives: the SDO abort injection needs an index and an abort code");
+  if (!(f.mute_heartbeat_after_s >= 0.0) || !(f.mute_heartbeat_for_s > 0.0))
+    throw EmulatorError("plant drives: mute_heartbeat_after_s must be >= 0 and _for_s > 0");
   const std::vector<double>& rated = options_.settings.rated_torque_Nm;
   if (!rated.empty() && rated.size() != n) {
     throw EmulatorError(
@@ -123,6 +136,13 @@ PlantDrives::PlantDrives(Plant plant, Options options)
       d.interface = j->iface;
       d.stored_pdos = j->o.cia402.pdo;
       d.rated_torque_mNm = static_cast<std::uint32_t>(std::llround(rated_Nm * 1000.0));
+      const int joint = static_cast<int>(k);
+      d.defects.mode_stuck = f.mode_stuck_joint == joint;
+      if (f.sdo_abort_joint == joint) {
+        d.defects.sdo_abort_index = f.sdo_abort_index;
+        d.defects.sdo_abort_code = f.sdo_abort_code;
+      }
+      if (f.device_type_joint == joint) d.device_type = f.device_type;
       j->scaling = hal::protocol::JointScaling(u, d.rated_torque_mNm / 1000.0);
       j->cia = std::make_unique<Cia402DriveEmulator>(d);
     } else {
@@ -182,6 +202,11 @@ double PlantDrives::actuator_position_rad(std::size_t joint, double q_rad) const
 void PlantDrives::power_on(std::int64_t now_ns) noexcept {
   now_ns_ = now_ns;
   plant_ns_ = now_ns;
+  const InjectedFaults& f = options_.settings.faults;
+  if (!silence_on_ && f.silent_joint >= 0 && f.silent_from_power_on) {
+    silence_on_ = true;
+    record(f.silent_joint, PlantEvent::kSilenceBegins, DriveEvent::kBootUp, 0);
+  }
   for (auto& j : joints_) {
     if (j->cia) j->cia->power_on(now_ns, *j);
   }
@@ -298,26 +323,54 @@ void PlantDrives::run_schedule(std::int64_t now_ns) noexcept {
     record(-1, PlantEvent::kDelayBegins, DriveEvent::kBootUp,
            static_cast<std::uint32_t>(std::lround(f.delay_s * 1e6)));
   }
+  if (f.mute_heartbeat_joint >= 0) {
+    const bool mute =
+        t >= f.mute_heartbeat_after_s && t - f.mute_heartbeat_after_s < f.mute_heartbeat_for_s;
+    if (mute != mute_on_) {
+      mute_on_ = mute;
+      joints_[static_cast<std::size_t>(f.mute_heartbeat_joint)]->cia->set_heartbeat_muted(mute);
+      record(f.mute_heartbeat_joint, mute ? PlantEvent::kMuteBegins : PlantEvent::kMuteEnds,
+             DriveEvent::kBootUp, 0);
+    }
+  }
   if (!silence_on_ && f.silent_joint >= 0 && t >= f.silent_after_s) {
     silence_on_ = true;
     record(f.silent_joint, PlantEvent::kSilenceBegins, DriveEvent::kBootUp, 0);
   }
   if (!fault_done_ && f.fault_joint >= 0 && t >= f.fault_after_s) {
     fault_done_ = true;
-    Joint& j = *joints_[static_cast<std::size_t>(f.fault_joint)];
-    integrate_to(now_ns);  // the old torque acted until now
-    record(f.fault_joint, PlantEvent::kFaultInjected, DriveEvent::kBootUp, f.fault_code);
-    if (j.cia) {
-      j.cia->raise_fault(f.fault_code, 0x01, j);  // error register bit 0: generic error
-    } else {
-      j.mit->fault(j);
-    }
-    refresh_torque(j);
+    raise_fault(static_cast<std::size_t>(f.fault_joint), f.fault_code, now_ns);
   }
   if (!stop_on_ && t >= f.stop_after_s) {
     stop_on_ = true;
     record(-1, PlantEvent::kStopBegins, DriveEvent::kBootUp, 0);
   }
+}
+
+void PlantDrives::raise_fault(std::size_t joint, std::uint16_t error_code,
+                              std::int64_t now_ns) noexcept {
+  if (joint >= joints_.size()) return;
+  now_ns_ = now_ns;
+  Joint& j = *joints_[joint];
+  integrate_to(now_ns);  // the old torque acted until now
+  record(static_cast<int>(joint), PlantEvent::kFaultInjected, DriveEvent::kBootUp, error_code);
+  if (j.cia) {
+    j.cia->raise_fault(error_code, 0x01, j);  // error register bit 0: generic error
+  } else {
+    j.mit->fault(j);
+  }
+  refresh_torque(j);
+}
+
+bool PlantDrives::power_cycle(std::size_t joint, std::int64_t now_ns) noexcept {
+  if (joint >= joints_.size() || !joints_[joint]->cia) return false;
+  now_ns_ = now_ns;
+  Joint& j = *joints_[joint];
+  integrate_to(now_ns);
+  j.cia->power_on(now_ns, j);
+  refresh_torque(j);  // a drive that has just booted applies no torque
+  update_brakes(now_ns);
+  return true;
 }
 
 void PlantDrives::on_frame(const hal::can::CanFrame& f, std::int64_t now_ns) noexcept {
@@ -503,6 +556,10 @@ std::string PlantDrives::describe(const Event& e) const {
                          static_cast<std::int32_t>(e.value) * 1e-6);
     case PlantEvent::kBrakeOpened:
       return fmt::format("{}: brake opened", who);
+    case PlantEvent::kMuteBegins:
+      return fmt::format("injected: {} produces no heartbeat", who);
+    case PlantEvent::kMuteEnds:
+      return fmt::format("injected: {} produces its heartbeat again", who);
     case PlantEvent::kDrive:
       break;
   }

@@ -1,20 +1,24 @@
 // The emulated drives frame by frame, against literal bytes written out from CiA 301 / CiA 402
 // (SDO, NMT, heartbeat, EMCY, PDO mapping and exchange) and from the MIT firmware's layout
-// (bgkatz/motorcontrol can.c): what a real drive would answer, including the aborts.
+// (bgkatz/motorcontrol can.c): what a real drive would answer, including the aborts; and the
+// fault injections of the emulation (drive defects, PlantDrives' InjectedFaults) frame by frame.
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "../hal/codec_test_support.hpp"
+#include "../hal/emulated_drives.hpp"
 #include "allocation_counter.hpp"
 #include "ctracc/hal/protocol/mit.hpp"
 #include "ctracc/sim/cia402_drive_emulator.hpp"
 #include "ctracc/sim/drive_emulator_options.hpp"
 #include "ctracc/sim/mit_actuator_emulator.hpp"
+#include "ctracc/sim/plant_drives.hpp"
 
 namespace ctracc::sim {
 namespace {
@@ -328,6 +332,95 @@ TEST(Cia402DriveEmulator, RefusesOptionsNoDriveCouldHave) {
   EXPECT_THROW(Cia402DriveEmulator{o}, EmulatorError);
 }
 
+// Defects (Cia402DriveDefects, what InjectedFaults gives a joint's drive) --------------------
+
+// A muted heartbeat producer: 1017h = 100 ms reads back, but 5 periods pass without a heartbeat
+// while SDO answers and TPDOs still go out; unmuted, the heartbeat goes out at the next poll.
+TEST(Cia402DriveEmulator, MutedHeartbeatProducerSendsNoHeartbeat) {
+  Cia402DriveEmulatorOptions o;
+  o.defects.mute_heartbeat = true;
+  Drive drive(o);
+  EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#00"});  // the boot-up still goes
+  drive.enable();
+  EXPECT_EQ(drive.ask({0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x40, 0x17, 0x10, 0x00, 0, 0, 0, 0}), "581#4B 17 10 00 64 00 00 00");
+  EXPECT_TRUE(drive.d.heartbeat_muted());
+  for (int k = 1; k <= 50; ++k) {
+    const std::int64_t now = kT0 + k * 10'000'000;  // 10 ms steps: 500 ms = 5 periods
+    drive.d.sync_apply(now, drive.out);
+    drive.d.sync_transmit(drive.out);
+    drive.d.poll(now, drive.out);
+  }
+  const std::vector<std::string> frames = drive.out.take();
+  EXPECT_EQ(frames.size(), 100u);  // TPDO1 and TPDO2 at each of the 50 SYNCs, nothing else
+  for (const std::string& f : frames)
+    EXPECT_TRUE(f.rfind("181#", 0) == 0 || f.rfind("281#", 0) == 0) << f;
+  EXPECT_EQ(drive.d.counters().heartbeats, 0u);
+  drive.d.set_heartbeat_muted(false);
+  drive.d.poll(kT0 + 500'000'001, drive.out);
+  EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#05"});
+  drive.d.poll(kT0 + 550'000'000, drive.out);
+  EXPECT_TRUE(drive.out.take().empty());  // then every 100 ms again
+  drive.d.poll(kT0 + 600'000'001, drive.out);
+  EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#05"});
+}
+
+// A drive that does not switch modes: 6060h = 10 is taken (60h) and reads back 0Ah, 6061h reads
+// 0 "no mode"; Operation enabled with a target torque, the power stage applies none.
+TEST(Cia402DriveEmulator, StuckModeDisplayStaysZero) {
+  Cia402DriveEmulatorOptions o;
+  o.defects.mode_stuck = true;
+  Drive drive(o);
+  drive.enable();  // 6060h = 10, then shutdown, switch on, enable operation
+  EXPECT_EQ(drive.ask({0x40, 0x60, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 60 60 00 0A 00 00 00");
+  EXPECT_EQ(drive.ask({0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 61 60 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x2F, 0x60, 0x60, 0x00, 0x0A, 0, 0, 0}), "581#60 60 60 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 61 60 00 00 00 00 00");
+  EXPECT_EQ(drive.d.mode_of_operation(), 10);
+  EXPECT_EQ(drive.d.mode_display(), 0);
+  EXPECT_EQ(drive.d.power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(drive.ask({0x2B, 0x71, 0x60, 0x00, 0x28, 0x00, 0, 0}), "581#60 71 60 00 00 00 00 00");
+  EXPECT_EQ(drive.d.target_torque(), 40);
+  EXPECT_EQ(drive.d.applied_torque_per_mille(), 0);
+  // Without the defect the same sequence displays 10 and applies the torque.
+  Drive good;
+  good.enable();
+  EXPECT_EQ(good.ask({0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 61 60 00 0A 00 00 00");
+  good.ask({0x2B, 0x71, 0x60, 0x00, 0x28, 0x00, 0, 0});
+  EXPECT_EQ(good.d.applied_torque_per_mille(), 40);
+}
+
+// Every download to 6060h, expedited or segmented, is aborted with 06090030h (value range
+// exceeded), LE in bytes 4..7; uploads of it and downloads elsewhere are answered as usual.
+TEST(Cia402DriveEmulator, InjectedSdoAbortRefusesEveryDownloadToTheIndex) {
+  Cia402DriveEmulatorOptions o;
+  o.defects.sdo_abort_index = 0x6060;
+  o.defects.sdo_abort_code = 0x06090030;
+  Drive drive(o);
+  EXPECT_EQ(drive.ask({0x2F, 0x60, 0x60, 0x00, 0x0A, 0, 0, 0}), "581#80 60 60 00 30 00 09 06");
+  EXPECT_EQ(drive.ask({0x2F, 0x60, 0x60, 0x01, 0x0A, 0, 0, 0}), "581#80 60 60 01 30 00 09 06");
+  EXPECT_EQ(drive.ask({0x21, 0x60, 0x60, 0x00, 0x01, 0, 0, 0}), "581#80 60 60 00 30 00 09 06");
+  EXPECT_EQ(drive.d.mode_of_operation(), 0);
+  EXPECT_EQ(drive.ask({0x40, 0x60, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 60 60 00 00 00 00 00");
+  EXPECT_EQ(drive.ask({0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0}), "581#60 17 10 00 00 00 00 00");
+  EXPECT_EQ(drive.d.counters().sdo_aborts, 3u);
+  // An index without a code (or a code without an index) is no injection a drive could have.
+  Cia402DriveEmulatorOptions half;
+  half.defects.sdo_abort_index = 0x6060;
+  EXPECT_THROW(Cia402DriveEmulator{half}, EmulatorError);
+}
+
+// The heartbeats of other nodes the drive receives are counted, consumed (1016h) or not.
+TEST(Cia402DriveEmulator, CountsTheHeartbeatsItReceives) {
+  Drive drive;
+  drive.d.on_frame(literal(0x77F, {0x05}), kT0, drive.out);
+  drive.ask({0x23, 0x16, 0x10, 0x01, 0x2C, 0x01, 0x7F, 0x00});  // consume node 127, 300 ms
+  drive.d.on_frame(literal(0x77F, {0x05}), kT0, drive.out);
+  drive.d.on_frame(literal(0x702, {0x7F}), kT0, drive.out);
+  drive.d.on_frame(literal(0x77F, {0x85}), kT0, drive.out);  // no NMT state: not a heartbeat
+  EXPECT_EQ(drive.d.counters().heartbeats_received, 3u);
+}
+
 // MIT: replies [id][p15..8][p7..0][v11..4][v3..0|t11..8][t7..0] to the master id; with the
 // default ranges p = 0, v = 0, t = 0 encode as 7FFFh, 7FFh, 7FFh (the firmware truncates).
 struct Actuator {
@@ -402,6 +495,183 @@ TEST(MitActuatorEmulator, RefusesBadOptions) {
   o.ranges.t_min_Nm = 5;
   o.ranges.t_max_Nm = 5;
   EXPECT_THROW(MitActuatorEmulator{o}, EmulatorError);
+}
+
+// Fault injections of PlantDrives (InjectedFaults) ---------------------------------------------
+
+hal::SocketCanJointOptions emulated_joint(std::uint8_t node, hal::DriveProtocol p) {
+  hal::SocketCanJointOptions j;
+  j.name = "joint" + std::to_string(node);
+  j.interface = "mem0";
+  j.node_id = node;
+  j.protocol = p;
+  j.units.counts_per_rev = 4096;
+  j.mit.master_id = 0x7F0;
+  return j;
+}
+
+struct Emulation {
+  PlantDrives drives;
+  explicit Emulation(const InjectedFaults& f,
+                     std::vector<hal::DriveProtocol> protocols = {hal::DriveProtocol::kCia402,
+                                                                  hal::DriveProtocol::kCia402})
+      : drives(hal::test_support::coaxial_plant(Eigen::VectorXd::Zero(protocols.size()),
+                                                Eigen::VectorXd::Zero(protocols.size())),
+               options(f, protocols)) {}
+  static PlantDrivesOptions options(const InjectedFaults& f,
+                                    const std::vector<hal::DriveProtocol>& protocols) {
+    PlantDrivesOptions o;
+    for (std::size_t k = 0; k < protocols.size(); ++k)
+      o.joints.push_back(emulated_joint(static_cast<std::uint8_t>(k + 1), protocols[k]));
+    o.interfaces = {"mem0"};
+    o.settings.faults = f;
+    return o;
+  }
+  void send(const hal::can::CanFrame& f, std::int64_t now) { drives.on_frame(f, now); }
+  std::vector<std::string> take(std::int64_t now) {
+    std::array<hal::can::CanFrame, 256> buf{};
+    std::vector<std::string> out;
+    const std::size_t n = drives.take_due(now, buf);
+    for (std::size_t i = 0; i < n; ++i) out.push_back(hex(buf[i]));
+    return out;
+  }
+  std::vector<PlantDrivesEvent> events() {
+    std::array<PlantDrivesEvent, 64> buf{};
+    return {buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(drives.take_events(buf))};
+  }
+};
+
+// Silence from power-on: the joint's drive is not there at all (no boot-up, no SDO answer), yet
+// it receives and applies commands; the other drive boots as usual.
+TEST(PlantDrivesFaults, SilenceFromPowerOnSuppressesEvenTheBootUp) {
+  InjectedFaults f;
+  f.silent_joint = 1;
+  f.silent_from_power_on = true;
+  Emulation e(f);
+  e.drives.power_on(kT0);
+  EXPECT_EQ(e.take(kT0), std::vector<std::string>{"701#00"});
+  const auto events = e.events();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events[0].kind, PlantEvent::kSilenceBegins);
+  EXPECT_EQ(events[0].joint, 1);
+  EXPECT_EQ(events[0].time_ns, kT0);
+  e.send(literal(0x602, {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0}), kT0);
+  e.send(literal(0x601, {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0}), kT0);
+  EXPECT_EQ(e.take(kT0), std::vector<std::string>{"581#43 00 10 00 92 01 02 00"});
+  e.send(literal(0x000, {0x01, 0x02}), kT0);  // NMT start node 2
+  EXPECT_EQ(e.drives.cia402(1)->nmt_state(), co::NmtState::kOperational);
+  EXPECT_EQ(e.drives.counters().frames_suppressed, 2u);  // its boot-up and its SDO answer
+}
+
+// The heartbeat of joint 1 muted from 0.2 s to 0.5 s after the first SYNC: with 1017h = 100 ms
+// it goes at 0.1 s, none for three periods while the TPDOs of every SYNC still go, the next at
+// 0.5 s at once, then every 100 ms. Joint 2 (1017h = 100 ms too) is not touched.
+TEST(PlantDrivesFaults, MutedHeartbeatForAWhileWhileTheOtherFramesFlow) {
+  InjectedFaults f;
+  f.mute_heartbeat_joint = 0;
+  f.mute_heartbeat_after_s = 0.2;
+  f.mute_heartbeat_for_s = 0.3;
+  Emulation e(f);
+  e.drives.power_on(kT0);
+  for (int node : {1, 2})
+    e.send(literal(0x600 + node, {0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0}), kT0);
+  e.send(literal(0x000, {0x01, 0x00}), kT0);  // NMT start all
+  e.take(kT0);
+  e.events();
+  std::vector<int> beats1, beats2;  // ms after the first SYNC
+  std::size_t tpdos = 0;
+  for (int ms = 0; ms <= 1000; ms += 10) {
+    const std::int64_t now = kT0 + std::int64_t{ms} * 1'000'000;
+    e.send(literal(0x080, {}), now);  // SYNC (the first one at kT0: time 0 of the schedule)
+    e.drives.poll(now);
+    for (const std::string& frame : e.take(now)) {
+      if (frame == "701#05") beats1.push_back(ms);
+      if (frame == "702#05") beats2.push_back(ms);
+      if (frame.rfind("181#", 0) == 0 || frame.rfind("281#", 0) == 0) ++tpdos;
+    }
+  }
+  EXPECT_EQ(beats1, (std::vector<int>{100, 500, 600, 700, 800, 900, 1000}));
+  EXPECT_EQ(beats2, (std::vector<int>{100, 200, 300, 400, 500, 600, 700, 800, 900, 1000}));
+  EXPECT_EQ(tpdos, 2u * 101u);  // TPDO1 and TPDO2 of joint 1 at each SYNC, muted or not
+  std::vector<std::pair<PlantEvent, std::int64_t>> mutes;
+  for (const auto& ev : e.events()) {
+    if (ev.kind == PlantEvent::kMuteBegins || ev.kind == PlantEvent::kMuteEnds)
+      mutes.emplace_back(ev.kind, ev.time_ns - kT0);
+  }
+  EXPECT_EQ(mutes,
+            (std::vector<std::pair<PlantEvent, std::int64_t>>{
+                {PlantEvent::kMuteBegins, 200'000'000}, {PlantEvent::kMuteEnds, 500'000'000}}));
+  PlantDrivesEvent begins;
+  begins.joint = 0;
+  begins.kind = PlantEvent::kMuteBegins;
+  EXPECT_EQ(e.drives.describe(begins), "injected: joint1 (node 1 on mem0) produces no heartbeat");
+}
+
+// Mode stuck, SDO abort and device type reach the drive of the joint named, not the other one.
+TEST(PlantDrivesFaults, ModeStuckSdoAbortAndDeviceTypeActOnTheirJoint) {
+  InjectedFaults f;
+  f.mode_stuck_joint = 0;
+  f.sdo_abort_joint = 1;
+  f.sdo_abort_index = 0x605A;
+  f.sdo_abort_code = 0x06090030;
+  f.device_type_joint = 1;
+  f.device_type = 0x00000191;
+  Emulation e(f);
+  e.drives.power_on(kT0);
+  e.take(kT0);
+  for (int node : {1, 2}) {
+    e.send(literal(0x600 + node, {0x2F, 0x60, 0x60, 0x00, 0x0A, 0, 0, 0}), kT0);  // 6060h = 10
+    e.send(literal(0x600 + node, {0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}), kT0);     // 6061h?
+    e.send(literal(0x600 + node, {0x2B, 0x5A, 0x60, 0x00, 0x02, 0x00, 0, 0}), kT0);
+    e.send(literal(0x600 + node, {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0}), kT0);  // 1000h?
+  }
+  EXPECT_EQ(e.take(kT0), (std::vector<std::string>{
+                             "581#60 60 60 00 00 00 00 00", "581#4F 61 60 00 00 00 00 00",
+                             "581#60 5A 60 00 00 00 00 00", "581#43 00 10 00 92 01 02 00",
+                             "582#60 60 60 00 00 00 00 00", "582#4F 61 60 00 0A 00 00 00",
+                             "582#80 5A 60 00 30 00 09 06", "582#43 00 10 00 91 01 00 00"}));
+}
+
+// raise_fault and power_cycle: the drive's own EMCY and boot-up, as the schedule would do.
+TEST(PlantDrivesFaults, RaiseFaultAndPowerCycleAJoint) {
+  Emulation e({}, {hal::DriveProtocol::kCia402, hal::DriveProtocol::kMit});
+  e.drives.power_on(kT0);
+  e.take(kT0);
+  e.drives.raise_fault(0, 0x3210, kT0 + 1000);
+  EXPECT_EQ(e.take(kT0 + 1000), std::vector<std::string>{"081#10 32 01 00 00 00 00 00"});
+  EXPECT_EQ(e.drives.cia402(0)->power_state(), ds::State::kFault);
+  EXPECT_EQ(e.drives.cia402(0)->error_code(), 0x3210);
+  EXPECT_TRUE(e.drives.power_cycle(0, kT0 + 2000));
+  EXPECT_EQ(e.take(kT0 + 2000), std::vector<std::string>{"701#00"});
+  EXPECT_EQ(e.drives.cia402(0)->power_state(), ds::State::kSwitchOnDisabled);
+  EXPECT_EQ(e.drives.cia402(0)->error_code(), 0);
+  EXPECT_FALSE(e.drives.power_cycle(1, kT0 + 3000));  // MIT: no such thing in the protocol
+  e.drives.raise_fault(1, 0, kT0 + 3000);
+  EXPECT_TRUE(e.drives.mit(1)->faulted());
+}
+
+TEST(PlantDrivesFaults, RefusesInjectionsNoDriveCouldTake) {
+  const auto refuses = [](InjectedFaults f, const std::string& needle) {
+    try {
+      Emulation e(f, {hal::DriveProtocol::kCia402, hal::DriveProtocol::kMit});
+      ADD_FAILURE() << "accepted: " << needle;
+    } catch (const EmulatorError& err) {
+      EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
+    }
+  };
+  InjectedFaults f;
+  f.mute_heartbeat_joint = 1;
+  refuses(f, "for CiA 402 drives names joint 2, an MIT joint");
+  f = {};
+  f.mode_stuck_joint = 2;
+  refuses(f, "names joint 3 of 2");
+  f = {};
+  f.sdo_abort_joint = 0;
+  refuses(f, "needs an index and an abort code");
+  f = {};
+  f.mute_heartbeat_joint = 0;
+  f.mute_heartbeat_for_s = 0;
+  refuses(f, "mute_heartbeat");
 }
 
 }  // namespace

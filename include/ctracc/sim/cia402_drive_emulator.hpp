@@ -21,6 +21,21 @@
 
 namespace ctracc::sim {
 
+/// Defects of one drive, from power-on (what sim::InjectedFaults gives a joint's drive): a drive
+/// that behaves like this on a real bus, for the host's error paths.
+struct Cia402DriveDefects {
+  /// No heartbeat production: 1017h is kept and reads back, but no heartbeat goes out (the
+  /// boot-up message still does: it is not produced by 1017h). set_heartbeat_muted() changes it.
+  bool mute_heartbeat = false;
+  /// The drive never switches modes: 6060h takes and reads back the value written, 6061h (and
+  /// the mode in effect) stays 0 "no mode" whatever 6060h says, so the drive applies no torque.
+  bool mode_stuck = false;
+  /// Every SDO download to this index (any sub-index, expedited or segmented) is refused with
+  /// this abort code (0 = none): a drive that rejects a value the host needs.
+  std::uint16_t sdo_abort_index = 0;
+  std::uint32_t sdo_abort_code = 0;
+};
+
 struct Cia402DriveEmulatorOptions {
   std::uint8_t node_id = 1;    ///< 1..127
   std::uint8_t interface = 0;  ///< transport interface index of the frames it sends
@@ -39,6 +54,7 @@ struct Cia402DriveEmulatorOptions {
   std::uint32_t vendor_id = 0;
   std::uint32_t product_code = 402;
   std::uint32_t revision = 1;
+  Cia402DriveDefects defects;
 };
 
 /// Counters of one emulated CiA 402 drive.
@@ -49,6 +65,8 @@ struct Cia402DriveCounters {
   std::uint64_t syncs = 0;  ///< SYNCs seen while operational
   std::uint64_t tpdos = 0;
   std::uint64_t heartbeats = 0;
+  /// Heartbeats of other nodes received (the host's among them), consumed (1016h) or not.
+  std::uint64_t heartbeats_received = 0;
   std::uint64_t emcys = 0;
   std::uint64_t malformed = 0;
 };
@@ -102,7 +120,22 @@ class Cia402DriveEmulator {
   hal::protocol::cia402::State power_state() const noexcept { return sm_.state(); }
   std::uint16_t statusword() const noexcept { return sm_.statusword(); }
   std::uint16_t error_code() const noexcept { return error_code_; }
+  /// 6061h: the mode in effect (0 with Cia402DriveDefects::mode_stuck).
   std::int8_t mode_display() const noexcept { return mode_; }
+  /// 6060h as the host wrote it.
+  std::int8_t mode_of_operation() const noexcept { return requested_mode_; }
+  /// 6040h: the last controlword received (RPDO or SDO).
+  std::uint16_t controlword() const noexcept { return controlword_; }
+  /// 6071h, per mille of 6076h, as received (applied_torque_per_mille() is what acts).
+  std::int16_t target_torque() const noexcept { return target_torque_; }
+  /// The actual values set last (what the last TPDOs carried).
+  std::int32_t position_actual() const noexcept { return position_; }
+  std::int32_t velocity_actual() const noexcept { return velocity_; }
+  std::int16_t torque_actual() const noexcept { return torque_actual_; }
+  /// rt-safe. Stops (true) or resumes heartbeat production; the first heartbeat after a mute
+  /// goes out at the next poll() if a period has passed since the last one sent.
+  void set_heartbeat_muted(bool muted) noexcept { heartbeat_muted_ = muted; }
+  bool heartbeat_muted() const noexcept { return heartbeat_muted_; }
   /// 605Ah and 605Ch as the host wrote them (power-on: 2 and 1, CiA 402-2's defaults).
   std::int16_t quick_stop_option_code() const noexcept { return quick_stop_option_; }
   std::int16_t disable_operation_option_code() const noexcept { return disable_operation_option_; }
@@ -193,7 +226,9 @@ class Cia402DriveEmulator {
   bool stored_valid_ = false;
   std::uint16_t error_code_ = 0;
   std::uint16_t controlword_ = 0;
-  std::int8_t mode_ = kModeNone;
+  std::int8_t mode_ = kModeNone;            // in effect (6061h)
+  std::int8_t requested_mode_ = kModeNone;  // 6060h
+  bool heartbeat_muted_ = false;
   std::int16_t quick_stop_option_ = 2;
   std::int16_t disable_operation_option_ = 1;
   std::int16_t target_torque_ = 0;

@@ -36,9 +36,33 @@ struct InjectedFaults {
   double delay_after_s = 0.0;
 
   /// From silent_after_s on, the drive of this joint transmits nothing (no PDO, heartbeat, SDO,
-  /// EMCY or MIT reply); it still receives and applies commands.
+  /// EMCY or MIT reply); it still receives and applies commands. With silent_from_power_on, it
+  /// is silent from power-on instead (not even its boot-up message: a node that is not there).
   int silent_joint = -1;
   double silent_after_s = 0.0;
+  bool silent_from_power_on = false;
+
+  /// From mute_heartbeat_after_s on, for mute_heartbeat_for_s, the CiA 402 drive of this joint
+  /// produces no heartbeat (1017h); its PDOs, SDO answers and EMCY still go out. After the mute
+  /// the next heartbeat goes out at once.
+  int mute_heartbeat_joint = -1;
+  double mute_heartbeat_after_s = 0.0;
+  double mute_heartbeat_for_s = kNever;
+
+  /// From power-on, the CiA 402 drive of this joint does not switch modes: 6061h (and the mode
+  /// in effect) stays 0 "no mode" whatever 6060h says.
+  int mode_stuck_joint = -1;
+
+  /// From power-on, the CiA 402 drive of this joint aborts every SDO download to
+  /// sdo_abort_index with sdo_abort_code.
+  int sdo_abort_joint = -1;
+  std::uint16_t sdo_abort_index = 0;
+  std::uint32_t sdo_abort_code = 0x08000000;  ///< CiA 301: general error
+
+  /// The CiA 402 drive of this joint reports this device type (1000h) instead of a servo drive
+  /// of profile 402 (another device at the node-ID).
+  int device_type_joint = -1;
+  std::uint32_t device_type = 0x00000191;  ///< profile 401: generic I/O module
 
   /// At fault_after_s the drive of this joint faults: CiA 402: EMCY with fault_code, error
   /// register bit 0 (generic), 603Fh = fault_code, power state machine to Fault, zero torque;

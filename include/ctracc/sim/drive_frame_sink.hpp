@@ -1,7 +1,7 @@
 #pragma once
 // Where an emulated drive's frames and events go. PlantDrives implements it per joint and
-// applies the fault injection (drop, delay, silence, stop) there, so the drive emulators stay
-// pure protocol.
+// applies the faults of the bus (drop, delay, silence, stop) there, so the drive emulators stay
+// protocol (a drive's own defects, Cia402DriveDefects, are the emulator's).
 
 #include <cstdint>
 

@@ -60,6 +60,10 @@ class MitActuatorEmulator {
   bool faulted() const noexcept { return faulted_; }
   /// Rotor position at which the reported position is 0 (moved by "set zero"), rad.
   double zero_rad() const noexcept { return zero_rad_; }
+  /// Position (after the zero offset, multi-turn: the reply wraps it) and velocity the last
+  /// reply was encoded from, rad and rad/s actuator side.
+  double reported_position_rad() const noexcept { return reported_position_rad_; }
+  double reported_velocity_rad_s() const noexcept { return reported_velocity_rad_s_; }
   const MitActuatorCounters& counters() const noexcept { return counters_; }
   const Options& options() const noexcept { return options_; }
 
@@ -69,6 +73,7 @@ class MitActuatorEmulator {
   bool faulted_ = false;
   double torque_Nm_ = 0.0;
   double zero_rad_ = 0.0;
+  double reported_position_rad_ = 0.0, reported_velocity_rad_s_ = 0.0;
   std::int64_t last_command_ns_ = 0;
   MitActuatorCounters counters_;
 };

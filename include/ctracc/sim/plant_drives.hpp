@@ -4,8 +4,10 @@
 // MIT command the plant is integrated from the last instant to now with the torques that were in
 // effect (zero-order hold, RK4 sub-steps), then the new set-points take effect and the replies
 // carry the plant's state at that instant. The injected faults (sim::InjectedFaults) act on the
-// frames the drives send. Transport-free: the caller moves frames between a CanTransport and
-// on_frame()/take_due(), so the same code runs against vcan and the in-memory transport.
+// frames the drives send (drop, delay, silence, stop) or on the drives themselves (a fault, a
+// muted heartbeat, a stuck mode, an SDO abort, another device type). Transport-free: the caller
+// moves frames between a CanTransport and on_frame()/take_due(), so the same code runs against vcan
+// and the in-memory transport.
 
 #include <Eigen/Core>
 #include <cstddef>
@@ -59,6 +61,8 @@ enum class PlantEvent : std::uint8_t {
   kIntegrationFailed,  ///< the plant's dynamics failed (singular, non-finite); state kept
   kBrakeClosed,        ///< the joint's holding brake closed (value: position, µrad, as int32)
   kBrakeOpened,        ///< the joint's holding brake opened
+  kMuteBegins,         ///< injected: the joint's drive produces no heartbeat from now on
+  kMuteEnds,           ///< injected: the joint's drive produces its heartbeat again
 };
 
 struct PlantDrivesEvent {
@@ -105,6 +109,13 @@ class PlantDrives {
   /// rt-safe. Timers: heartbeats, consumer and command timeouts, the fault schedule, idle
   /// integration. Call it often (every few ms) and whenever a frame is due.
   void poll(std::int64_t now_ns) noexcept;
+
+  /// rt-safe. The drive of `joint` faults now, as fault_joint does on the schedule (CiA 402: EMCY
+  /// with `error_code`, 603Fh, Fault, zero torque; MIT: motor mode off, no more replies).
+  void raise_fault(std::size_t joint, std::uint16_t error_code, std::int64_t now_ns) noexcept;
+  /// rt-safe. The CiA 402 drive of `joint` restarts (a power cycle: everything to its power-on
+  /// values, boot-up message, pre-operational); false for an MIT joint.
+  bool power_cycle(std::size_t joint, std::int64_t now_ns) noexcept;
 
   /// rt-safe. Moves the frames due at `now_ns` into `out` in the order they were queued; returns
   /// how many (the rest stay queued).
@@ -162,7 +173,7 @@ class PlantDrives {
   std::int64_t plant_ns_ = 0;         // the instant the plant's state belongs to
   std::int64_t t0_ns_ = 0;            // cyclic start (0 = not yet)
   bool drop_on_ = false, delay_on_ = false, silence_on_ = false, fault_done_ = false,
-       stop_on_ = false;
+       stop_on_ = false, mute_on_ = false;
   std::mt19937_64 rng_;
   std::vector<Pending> queue_;
   std::vector<Event> events_;
