@@ -63,6 +63,20 @@ int main(int argc, char** argv) {
   report->add_option("--out-dir", report_args.out_dir, "Directory for the plots");
   report->add_flag("--json", report_args.json, "Print one JSON object with the metrics");
 
+  name_placeholders(app, {{"--urdf", "FILE"},
+                          {"--base", "LINK"},
+                          {"--tip", "LINK"},
+                          {"--gravity", "X,Y,Z"},
+                          {"--q", "Q1,Q2,..."},
+                          {"--dq", "DQ1,DQ2,..."},
+                          {"--ddq", "DDQ1,DDQ2,..."},
+                          {"--config", "FILE"},
+                          {"--case", "CASE"},
+                          {"--duration", "SECONDS"},
+                          {"--period", "SECONDS"},
+                          {"--out", "FILE"},
+                          {"--out-dir", "DIR"},
+                          {"csv", "FILE"}});
   expect_one_command(app);
   try {
     app.parse(argc, argv);

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Validator(
           [](const std::string& t) { return seconds_option_problem(t, SecondsRange::kPositive); },
-          "SECONDS"));
+          ""));
 
   const struct {
     const char* name;
@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
               [](const std::string& t) {
                 return seconds_option_problem(t, SecondsRange::kPositive);
               },
-              "SECONDS"));
+              ""));
       sub->add_option("--max-velocity", max_velocity,
                       "rad/s (m/s): one value or one per joint, at most motion.max_velocity_rad_s");
       sub->add_option("--max-acceleration", max_acceleration,
@@ -85,7 +85,7 @@ int main(int argc, char** argv) {
     if (std::string(c.name) == "events") {
       sub->add_option("--last", invocation.last, "print this many of the latest events")
           ->capture_default_str()
-          ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
+          ->check(CLI::Range(std::size_t{1}, std::size_t{100000}).description("1 ... 100000"));
       sub->add_flag("--follow", invocation.follow,
                     "then print every new event until the daemon ends (or Ctrl-C)");
     }
@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
     if (std::string(c.name) == "sdo") {
       sub->add_option("OP", sdo_op, "read or write")
           ->required()
-          ->check(CLI::IsMember({"read", "write"}));
+          ->check(CLI::IsMember({"read", "write"}).description(""));
       sub->add_option("NODE", sdo_node, "the drive's node-ID (1..127) or its joint's name")
           ->required();
       sub->add_option("INDEX:SUB", sdo_address,
@@ -118,6 +118,21 @@ int main(int argc, char** argv) {
     }
     sub->callback([&invocation, sub] { invocation.command = sub->get_name(); });
   }
+  name_placeholders(app, {{"--socket", "PATH"},
+                          {"--timeout", "SECONDS"},
+                          {"--duration", "SECONDS"},
+                          {"--to", "Q1,Q2,..."},
+                          {"--max-velocity", "V|V1,V2,..."},
+                          {"--max-acceleration", "A|A1,A2,..."},
+                          {"--out", "FILE"},
+                          {"--last", "N"},
+                          {"--type", "TYPE"},
+                          {"--interface", "IFACE"},
+                          {"FILE", ""},
+                          {"OP", "read|write"},
+                          {"NODE", ""},
+                          {"INDEX:SUB", ""},
+                          {"VALUE", ""}});
   expect_one_command(app);
   try {
     app.parse(argc, argv);

@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   double duration = 0.0;
   bool enable = false;
   std::string log_path, socket_path, state_dir;
-  app.add_option("--config", options.config_path, "YAML configuration");
+  app.add_option("--config", options.config_path, "YAML configuration")->type_name("FILE");
   // `--check-config FILE` (the documented form) or `--check-config --config FILE`.
   CLI::Option* check_opt =
       app.add_option("--check-config", check_path,
@@ -28,18 +28,22 @@ int main(int argc, char** argv) {
   CLI::Option* duration_opt =
       app.add_option("--duration", duration,
                      "Stop after tracking this long, s (0: run until stopped)")
+          ->type_name("SECONDS")
           ->check(CLI::Validator(
               [](const std::string& t) {
                 return seconds_option_problem(t, SecondsRange::kZeroOrMore);
               },
-              "SECONDS"));
+              ""));
   CLI::Option* enable_opt = app.add_flag("--enable", enable, "Approach and track at once");
   CLI::Option* log_opt =
-      app.add_option("--log", log_path, "Telemetry CSV (overrides telemetry.log_path)");
+      app.add_option("--log", log_path, "Telemetry CSV (overrides telemetry.log_path)")
+          ->type_name("FILE");
   CLI::Option* socket_opt =
-      app.add_option("--socket", socket_path, "Control socket (overrides control_socket.path)");
+      app.add_option("--socket", socket_path, "Control socket (overrides control_socket.path)")
+          ->type_name("PATH");
   CLI::Option* state_opt =
-      app.add_option("--state-dir", state_dir, "State directory (overrides state_dir)");
+      app.add_option("--state-dir", state_dir, "State directory (overrides state_dir)")
+          ->type_name("DIR");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -161,6 +161,18 @@ TEST(ModelCommand, MissingRequiredOptionIsStatus2) {
   EXPECT_NE(r.err.find("--q"), std::string::npos) << r.err;
 }
 
+TEST(ModelCommand, HelpPlaceholdersSayWhatIsWanted) {
+  for (const char* sub : {"", "model", "riccati", "sim", "compare", "report"}) {
+    const Result r = run(std::string(sub) + " --help");
+    EXPECT_EQ(r.status, 0) << sub;
+    for (const char* cli11 : {" TEXT", " FLOAT", " UINT", " INT"})
+      EXPECT_EQ(r.out.find(cli11), std::string::npos) << sub << " --help:\n" << r.out;
+  }
+  const Result sim = run("sim --help");
+  EXPECT_NE(sim.out.find("--config FILE REQUIRED"), std::string::npos) << sim.out;
+  EXPECT_NE(sim.out.find("--duration SECONDS"), std::string::npos) << sim.out;
+}
+
 TEST(ModelCommand, AnUnknownCommandIsNamedWithTheCommandsThereAre) {
   const std::string commands =
       "; the commands: model, riccati, sim, compare, report (ctracc --help)\n";

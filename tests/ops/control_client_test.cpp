@@ -420,6 +420,16 @@ TEST(ControlClient, TheBinaryExitCodes) {
     EXPECT_EQ(r.status, 2) << "'" << bad << "': " << r.err;
     EXPECT_FALSE(r.err.empty()) << bad;
   }
+  // Every placeholder in the help says what is wanted (FILE, SECONDS, ...), not CLI11's types.
+  for (const char* sub : {"", "status", "move", "play", "events", "sdo", "dump"}) {
+    r = test::run_command(kCtl + " " + sub + " --help");
+    EXPECT_EQ(r.status, 0) << sub;
+    for (const char* cli11 : {" TEXT", " FLOAT", " UINT", " INT"})
+      EXPECT_EQ(r.out.find(cli11), std::string::npos) << sub << " --help:\n" << r.out;
+  }
+  r = test::run_command(kCtl + " move --help");
+  EXPECT_NE(r.out.find("--duration SECONDS"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--to Q1,Q2,... REQUIRED"), std::string::npos) << r.out;
   // An unknown word is named, with the commands there are (not CLI11's "A subcommand is
   // required").
   const std::string commands =

@@ -4,6 +4,7 @@
 // what the commands are.
 
 #include <CLI/CLI.hpp>
+#include <map>
 #include <string>
 
 namespace ctracc::app {
@@ -34,6 +35,18 @@ inline std::string command_problem(CLI::App& app, const std::string& program) {
   }
   if (app.get_subcommands().empty()) return program + ": a command is required" + list;
   return {};
+}
+
+/// Placeholders in --help that say what is wanted (FILE, SECONDS, Q1,Q2,...) rather than CLI11's
+/// TEXT and FLOAT: every option of `app` and of its subcommands whose name (--config, or a
+/// positional's name) is in `names` gets that type name. A positional named for what it is
+/// (FILE, NODE) is given "" (just its name).
+inline void name_placeholders(CLI::App& app, const std::map<std::string, std::string>& names) {
+  for (CLI::Option* o : app.get_options()) {
+    const auto it = names.find(o->get_name());
+    if (it != names.end()) o->type_name(it->second);
+  }
+  for (CLI::App* sub : app.get_subcommands({})) name_placeholders(*sub, names);
 }
 
 }  // namespace ctracc::app
