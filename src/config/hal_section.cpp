@@ -185,7 +185,7 @@ HalConfig read_hal(YamlMap m, const Config& c) {
     if (h.type == HalType::kSocketCan)
       m.fail("socketcan", "type socketcan needs the hal.socketcan section (docs/CONFIG.md)");
   }
-  h.plantd = read_plantd_section(m.map("plantd"), n);
+  h.plantd = read_plantd_section(m.map("plantd"), n, h.socketcan);
   m.finish();
   check_sim_plant(sim, h.sim, c);
   check_initial_approach(sim, h.sim, c);

@@ -373,7 +373,8 @@ std::vector<hal::BusLoadCheck> socketcan_bus_load(const hal::SocketCanBusOptions
   return loads;
 }
 
-sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {
+sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n,
+                                               const hal::SocketCanBusOptions& socketcan) {
   sim::DriveEmulatorSettings s;
   const auto index = static_cast<Eigen::Index>(n);
   const Eigen::VectorXd rated =
@@ -406,15 +407,75 @@ sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n) {
   x.delay_s = delay.number_in("delay_s", 0.0, 0.0, 10.0);
   x.delay_after_s = delay.number_in("after_s", 0.0, 0.0, 1e9);
   delay.finish();
+  // The injections that only a CiA 402 drive can take name a CiA 402 joint.
+  const auto cia402_joint = [&](YamlMap& e) {
+    const int k = joint(e);
+    if (static_cast<std::size_t>(k) < socketcan.joints.size() &&
+        socketcan.joints[static_cast<std::size_t>(k)].protocol != hal::DriveProtocol::kCia402)
+      e.fail("joint",
+             fmt::format("joint {} is an MIT joint; this fault needs a CiA 402 drive", k + 1));
+    return k;
+  };
+  // A mapping that is absent records its joint as "" (no joint), like silence and drive_fault.
+  const auto no_joint = [](YamlMap& e) {
+    e.node("joint");
+    e.record("joint", "");
+  };
   YamlMap silence = f.map("silence");
   if (f.has("silence")) {
     x.silent_joint = joint(silence);
   } else {
-    silence.node("joint");
-    silence.record("joint", "");
+    no_joint(silence);
   }
+  x.silent_from_power_on = silence.boolean("from_power_on", false);
+  if (x.silent_from_power_on && silence.has("after_s"))
+    silence.fail("after_s", "give after_s or from_power_on: true, not both");
   x.silent_after_s = silence.number_in("after_s", 0.0, 0.0, 1e9);
   silence.finish();
+  YamlMap mute = f.map("mute_heartbeat");
+  if (f.has("mute_heartbeat")) {
+    x.mute_heartbeat_joint = cia402_joint(mute);
+  } else {
+    no_joint(mute);
+  }
+  x.mute_heartbeat_after_s = mute.number_in("after_s", 0.0, 0.0, 1e9);
+  if (mute.has("for_s")) {
+    x.mute_heartbeat_for_s = mute.number_in("for_s", 0.0, 0.0, 1e9);
+    if (!(x.mute_heartbeat_for_s > 0.0)) mute.fail("for_s", "must be > 0");
+  } else {
+    mute.node("for_s");
+    mute.record("for_s", "inf");
+  }
+  mute.finish();
+  YamlMap stuck = f.map("mode_stuck");
+  if (f.has("mode_stuck")) {
+    x.mode_stuck_joint = cia402_joint(stuck);
+  } else {
+    no_joint(stuck);
+  }
+  stuck.finish();
+  YamlMap sdo_abort = f.map("sdo_abort");
+  if (f.has("sdo_abort")) {
+    x.sdo_abort_joint = cia402_joint(sdo_abort);
+    if (!sdo_abort.has("index")) sdo_abort.fail("index", "required key is missing");
+  } else {
+    no_joint(sdo_abort);
+  }
+  x.sdo_abort_index = static_cast<std::uint16_t>(sdo_abort.integer_in("index", 0, 0, 0xFFFF));
+  if (f.has("sdo_abort") && x.sdo_abort_index == 0)
+    sdo_abort.fail("index", "0 is no object index (1 ... FFFFh)");
+  x.sdo_abort_code =
+      static_cast<std::uint32_t>(sdo_abort.integer_in("code", x.sdo_abort_code, 1, 0xFFFFFFFFL));
+  sdo_abort.finish();
+  YamlMap device = f.map("device_type");
+  if (f.has("device_type")) {
+    x.device_type_joint = cia402_joint(device);
+  } else {
+    no_joint(device);
+  }
+  x.device_type =
+      static_cast<std::uint32_t>(device.integer_in("value", x.device_type, 0, 0xFFFFFFFFL));
+  device.finish();
   YamlMap fault = f.map("drive_fault");
   if (f.has("drive_fault")) {
     x.fault_joint = joint(fault);

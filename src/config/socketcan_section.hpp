@@ -23,7 +23,9 @@ hal::SocketCanBusOptions read_socketcan_section(YamlMap m, std::size_t n, double
 /// The bus-load estimate per interface of validated options (what --check-config prints).
 std::vector<hal::BusLoadCheck> socketcan_bus_load(const hal::SocketCanBusOptions& options);
 
-/// Reads `hal.plantd` for `n` joints.
-sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n);
+/// Reads `hal.plantd` for `n` joints; `socketcan` (hal.socketcan, empty when absent) tells which
+/// joints are CiA 402 drives, for the faults only those can take.
+sim::DriveEmulatorSettings read_plantd_section(YamlMap m, std::size_t n,
+                                               const hal::SocketCanBusOptions& socketcan);
 
 }  // namespace ctracc::config::detail

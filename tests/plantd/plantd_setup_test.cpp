@@ -1,6 +1,6 @@
 // ctracc-plantd's set-up from the daemon's YAML and its command line: the plant where the
-// trajectory starts, interface renaming, fault options over hal.plantd, and the executable's
-// exit statuses for bad input.
+// trajectory starts, interface renaming, fault options over hal.plantd, the fault injections of
+// hal.plantd.faults and their errors, and the executable's exit statuses for bad input.
 
 #include "ctracc/app/plantd_setup.hpp"
 
@@ -10,6 +10,7 @@
 #include <string>
 #include <utility>
 
+#include "../config/config_test_support.hpp"
 #include "ctracc/config/config_error.hpp"
 
 namespace ctracc::app {
@@ -117,6 +118,109 @@ TEST(PlantdSetup, FaultOptionSyntax) {
       ADD_FAILURE() << b.option << " " << b.value << " accepted";
     } catch (const PlantdUsageError& e) {
       EXPECT_NE(std::string(e.what()).find(b.error), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The drive-side faults of hal.plantd.faults reach the emulation (docs/CONFIG.md); joint 1 is a
+// CiA 402 drive, joint 2 an MIT actuator in socketcan_custom_pdo.yaml.
+TEST(PlantdSetup, DriveFaultInjectionsFromTheYaml) {
+  const std::string plantd = "    rated_torque_Nm: [2.5, 1.5]";
+  config::test::VariantFile v(
+      kDir + "socketcan_cia402.yaml",
+      {{plantd, plantd + "\n    faults:\n"
+                         "      silence: {joint: 2, from_power_on: true}\n"
+                         "      mute_heartbeat: {joint: 1, after_s: 1.5, for_s: 0.25}\n"
+                         "      mode_stuck: {joint: 2}\n"
+                         "      sdo_abort: {joint: 1, index: 0x6060, code: 0x06090030}\n"
+                         "      device_type: {joint: 2, value: 0x191}\n"}});
+  const PlantdSetup s = make_plantd(config::load_config_file(v.path()), {});
+  const sim::InjectedFaults& f = s.drives->options().settings.faults;
+  EXPECT_EQ(f.silent_joint, 1);
+  EXPECT_TRUE(f.silent_from_power_on);
+  EXPECT_EQ(f.mute_heartbeat_joint, 0);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 1.5);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_for_s, 0.25);
+  EXPECT_EQ(f.mode_stuck_joint, 1);
+  EXPECT_EQ(f.sdo_abort_joint, 0);
+  EXPECT_EQ(f.sdo_abort_index, 0x6060);
+  EXPECT_EQ(f.sdo_abort_code, 0x06090030u);
+  EXPECT_EQ(f.device_type_joint, 1);
+  EXPECT_EQ(f.device_type, 0x191u);
+
+  // Absent, none of them; the defaults as documented.
+  const config::Config plain = config::load_config_file(kDir + "socketcan_cia402.yaml");
+  const sim::InjectedFaults& d = plain.hal.plantd.faults;
+  EXPECT_FALSE(d.silent_from_power_on);
+  EXPECT_EQ(d.mute_heartbeat_joint, -1);
+  EXPECT_EQ(d.mute_heartbeat_for_s, sim::InjectedFaults::kNever);
+  EXPECT_EQ(d.mode_stuck_joint, -1);
+  EXPECT_EQ(d.sdo_abort_joint, -1);
+  EXPECT_EQ(d.sdo_abort_code, 0x08000000u);
+  EXPECT_EQ(d.device_type_joint, -1);
+  // A mute of 1 s from the start only: for_s left out is for ever.
+  config::test::VariantFile forever(
+      kDir + "socketcan_cia402.yaml",
+      {{plantd, plantd + "\n    faults: {mute_heartbeat: {joint: 2, after_s: 1}}"}});
+  EXPECT_EQ(config::load_config_file(forever.path()).hal.plantd.faults.mute_heartbeat_for_s,
+            sim::InjectedFaults::kNever);
+}
+
+TEST(PlantdSetup, BadDriveFaultInjectionsAreConfigErrors) {
+  const struct {
+    const char* file;
+    const char* faults;
+    const char* key;
+    const char* reason;
+  } bad[] = {
+      {"socketcan_cia402.yaml", "{silence: {joint: 1, after_s: 2, from_power_on: true}}",
+       "hal.plantd.faults.silence.after_s", "give after_s or from_power_on: true, not both"},
+      {"socketcan_cia402.yaml", "{silence: {joint: 1, from_power_on: yes please}}",
+       "hal.plantd.faults.silence.from_power_on", "expected true or false"},
+      {"socketcan_cia402.yaml", "{mute_heartbeat: {after_s: 1}}",
+       "hal.plantd.faults.mute_heartbeat.joint", "required key is missing"},
+      {"socketcan_cia402.yaml", "{mute_heartbeat: {joint: 3}}",
+       "hal.plantd.faults.mute_heartbeat.joint", "3 is out of range [1, 2]"},
+      {"socketcan_cia402.yaml", "{mute_heartbeat: {joint: 1, for_s: 0}}",
+       "hal.plantd.faults.mute_heartbeat.for_s", "must be > 0"},
+      {"socketcan_cia402.yaml", "{mode_stuck: {joint: 1, after_s: 1}}",
+       "hal.plantd.faults.mode_stuck.after_s", "unknown key"},
+      {"socketcan_cia402.yaml", "{sdo_abort: {joint: 1, code: 0x06090030}}",
+       "hal.plantd.faults.sdo_abort.index", "required key is missing"},
+      {"socketcan_cia402.yaml", "{sdo_abort: {joint: 1, index: 0}}",
+       "hal.plantd.faults.sdo_abort.index", "0 is no object index"},
+      {"socketcan_cia402.yaml", "{sdo_abort: {joint: 1, index: 0x10000}}",
+       "hal.plantd.faults.sdo_abort.index", "65536 is out of range [0, 65535]"},
+      {"socketcan_cia402.yaml", "{sdo_abort: {joint: 1, index: 0x6060, code: 0}}",
+       "hal.plantd.faults.sdo_abort.code", "0 is out of range [1, 4294967295]"},
+      {"socketcan_cia402.yaml", "{device_type: {joint: 1, value: -1}}",
+       "hal.plantd.faults.device_type.value", "-1 is out of range [0, 4294967295]"},
+      {"socketcan_custom_pdo.yaml", "{mode_stuck: {joint: 2}}",
+       "hal.plantd.faults.mode_stuck.joint",
+       "joint 2 is an MIT joint; this fault needs a CiA 402 drive"},
+  };
+  for (const auto& b : bad) {
+    const std::string file = kDir + b.file;
+    const std::string anchor = std::string(b.file) == "socketcan_cia402.yaml"
+                                   ? "    rated_torque_Nm: [2.5, 1.5]"
+                                   : "    mit_timeout_s: 0.25";
+    std::string text = config::test::read_text(file);
+    // The custom file has faults already: its own are replaced by the bad ones.
+    std::vector<std::pair<std::string, std::string>> edits = {
+        {anchor, anchor + "\n    faults: " + b.faults}};
+    if (std::string(b.file) == "socketcan_custom_pdo.yaml") {
+      const auto from = text.find("    faults:\n");
+      const auto to = text.find("safety:");
+      ASSERT_NE(from, std::string::npos);
+      edits.push_back({text.substr(from, to - from), ""});
+    }
+    config::test::VariantFile v(file, edits);
+    try {
+      config::load_config_file(v.path());
+      ADD_FAILURE() << b.faults << " accepted";
+    } catch (const config::ConfigError& e) {
+      EXPECT_EQ(e.key_path(), b.key) << b.faults << ": " << e.what();
+      EXPECT_NE(e.reason().find(b.reason), std::string::npos) << b.faults << ": " << e.what();
     }
   }
 }
