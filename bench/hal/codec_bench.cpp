@@ -2,6 +2,8 @@
 // in-memory transport (no kernel): what the protocol layer adds to a control tick.
 #include <benchmark/benchmark.h>
 
+#include <array>
+#include <chrono>
 #include <memory>
 
 #include "ctracc/hal/can/memory_transport.hpp"
@@ -10,7 +12,9 @@
 #include "ctracc/hal/protocol/pdo.hpp"
 #include "ctracc/hal/protocol/sdo.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
-#include "fake_drives.hpp"
+#include "ctracc/sim/plant_drives.hpp"
+#include "ctracc/sim/plant_drives_peer.hpp"
+#include "emulated_drives.hpp"
 
 namespace {
 
@@ -98,12 +102,12 @@ std::int64_t real_now() noexcept {
 
 // One control tick of a six-axis arm at 1 kHz: three CiA 402 drives on each of two buses with
 // the compact PDO layout (the full one does not fit three drives per bus at 1 kHz); read()
-// drains 6 TPDOs, write() encodes 6 RPDOs and 2 SYNCs; the scripted drives answer inside send()
-// (their cost is included).
+// drains 6 TPDOs, write() encodes 6 RPDOs and 2 SYNCs. The emulated drives of ctracc-plantd
+// (sim::PlantDrives around a six-joint plant) answer each tick's frames outside the measured
+// time: the figure is the bus's own cost, not the plant's integration at each SYNC.
 void BM_BusTickSixCia402Joints(benchmark::State& st) {
   SocketCanBus::Options o;
   o.loop_rate_hz = 1000;
-  ctracc::hal::test_support::FakeBus fake(&real_now);
   for (std::uint8_t n = 1; n <= 6; ++n) {
     SocketCanJointOptions j;
     j.name = "j" + std::to_string(n);
@@ -111,30 +115,55 @@ void BM_BusTickSixCia402Joints(benchmark::State& st) {
     j.node_id = n;
     j.cia402.pdo = ds::PdoLayout::compact();
     o.joints.push_back(j);
-    ctracc::hal::test_support::FakeCia402Drive d;
-    d.node = n;
-    d.iface = n <= 3 ? 0 : 1;
-    d.layout = ds::PdoLayout::compact();
-    fake.drives.push_back(std::move(d));
   }
+  ctracc::sim::PlantDrivesOptions d;
+  d.joints = o.joints;
+  d.interfaces = {"can0", "can1"};
+  d.settings.rated_torque_Nm.assign(6, 2.0);
+  d.max_step_s = 1e-3;
+  ctracc::sim::PlantDrives drives(
+      ctracc::hal::test_support::coaxial_plant(Eigen::VectorXd::Zero(6), Eigen::VectorXd::Zero(6)),
+      d);
+  ctracc::sim::PlantDrivesPeer peer(drives, &real_now);
   auto t =
       std::make_unique<can::MemoryTransport>(can::MemoryTransport::Options{{"can0", "can1"}, 256});
-  t->set_peer(&fake);
-  fake.set_link(t.get());
+  t->set_peer(&peer);  // the start-up waits for answers inside send()
   can::MemoryTransport* link = t.get();
+  drives.power_on(real_now());
+  peer.poll(*link);
   SocketCanBus bus(o, std::move(t), &real_now);
   bus.start();
+  link->set_peer(nullptr);
+  link->clear_sent();
   JointState s(6);
   Eigen::VectorXd tau = Eigen::VectorXd::Constant(6, 0.3);
+  std::array<can::CanFrame, 64> replies{};
+  double ok = 0;
   for (auto _ : st) {
-    benchmark::DoNotOptimize(bus.read(s));
+    const auto t0 = std::chrono::steady_clock::now();
+    const BusStatus r = bus.read(s);
+    benchmark::DoNotOptimize(r);
     benchmark::DoNotOptimize(bus.write(tau));
+    const auto t1 = std::chrono::steady_clock::now();
+    st.SetIterationTime(std::chrono::duration<double>(t1 - t0).count());
+    if (r == BusStatus::kOk) ++ok;
+    const std::int64_t now = real_now();
+    for (const can::CanFrame& f : link->sent()) drives.on_frame(f, now);
     link->clear_sent();
+    drives.poll(now);
+    for (std::size_t n = drives.take_due(now, replies); n > 0; n = drives.take_due(now, replies)) {
+      for (std::size_t i = 0; i < n; ++i) {
+        replies[i].stamp_ns = now;
+        link->inject(replies[i]);
+      }
+    }
   }
   st.counters["frames/tick"] = 6 + 2 + 6;
+  st.counters["ok"] = benchmark::Counter(ok, benchmark::Counter::kAvgIterations);  // all fed back
+  link->set_peer(&peer);
   bus.stop();
 }
-BENCHMARK(BM_BusTickSixCia402Joints);
+BENCHMARK(BM_BusTickSixCia402Joints)->UseManualTime();
 
 }  // namespace
 

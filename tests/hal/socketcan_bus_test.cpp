@@ -1,7 +1,9 @@
-// SocketCanBus against scripted drives on an in-memory transport: the CiA 402 start-up sequence
-// (NMT, SDO configuration, PDO mapping, power state machine), per-tick frames, feedback in SI
-// units, EMCY / statusword / heartbeat faults, malformed frames, MIT actuators, stop, the
-// configuration errors, and no allocation in read()/write().
+// SocketCanBus against the emulated drives (sim::PlantDrives, what ctracc-plantd runs) on an
+// in-memory transport: the CiA 402 start-up sequence (NMT, SDO configuration, PDO mapping, power
+// state machine), per-tick frames, feedback in SI units, EMCY / statusword / heartbeat faults,
+// malformed frames, MIT actuators, stop, the configuration errors, and no allocation in
+// read()/write(). The drives' faults are the emulation's injections (sim::InjectedFaults) or
+// its own behaviour (raise_fault, power_cycle).
 #include "ctracc/hal/socketcan_bus.hpp"
 
 #include <gtest/gtest.h>
@@ -9,6 +11,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -16,30 +19,49 @@
 #include "allocation_counter.hpp"
 #include "codec_test_support.hpp"
 #include "ctracc/hal/drive_fault.hpp"
-#include "fake_drives.hpp"
+#include "ctracc/hal/protocol/emcy.hpp"
+#include "ctracc/hal/protocol/nmt.hpp"
+#include "ctracc/sim/plant_drives.hpp"
+#include "ctracc/sim/plant_drives_peer.hpp"
+#include "emulated_drives.hpp"
 
 namespace ctracc::hal {
 namespace {
 
-using test_support::FakeBus;
-using test_support::FakeCia402Drive;
-using test_support::FakeMitMotor;
 using test_support::literal;
 namespace ds = protocol::cia402;
 namespace co = protocol::canopen;
 
 constexpr double kPi = std::numbers::pi;
+constexpr double kCountsPerJointRev = 4096.0 * 10;  // cia_joint: 4096 counts, gear 10
 
 // The bus's clock: CLOCK_MONOTONIC plus an offset the test advances (time still flows, so the
-// start-up timeouts expire as on a real bus).
+// start-up timeouts expire as on a real bus); once frozen, the frozen instant plus the offset
+// plus 100 ns per reading (deterministic ticks; a wait for an answer still ends).
 std::atomic<std::int64_t> g_offset{0};
-std::int64_t fake_now() noexcept {
+std::atomic<std::int64_t> g_frozen_at{0};  // 0: the clock runs
+std::atomic<std::int64_t> g_frozen_reads{0};
+std::int64_t monotonic_ns() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec + g_offset.load();
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+std::int64_t fake_now() noexcept {
+  const std::int64_t frozen = g_frozen_at.load();
+  if (frozen != 0) return frozen + g_offset.load() + 100 * g_frozen_reads++;
+  return monotonic_ns() + g_offset.load();
 }
 void advance_ms(double ms) {
   g_offset += static_cast<std::int64_t>(ms * 1e6);
+}
+void freeze_clock() {
+  g_frozen_reads = 0;
+  g_frozen_at = monotonic_ns();
+}
+void run_clock() {
+  if (g_frozen_at.load() == 0) return;
+  g_offset += g_frozen_at.load() + 100 * g_frozen_reads.load() - monotonic_ns();
+  g_frozen_at = 0;
 }
 
 SocketCanJointOptions cia_joint(const char* name, std::uint8_t node, const char* iface = "can0") {
@@ -62,37 +84,74 @@ SocketCanJointOptions mit_joint(const char* name, std::uint8_t id, const char* i
   return j;
 }
 
-// A bus with its fake drives; the transport is owned by the bus, `link` observes it.
+// The drive side before it powers on: the drives' own joint options (by default the host's;
+// a drive's stored PDO mapping is its joint's cia402.pdo), the emulation's settings and fault
+// injections, and the plant's initial state (at rest at 0 by default).
+struct DriveSide {
+  std::vector<SocketCanJointOptions> joints;
+  sim::DriveEmulatorSettings settings;
+  Eigen::VectorXd q0, dq0;
+};
+
+// A bus and the emulated drives around a coaxial plant (emulated_drives.hpp); the transport is
+// owned by the bus, `link` observes it. The drives answer inside the host's send() and run their
+// timers (heartbeats, consumers, the fault schedule) at every tick.
 struct Rig {
-  FakeBus fake{&fake_now};
+  std::unique_ptr<sim::PlantDrives> drives;
+  std::unique_ptr<sim::PlantDrivesPeer> peer;
   can::MemoryTransport* link = nullptr;
   std::unique_ptr<SocketCanBus> bus;
 
-  explicit Rig(SocketCanBus::Options o, std::vector<std::string> ifaces = {"can0", "can1"}) {
+  explicit Rig(SocketCanBus::Options o, const std::function<void(DriveSide&)>& tweak = {},
+               std::vector<std::string> ifaces = {"can0", "can1"}) {
     o.response_timeout_s = 0.05;
+    const auto n = static_cast<Eigen::Index>(o.joints.size());
+    DriveSide side;
+    side.joints = o.joints;
+    side.settings.rated_torque_Nm.assign(o.joints.size(), 2.0);  // 6076h = 2000 mN·m
+    side.q0 = Eigen::VectorXd::Zero(n);
+    side.dq0 = Eigen::VectorXd::Zero(n);
+    if (tweak) tweak(side);
+    if (n > 0) {
+      sim::PlantDrivesOptions d;
+      d.joints = side.joints;
+      d.interfaces = ifaces;
+      d.settings = side.settings;
+      d.max_step_s = 1e-3;
+      drives = std::make_unique<sim::PlantDrives>(test_support::coaxial_plant(side.q0, side.dq0),
+                                                  std::move(d));
+      peer = std::make_unique<sim::PlantDrivesPeer>(*drives, &fake_now);
+    }
     auto t = std::make_unique<can::MemoryTransport>(can::MemoryTransport::Options{ifaces, 4096});
     link = t.get();
-    link->set_peer(&fake);
-    fake.set_link(link);
+    if (drives) {
+      link->set_peer(peer.get());
+      drives->power_on(fake_now());
+      flush();  // the boot-up messages
+    }
     bus = std::make_unique<SocketCanBus>(std::move(o), std::move(t), &fake_now);
   }
-  FakeCia402Drive& add_drive(std::uint8_t node, std::uint8_t iface = 0) {
-    FakeCia402Drive d;
-    d.node = node;
-    d.iface = iface;
-    fake.drives.push_back(std::move(d));
-    return fake.drives.back();
+  ~Rig() {
+    bus.reset();
+    run_clock();
   }
-  FakeMitMotor& add_motor(std::uint8_t id, std::uint8_t iface = 1) {
-    FakeMitMotor m;
-    m.id = id;
-    m.iface = iface;
-    fake.motors.push_back(m);
-    return fake.motors.back();
+  const sim::Cia402DriveEmulator& cia(std::size_t joint) const { return *drives->cia402(joint); }
+  const sim::MitActuatorEmulator& mit(std::size_t joint) const { return *drives->mit(joint); }
+  // Time passes for the drives: timers run, due frames go out.
+  void flush() { peer->poll(*link); }
+  // A frame from another node on the bus (a second NMT master, a service tool) to the drives;
+  // their answers reach the host.
+  void from_another_node(const can::CanFrame& f) { peer->on_frame(f, *link); }
+  // A frame written by hand onto the host's receive side.
+  void inject(can::CanFrame f, std::uint8_t iface = 0) {
+    f.interface = iface;
+    f.stamp_ns = fake_now();
+    link->inject(f);
   }
-  // One tick: advance time, read, write.
+  // One tick: advance time, the drives' timers, read, write.
   BusStatus tick(JointState& s, const Eigen::VectorXd& tau, double dt_ms = 1.0) {
     advance_ms(dt_ms);
+    flush();
     const BusStatus r = bus->read(s);
     bus->write(tau);
     return r;
@@ -108,32 +167,46 @@ SocketCanBus::Options two_cia_one_mit() {
   return o;
 }
 
+std::string map_text(const ds::PdoConfig& c, bool transmit, std::uint8_t node) {
+  return ds::describe(ds::make_pdo_map(c, transmit, node));
+}
+
+// The drives store the compact mapping; the host configures the full one (the default) through
+// the CiA 301 procedure, so what they use after the start is what the host wrote.
 TEST(SocketCanBus, StartConfiguresAndEnablesEveryDrive) {
-  Rig rig(two_cia_one_mit());
-  rig.add_drive(1);
-  rig.add_drive(2).rated_mNm = 1500;
-  rig.add_motor(3);
+  Rig rig(two_cia_one_mit(), [](DriveSide& d) {
+    d.settings.rated_torque_Nm = {2.0, 1.5, 1.0};
+    for (std::size_t k : {0u, 1u}) d.joints[k].cia402.pdo = ds::PdoLayout::compact();
+  });
   rig.bus->start();
 
-  for (const FakeCia402Drive& d : rig.fake.drives) {
-    EXPECT_EQ(d.sm.state(), ds::State::kOperationEnabled) << int(d.node);
-    EXPECT_EQ(d.nmt, co::NmtState::kOperational);
-    EXPECT_EQ(d.mode, 10);
-    EXPECT_EQ(d.producer_ms, 100);
-    EXPECT_EQ(d.consumer[0], 0x007F012Cu);  // host node 127, 300 ms
-    EXPECT_GT(d.host_heartbeats, 0);        // produced while starting
-    // The TPDO1 mapping went out exactly as the CiA 301 procedure says.
-    const auto seq = ds::pdo_configuration_sdos(ds::make_pdo_map(d.layout.tpdos[0], true, d.node));
-    std::size_t matched = 0;
-    for (const auto& w : d.writes) {
-      if (matched < seq.size() && w.index == seq[matched].index &&
-          w.subindex == seq[matched].subindex && w.value == seq[matched].value) {
-        ++matched;
+  const ds::PdoLayout full = ds::PdoLayout::full();
+  for (std::size_t k : {0u, 1u}) {
+    const sim::Cia402DriveEmulator& d = rig.cia(k);
+    const std::uint8_t node = d.node_id();
+    EXPECT_EQ(d.power_state(), ds::State::kOperationEnabled) << int(node);
+    EXPECT_EQ(d.nmt_state(), co::NmtState::kOperational);
+    EXPECT_EQ(d.mode_of_operation(), 10);
+    EXPECT_EQ(d.mode_display(), 10);
+    EXPECT_EQ(d.producer_heartbeat_ms(), 100);
+    EXPECT_EQ(d.consumer_heartbeat(1), 0x007F012Cu);  // host node 127, 300 ms
+    EXPECT_GT(d.counters().heartbeats_received, 0u);  // produced while starting
+    for (std::size_t n = 0; n < sim::Cia402DriveEmulator::kPdos; ++n) {
+      if (n < full.tpdos.size()) {
+        ASSERT_NE(d.tpdo(n), nullptr) << int(node) << " TPDO" << n + 1;
+        EXPECT_EQ(ds::describe(*d.tpdo(n)), map_text(full.tpdos[n], true, node));
+      } else {
+        EXPECT_EQ(d.tpdo(n), nullptr) << int(node) << " TPDO" << n + 1;
+      }
+      if (n < full.rpdos.size()) {
+        ASSERT_NE(d.rpdo(n), nullptr) << int(node) << " RPDO" << n + 1;
+        EXPECT_EQ(ds::describe(*d.rpdo(n)), map_text(full.rpdos[n], false, node));
+      } else {
+        EXPECT_EQ(d.rpdo(n), nullptr) << int(node) << " RPDO" << n + 1;
       }
     }
-    EXPECT_EQ(matched, seq.size()) << int(d.node);
   }
-  EXPECT_TRUE(rig.fake.motors[0].motor_mode);
+  EXPECT_TRUE(rig.mit(2).motor_mode());
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(0), 2.0);
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(1), 1.5);
   const auto lines = rig.bus->describe();
@@ -142,37 +215,56 @@ TEST(SocketCanBus, StartConfiguresAndEnablesEveryDrive) {
   EXPECT_NE(lines[2].find("TPDO2"), std::string::npos);
 }
 
+// The feedback is the plant's state as the drives sampled it at the SYNC: the expected SI values
+// are computed from the drive units the emulators sent (their last actual values).
 TEST(SocketCanBus, TicksCarryTorqueOutAndFeedbackInSIUnits) {
-  Rig rig(two_cia_one_mit());
-  FakeCia402Drive& d1 = rig.add_drive(1);
-  FakeCia402Drive& d2 = rig.add_drive(2);
-  FakeMitMotor& m3 = rig.add_motor(3);
-  d1.position = 4096 * 10 / 4;  // a quarter joint revolution
-  d2.position = -2048;
-  d1.velocity = 4096;      // one motor rev/s
-  d1.torque_actual = 250;  // per mille of 2 N·m, times gear 10
-  m3.position_rad = 1.25;
-  m3.velocity_rad_s = -3.0;
+  Rig rig(two_cia_one_mit(), [](DriveSide& d) {
+    d.q0 = Eigen::Vector3d(kPi / 2, 0.5 + 0.1 * kPi, 0.625);  // a quarter joint revolution, ...
+    d.dq0 = Eigen::Vector3d(2 * kPi / 10, 0.0, -1.5);         // one motor rev/s; wrist -3 rad/s
+  });
   rig.bus->start();
+  const sim::Cia402DriveEmulator& d1 = rig.cia(0);
+  const sim::Cia402DriveEmulator& d2 = rig.cia(1);
+  const sim::MitActuatorEmulator& m3 = rig.mit(2);
+  // What the start-up SYNC's TPDOs and the last MIT reply carried.
+  const std::int32_t p1 = d1.position_actual();
+  const std::int32_t v1 = d1.velocity_actual();
+  const std::int32_t p2 = d2.position_actual();
+  const double m3_position = m3.reported_position_rad();
+  const double m3_velocity = m3.reported_velocity_rad_s();
+  // No torque yet: joint 1 keeps its velocity, joint 2 is where it started.
+  EXPECT_NEAR(p1, 10240, 410);  // a quarter revolution, plus at most 0.1 s of the start
+  EXPECT_EQ(v1, 4096);          // one motor rev/s
+  EXPECT_EQ(p2, -2048);         // (0.5 + pi/10 - 0.5) reversed: -0.05 joint rev
+  EXPECT_EQ(d1.torque_actual(), 0);
+  EXPECT_NEAR(m3_position, 1.25, 0.3);  // gear 2; -3 rad/s during the start
+  EXPECT_DOUBLE_EQ(m3_velocity, -3.0);
 
   JointState s(3);
   Eigen::VectorXd tau(3);
   tau << 4.0, -3.0, 1.0;
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);  // feedback of the start-up SYNC
-  EXPECT_NEAR(s.q[0], kPi / 2, 1e-12);
-  EXPECT_NEAR(s.q[1], -(-2048.0 / 4096 * 2 * kPi / 10) + 0.5, 1e-12);
+  EXPECT_NEAR(s.q[0], p1 / kCountsPerJointRev * 2 * kPi, 1e-12);
+  EXPECT_NEAR(s.q[1], -(p2 / kCountsPerJointRev * 2 * kPi) + 0.5, 1e-12);
+  EXPECT_NEAR(s.q[1], 0.5 + 0.1 * kPi, 1e-12);
   EXPECT_NEAR(s.dq[0], 2 * kPi / 10, 1e-12);
-  EXPECT_NEAR(s.tau[0], 0.25 * 2.0 * 10, 1e-12);
-  EXPECT_NEAR(s.q[2], 1.25 / 2, 25.0 / 65535);
+  EXPECT_NEAR(s.tau[0], 0.0, 1e-12);
+  EXPECT_NEAR(s.q[2], m3_position / 2, 25.0 / 65535);
   EXPECT_NEAR(s.dq[2], -1.5, 130.0 / 4095);
   for (std::size_t k = 0; k < 3; ++k) EXPECT_GT(s.stamp_ns[k], 0) << k;
   for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(s.drive_fault[k], 0u) << k;
 
   // The write of that tick: 4 N·m = 4 / (10 * 2 N·m) = 200 per mille; -3 N·m reversed = +150.
-  EXPECT_EQ(d1.target_torque, 200);
-  EXPECT_EQ(d2.target_torque, 150);
-  EXPECT_EQ(d1.last_rpdo_controlword, ds::cw::kEnableOperation);
-  EXPECT_NEAR(m3.torque_cmd_Nm, 0.5, 36.0 / 4095);
+  EXPECT_EQ(d1.target_torque(), 200);
+  EXPECT_EQ(d1.applied_torque_per_mille(), 200);
+  EXPECT_EQ(d2.applied_torque_per_mille(), 150);
+  EXPECT_EQ(d1.controlword(), ds::cw::kEnableOperation);
+  EXPECT_NEAR(m3.torque_Nm(), 0.5, 36.0 / 4095);
+  // The drive reports the torque it applies (6077h) at the next SYNC: 250 per mille would be
+  // 5 N·m; 200 per mille is the 4 N·m sent.
+  EXPECT_EQ(d1.torque_actual(), 200);
+  EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
+  EXPECT_NEAR(s.tau[0], 0.2 * 2.0 * 10, 1e-12);
 
   // Frame order of one tick: RPDOs, the MIT command, then SYNC on can0.
   rig.link->clear_sent();
@@ -189,9 +281,6 @@ TEST(SocketCanBus, TicksCarryTorqueOutAndFeedbackInSIUnits) {
 
 TEST(SocketCanBus, ReadAndWriteDoNotAllocate) {
   Rig rig(two_cia_one_mit());
-  rig.add_drive(1);
-  rig.add_drive(2);
-  rig.add_motor(3);
   rig.bus->start();
   JointState s(3);
   Eigen::VectorXd tau = Eigen::VectorXd::Constant(3, 0.5);
@@ -208,9 +297,10 @@ TEST(SocketCanBus, ReadAndWriteDoNotAllocate) {
 TEST(SocketCanBus, SilentNodeIsNamedAndTheOthersAreDisabled) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
-  Rig rig(o);
-  rig.add_drive(1);
-  rig.add_drive(2).silent = true;
+  Rig rig(o, [](DriveSide& d) {
+    d.settings.faults.silent_joint = 1;
+    d.settings.faults.silent_from_power_on = true;
+  });
   try {
     rig.bus->start();
     FAIL() << "started with a silent node";
@@ -221,7 +311,7 @@ TEST(SocketCanBus, SilentNodeIsNamedAndTheOthersAreDisabled) {
     EXPECT_NE(msg.find("no answer within 0.05 s"), std::string::npos) << msg;
   }
   // Node 1 had been enabled; the failed start took it back (shutdown: transition 8 at the SYNC).
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kReadyToSwitchOn);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kReadyToSwitchOn);
   JointState s(2);
   EXPECT_EQ(rig.bus->read(s), BusStatus::kNotStarted);
 }
@@ -229,10 +319,11 @@ TEST(SocketCanBus, SilentNodeIsNamedAndTheOthersAreDisabled) {
 TEST(SocketCanBus, SdoAbortIsReportedWithItsCode) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 4)};
-  Rig rig(o);
-  FakeCia402Drive& d = rig.add_drive(4);
-  d.abort_index = 0x6060;
-  d.abort_code = 0x06090030;
+  Rig rig(o, [](DriveSide& d) {
+    d.settings.faults.sdo_abort_joint = 0;
+    d.settings.faults.sdo_abort_index = 0x6060;
+    d.settings.faults.sdo_abort_code = 0x06090030;
+  });
   try {
     rig.bus->start();
     FAIL();
@@ -243,37 +334,41 @@ TEST(SocketCanBus, SdoAbortIsReportedWithItsCode) {
     EXPECT_NE(msg.find("06090030h"), std::string::npos) << msg;
     EXPECT_NE(msg.find("invalid value"), std::string::npos) << msg;
   }
+  EXPECT_EQ(rig.cia(0).counters().sdo_aborts, 1u);
+  EXPECT_EQ(rig.cia(0).mode_of_operation(), 0);
 }
 
 TEST(SocketCanBus, WrongDeviceTypeAndModeDisplay) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   {
-    Rig rig(o);
-    rig.add_drive(1).device_type = 0x00000191;  // profile 401 (I/O module)
+    Rig rig(o, [](DriveSide& d) {
+      d.settings.faults.device_type_joint = 0;
+      d.settings.faults.device_type = 0x00000191;  // profile 401 (I/O module)
+    });
     EXPECT_THROW(rig.bus->start(), HalError);
   }
   {
-    Rig rig(o);
-    rig.add_drive(1).ignore_mode_display = true;
+    Rig rig(o, [](DriveSide& d) { d.settings.faults.mode_stuck_joint = 0; });
     try {
       rig.bus->start();
       FAIL();
     } catch (const HalError& e) {
       EXPECT_NE(std::string(e.what()).find("6061h"), std::string::npos) << e.what();
     }
+    EXPECT_EQ(rig.cia(0).mode_of_operation(), 10);
+    EXPECT_EQ(rig.cia(0).mode_display(), 0);
   }
 }
 
+// A drive already in Fault when the host starts (raised after its boot-up, EMCY included).
 TEST(SocketCanBus, FaultAtStartNeedsPermissionToReset) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   {
     Rig rig(o);
-    FakeCia402Drive& d = rig.add_drive(1);
-    d.sm.raise_fault();
-    d.sm.fault_reaction_done();
-    d.error_code = 0x3210;  // DC link over-voltage
+    rig.drives->raise_fault(0, 0x3210, fake_now());  // DC link over-voltage
+    rig.flush();
     try {
       rig.bus->start();
       FAIL();
@@ -283,22 +378,24 @@ TEST(SocketCanBus, FaultAtStartNeedsPermissionToReset) {
       EXPECT_NE(msg.find("3210h"), std::string::npos) << msg;
       EXPECT_NE(msg.find("fault_reset"), std::string::npos) << msg;
     }
+    EXPECT_EQ(rig.cia(0).power_state(), ds::State::kFault);
   }
   o.joints[0].cia402.fault_reset = true;
   Rig rig(o);
-  FakeCia402Drive& d = rig.add_drive(1);
-  d.sm.raise_fault();
-  d.sm.fault_reaction_done();
+  rig.drives->raise_fault(0, 0x3210, fake_now());
+  rig.flush();
   rig.bus->start();
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).error_code(), 0u);
 }
 
 TEST(SocketCanBus, MappingMismatchIsFoundAtStart) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   o.joints[0].cia402.configure_pdos = false;  // trust the drive's stored mapping ...
-  Rig rig(o);
-  rig.add_drive(1).layout = ds::PdoLayout::compact();  // ... which is another one
+  Rig rig(o, [](DriveSide& d) {
+    d.joints[0].cia402.pdo = ds::PdoLayout::compact();  // ... which is another one
+  });
   try {
     rig.bus->start();
     FAIL();
@@ -308,8 +405,16 @@ TEST(SocketCanBus, MappingMismatchIsFoundAtStart) {
     EXPECT_NE(msg.find("PDO mapping"), std::string::npos) << msg;
   }
   EXPECT_GT(rig.bus->counters().malformed_frames, 0u);  // the 8-byte TPDO1 was rejected
-  for (const auto& w : rig.fake.drives[0].writes)
-    EXPECT_FALSE(w.index >= 0x1400 && w.index <= 0x1A03);
+  // The host did not touch the mapping: the drive still has its stored one.
+  const ds::PdoLayout compact = ds::PdoLayout::compact();
+  for (std::size_t n = 0; n < compact.tpdos.size(); ++n) {
+    ASSERT_NE(rig.cia(0).tpdo(n), nullptr) << n;
+    EXPECT_EQ(ds::describe(*rig.cia(0).tpdo(n)), map_text(compact.tpdos[n], true, 1));
+  }
+  for (std::size_t n = 0; n < compact.rpdos.size(); ++n) {
+    ASSERT_NE(rig.cia(0).rpdo(n), nullptr) << n;
+    EXPECT_EQ(ds::describe(*rig.cia(0).rpdo(n)), map_text(compact.rpdos[n], false, 1));
+  }
 }
 
 TEST(SocketCanBus, ResetCommunicationWaitsForBootUp) {
@@ -317,9 +422,8 @@ TEST(SocketCanBus, ResetCommunicationWaitsForBootUp) {
   o.joints = {cia_joint("a", 1)};
   o.joints[0].cia402.reset_communication = true;
   Rig rig(o);
-  rig.add_drive(1);
   rig.bus->start();
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
   JointState s(1);
   EXPECT_EQ(rig.tick(s, Eigen::VectorXd::Zero(1)), BusStatus::kOk);  // the boot-up is not a fault
 }
@@ -328,25 +432,28 @@ TEST(SocketCanBus, EmcyAndStatuswordFaultsReachJointState) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
   Rig rig(o);
-  rig.add_drive(1);
-  rig.add_drive(2);
   rig.bus->start();
   JointState s(2);
-  const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
+  const Eigen::VectorXd tau = Eigen::Vector2d(0.5, 0.5);
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
+  EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0);
 
-  rig.fake.fault(rig.fake.drives[0], 0x2310);  // EMCY + statusword fault
+  rig.drives->raise_fault(0, 0x2310, fake_now());  // EMCY + statusword fault
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_EQ(s.drive_fault[0], 0x2310u);
   EXPECT_EQ(s.drive_fault[1], 0u);
   // The drive's torque is off once it is in Fault, whatever we send.
-  EXPECT_EQ(rig.fake.drives[0].target_torque, 0);
-  // EMCY "error reset" clears the code; the statusword still says Fault.
-  rig.fake.emit(0, co::encode_emcy(1, co::EmcyMessage{}));
+  EXPECT_EQ(rig.cia(0).applied_torque_per_mille(), 0);
+  EXPECT_NE(rig.cia(1).applied_torque_per_mille(), 0);
+  // EMCY "error reset" (the cause is gone) clears the code; the statusword still says Fault.
+  // The emulated drive sends EMCY 0000h only with a fault reset, so this one is written by hand.
+  rig.inject(co::encode_emcy(1, co::EmcyMessage{}));
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultStatusword);
-  // A drive that leaves Operation enabled without a fault (e.g. STO): reported too.
-  rig.fake.drives[1].sm.apply_controlword(ds::cw::kQuickStop);
+  // A drive that leaves Operation enabled without a fault: a service tool on the bus writes a
+  // quick stop (6040h = 0002h) into drive 2, which ends in Switch on disabled.
+  rig.from_another_node(co::encode_sdo_request(2, co::sdo_download(0x6040, 0, 0x0002, 2)));
+  EXPECT_EQ(rig.cia(1).power_state(), ds::State::kSwitchOnDisabled);
   rig.tick(s, tau);
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_EQ(s.drive_fault[1], kDriveFaultNotEnabled);
@@ -356,77 +463,93 @@ TEST(SocketCanBus, FaultResetOnRequestWalksTheDriveBackAndARebootIsReportedAtOnc
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
   Rig rig(o);
-  rig.add_drive(1);
-  rig.add_drive(2);
   EXPECT_FALSE(rig.bus->request_fault_reset());  // not started: nothing to reset
   rig.bus->start();
   JointState s(2);
   const Eigen::VectorXd tau = Eigen::Vector2d(0.5, 0.5);
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
-  rig.fake.fault(rig.fake.drives[0], 0x2310);
+  rig.drives->raise_fault(0, 0x2310, fake_now());
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   ASSERT_EQ(s.drive_fault[0], 0x2310u);
 
-  // The scripted drive takes the controlwords of the RPDO: fault reset (its EMCY code stays
-  // until an EMCY 0000h, which this fake does not send by itself), shutdown, switch on, enable.
-  rig.fake.emit(0, co::encode_emcy(1, co::EmcyMessage{}));
+  // The drive takes the controlwords of the RPDO: fault reset (announced with EMCY 0000h by
+  // the drive itself), shutdown, switch on, enable operation.
   // The request and the recovery ticks run on the loop thread: nothing allocated.
   test::NoAllocationScope scope;
   EXPECT_TRUE(rig.bus->request_fault_reset());
   BusStatus st = BusStatus::kDriveFault;
   int ticks = 0;
   int reported = 0;
-  for (; ticks < 20 && !(st == BusStatus::kOk && rig.fake.drives[0].target_torque != 0); ++ticks) {
+  for (; ticks < 20 && !(st == BusStatus::kOk && rig.cia(0).applied_torque_per_mille() != 0);
+       ++ticks) {
     st = rig.tick(s, tau);
     if (s.drive_fault[0] != 0) ++reported;
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(reported, 0) << "the old fault was reported while the drive was on its way back";
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).error_code(), 0u);
   EXPECT_LE(ticks, 8);
   EXPECT_EQ(st, BusStatus::kOk);
 
-  // Again, but the drive reboots on its way: its configuration is gone, reported at once.
-  rig.fake.fault(rig.fake.drives[1], 0x3210);
+  // Again, but the drive reboots on its way (a power cycle: boot-up, pre-operational, its
+  // configuration gone): reported at once.
+  rig.drives->raise_fault(1, 0x3210, fake_now());
   rig.tick(s, tau);
   ASSERT_EQ(s.drive_fault[1], 0x3210u);
   EXPECT_TRUE(rig.bus->request_fault_reset());
-  rig.fake.heartbeat(rig.fake.drives[1], co::NmtState::kBootUp);
+  EXPECT_TRUE(rig.drives->power_cycle(1, fake_now()));
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_NE(s.drive_fault[1], 0u);
   EXPECT_EQ(s.drive_fault[0], 0u);
 }
 
+// The host's heartbeat (50 ms) reaches the drive's consumer; the drive's own (1017h = 100 ms)
+// (the first one 100 ms after its boot-up) is muted by the injection for 0.35 s from 0.15 s
+// after the start-up SYNC, then produced again.
 TEST(SocketCanBus, HostHeartbeatAndDriveHeartbeatMonitoring) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   o.host_heartbeat_period_s = 0.05;
-  Rig rig(o);
-  FakeCia402Drive& d = rig.add_drive(1);
-  d.mute_heartbeat = true;  // scripted by hand below
+  Rig rig(o, [](DriveSide& d) {
+    d.settings.faults.mute_heartbeat_joint = 0;
+    d.settings.faults.mute_heartbeat_after_s = 0.15;
+    d.settings.faults.mute_heartbeat_for_s = 0.35;
+  });
   rig.bus->start();
+  freeze_clock();  // from here on the ticks are exactly 1 ms apart
   JointState s(1);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);
-  const int before = rig.fake.drives[0].host_heartbeats;
-  for (int k = 0; k < 100; ++k) {
-    rig.tick(s, tau, 1.0);  // 100 ms
-    if (k % 50 == 0) rig.fake.heartbeat(d, co::NmtState::kOperational);
-  }
-  const int produced = rig.fake.drives[0].host_heartbeats - before;
-  EXPECT_GE(produced, 2);
-  EXPECT_LE(produced, 3);
+  const std::uint64_t before = rig.cia(0).counters().heartbeats_received;
+  const std::uint64_t drive_before = rig.cia(0).counters().heartbeats;
+  for (int k = 0; k < 100; ++k) rig.tick(s, tau, 1.0);  // 100 ms
+  const std::uint64_t produced = rig.cia(0).counters().heartbeats_received - before;
+  EXPECT_GE(produced, 2u);
+  EXPECT_LE(produced, 3u);
+  EXPECT_EQ(rig.cia(0).counters().heartbeats - drive_before, 1u);  // 100 ms after boot-up
   EXPECT_EQ(s.drive_fault[0], 0u);
-  // No heartbeat from the drive for longer than 2.5 x 100 ms.
+  // No heartbeat from the drive for longer than 2.5 x 100 ms; its TPDOs still come.
+  const std::uint64_t tpdos = rig.cia(0).counters().tpdos;
   for (int k = 0; k < 300; ++k) rig.tick(s, tau, 1.0);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultHeartbeatLost);
-  rig.fake.heartbeat(d, co::NmtState::kOperational);
-  EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);
+  EXPECT_EQ(rig.cia(0).counters().tpdos - tpdos, 2 * 300u);  // TPDO1 and TPDO2 at each SYNC
+  EXPECT_TRUE(rig.cia(0).heartbeat_muted());
+  // The mute ends 0.5 s after the start-up SYNC (100 ticks on): that tick has the heartbeat.
+  int k = 0;
+  for (; k < 150 && rig.tick(s, tau, 1.0) != BusStatus::kOk; ++k) {
+  }
+  EXPECT_FALSE(rig.cia(0).heartbeat_muted());
+  EXPECT_GE(k, 98);
+  EXPECT_LE(k, 100);
   EXPECT_EQ(s.drive_fault[0], 0u);
-  // Pre-operational (PDOs stop) and then a boot-up message (the drive restarted).
-  rig.fake.heartbeat(d, co::NmtState::kPreOperational);
-  rig.tick(s, tau);
+  // Pre-operational (PDOs stop; a second NMT master commands it), shown by the next heartbeat.
+  rig.from_another_node(co::encode_nmt(co::NmtCommand::kEnterPreOperational, 1));
+  EXPECT_EQ(rig.cia(0).nmt_state(), co::NmtState::kPreOperational);
+  for (k = 0; k < 150 && s.drive_fault[0] != kDriveFaultNotOperational; ++k) rig.tick(s, tau);
+  EXPECT_LE(k, 101);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultNotOperational);
-  rig.fake.heartbeat(d, co::NmtState::kBootUp);
+  // And then a boot-up message (the drive restarted: a power cycle).
+  EXPECT_TRUE(rig.drives->power_cycle(0, fake_now()));
   rig.tick(s, tau);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultRestarted);
 }
@@ -434,81 +557,97 @@ TEST(SocketCanBus, HostHeartbeatAndDriveHeartbeatMonitoring) {
 TEST(SocketCanBus, MalformedFramesAreCountedAndIgnored) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
-  Rig rig(o);
-  rig.add_drive(1).position = 1000;
+  Rig rig(o, [](DriveSide& d) { d.q0[0] = 1000 / kCountsPerJointRev * 2 * kPi; });
   rig.bus->start();
   JointState s(1);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);
   rig.tick(s, tau);
   const double q = s.q[0];
+  EXPECT_NEAR(q, 1000 / kCountsPerJointRev * 2 * kPi, 1e-12);
   const auto before = rig.bus->counters().malformed_frames;
-  rig.fake.emit(0, literal(0x181, {0x37, 0x02, 0xFF, 0xFF, 0xFF}));     // TPDO1, wrong DLC
-  rig.fake.emit(0, literal(0x123, {1, 2, 3}));                          // unknown identifier
-  rig.fake.emit(0, literal(0x581, {0xE0, 0x41, 0x60, 0, 0, 0, 0, 0}));  // bad SDO specifier
-  rig.fake.emit(0, literal(0x081, {0x10, 0x23}));                       // EMCY, wrong DLC
-  rig.fake.emit(0, literal(0x701, {0x85}));                             // heartbeat, bad state
+  rig.inject(literal(0x181, {0x37, 0x02, 0xFF, 0xFF, 0xFF}));     // TPDO1, wrong DLC
+  rig.inject(literal(0x123, {1, 2, 3}));                          // unknown identifier
+  rig.inject(literal(0x581, {0xE0, 0x41, 0x60, 0, 0, 0, 0, 0}));  // bad SDO specifier
+  rig.inject(literal(0x081, {0x10, 0x23}));                       // EMCY, wrong DLC
+  rig.inject(literal(0x701, {0x85}));                             // heartbeat, bad state
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk);  // the real TPDOs of the tick still arrived
   EXPECT_EQ(rig.bus->counters().malformed_frames - before, 5u);
   EXPECT_DOUBLE_EQ(s.q[0], q);
   EXPECT_EQ(s.drive_fault[0], 0u);
 }
 
+// The joint turns at 1 rev/s (40960 counts/s); the host derives the velocity from the positions
+// of two TPDOs and their receive stamps (the clock frozen: 2 ms between SYNCs).
 TEST(SocketCanBus, VelocityDerivedFromPositionWithMinimalLayout) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   o.joints[0].cia402.pdo = ds::PdoLayout::minimal();
-  Rig rig(o);
-  rig.add_drive(1).layout = ds::PdoLayout::minimal();
+  Rig rig(o, [](DriveSide& d) { d.dq0[0] = 2 * kPi; });
   rig.bus->start();
+  freeze_clock();
   JointState s(1);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);
-  rig.link->set_peer(nullptr);  // script the TPDOs by hand, with their receive stamps
-  rig.bus->read(s);
-  const auto tpdo = [&](std::int32_t pos, std::int64_t stamp) {
-    can::CanFrame f = ds::encode_pdo(ds::make_pdo_map(ds::PdoLayout::minimal().tpdos[0], true, 1),
-                                     ds::ObjectValues{0, 0, 0x0237, pos, 0, 0, 0, 0, 0});
-    f.stamp_ns = stamp;
-    rig.link->inject(f);
-  };
-  tpdo(0, 5'000'000'000);
-  rig.bus->read(s);
-  tpdo(4096, 5'002'000'000);  // one motor revolution in 2 ms: 0.1 joint rev = 0.2 pi rad
-  EXPECT_EQ(rig.bus->read(s), BusStatus::kOk);
-  EXPECT_NEAR(s.dq[0], 0.2 * kPi / 0.002, 1e-9);
-  EXPECT_EQ(s.stamp_ns[0], 5'002'000'000);
+  rig.tick(s, tau, 2.0);  // the start-up SYNC's TPDO
+  const std::int32_t p1 = rig.cia(0).position_actual();
+  rig.tick(s, tau, 2.0);
+  const std::int64_t t1 = s.stamp_ns[0];
+  EXPECT_NEAR(s.q[0], p1 / kCountsPerJointRev * 2 * kPi, 1e-12);
+  const std::int32_t p2 = rig.cia(0).position_actual();
+  EXPECT_EQ(rig.tick(s, tau, 2.0), BusStatus::kOk);
+  const std::int64_t t2 = s.stamp_ns[0];
+  EXPECT_NEAR(static_cast<double>(t2 - t1), 2e6, 2e4);
+  EXPECT_NEAR(p2 - p1, 81.92, 1.0);  // 2 ms of 40960 counts/s
+  EXPECT_NEAR(s.dq[0], (p2 - p1) / kCountsPerJointRev * 2 * kPi / ((t2 - t1) * 1e-9), 1e-9);
   EXPECT_TRUE(std::isnan(s.tau[0]));  // not mapped
-  // No TPDO this tick: partial feedback, stamp unchanged.
+  // The TPDO of the last write, then none: partial feedback, stamp unchanged.
+  advance_ms(2.0);
+  EXPECT_EQ(rig.bus->read(s), BusStatus::kOk);
+  const std::int64_t t3 = s.stamp_ns[0];
+  EXPECT_GT(t3, t2);
   EXPECT_EQ(rig.bus->read(s), BusStatus::kPartialFeedback);
-  EXPECT_EQ(s.stamp_ns[0], 5'002'000'000);
-  // Two position TPDOs in one drain: the older one was late.
-  tpdo(4096, 5'003'000'000);
-  tpdo(4096, 5'004'000'000);
+  EXPECT_EQ(s.stamp_ns[0], t3);
+  // Two SYNCs, so two position TPDOs, in one drain: the older one was late.
+  rig.bus->write(tau);
+  advance_ms(1.0);
+  rig.bus->write(tau);
   rig.bus->read(s);
   EXPECT_GE(rig.bus->counters().late_replies, 1u);
 }
 
+// The actuator turns at 25 rad/s and more (2 N·m on 0.5 kg·m²) from 12 rad: past the reply's
+// +12.5 rad wrap within the first ticks, 20 rad further after 0.8 s.
 TEST(SocketCanBus, MitUnwrapsAcrossTheRange) {
   SocketCanBus::Options o;
   o.joints = {mit_joint("w", 5, "can0")};
-  Rig rig(o, {"can0"});
-  FakeMitMotor& m = rig.add_motor(5, 0);
-  m.position_rad = 12.0;
+  Rig rig(o,
+          [](DriveSide& d) {
+            d.q0[0] = 12.0;
+            d.dq0[0] = 25.0;
+          },
+          {"can0"});
   rig.bus->start();
+  freeze_clock();
   JointState s(1);
   const Eigen::VectorXd tau = Eigen::VectorXd::Constant(1, 2.0);
+  double reported = 0.0;  // what the reply the last read drained carried
   for (int k = 0; k < 200; ++k) {
-    rig.fake.motors[0].position_rad += 0.1;  // 20 rad further: past +12.5 rad
-    rig.tick(s, tau);
+    reported = rig.mit(0).reported_position_rad();
+    rig.tick(s, tau, 4.0);
   }
-  EXPECT_NEAR(s.q[0], rig.fake.motors[0].position_rad - 0.1, 2 * 25.0 / 65535);
-  EXPECT_NEAR(rig.fake.motors[0].torque_cmd_Nm, 2.0, 36.0 / 4095);
+  EXPECT_GT(reported, 32.0);
+  EXPECT_NEAR(s.q[0], reported, 2 * 25.0 / 65535);
+  EXPECT_NEAR(rig.mit(0).torque_Nm(), 2.0, 36.0 / 4095);
 }
 
 TEST(SocketCanBus, MitSilentMotorIsNamed) {
   SocketCanBus::Options o;
   o.joints = {mit_joint("w", 5, "can0")};
-  Rig rig(o, {"can0"});
-  rig.add_motor(5, 0).silent = true;
+  Rig rig(o,
+          [](DriveSide& d) {
+            d.settings.faults.silent_joint = 0;
+            d.settings.faults.silent_from_power_on = true;
+          },
+          {"can0"});
   try {
     rig.bus->start();
     FAIL();
@@ -522,35 +661,32 @@ TEST(SocketCanBus, MitSilentMotorIsNamed) {
 
 TEST(SocketCanBus, StopZeroesTorqueDisablesAndIsSafeTwice) {
   Rig rig(two_cia_one_mit());
-  rig.add_drive(1);
-  rig.add_drive(2);
-  rig.add_motor(3);
   rig.bus->start();
   JointState s(3);
   const Eigen::VectorXd tau = Eigen::VectorXd::Constant(3, 3.0);
   rig.tick(s, tau);
-  EXPECT_NE(rig.fake.drives[0].target_torque, 0);
+  EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0);
   rig.bus->stop();
-  for (const auto& d : rig.fake.drives) {
-    EXPECT_EQ(d.sm.state(), ds::State::kReadyToSwitchOn);
-    EXPECT_EQ(d.target_torque, 0);
+  for (std::size_t k : {0u, 1u}) {
+    EXPECT_EQ(rig.cia(k).power_state(), ds::State::kReadyToSwitchOn) << k;
+    EXPECT_EQ(rig.cia(k).target_torque(), 0) << k;
+    EXPECT_EQ(rig.cia(k).applied_torque_per_mille(), 0) << k;
   }
-  EXPECT_FALSE(rig.fake.motors[0].motor_mode);
+  EXPECT_FALSE(rig.mit(2).motor_mode());
   // Zero within one step: the 12-bit code nearest below 0 N·m (truncating map, as pack_cmd).
-  EXPECT_NEAR(rig.fake.motors[0].torque_cmd_Nm, 0.0, 36.0 / 4095);
+  EXPECT_NEAR(rig.mit(2).torque_Nm(), 0.0, 36.0 / 4095);
   rig.bus->stop();
   EXPECT_EQ(rig.bus->read(s), BusStatus::kNotStarted);
   EXPECT_EQ(rig.bus->write(tau), BusStatus::kNotStarted);
   // And it starts again.
   rig.bus->start();
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
 }
 
 TEST(SocketCanBus, BusAndSendErrors) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   Rig rig(o);
-  rig.add_drive(1);
   rig.bus->start();
   JointState s(1);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);
@@ -578,7 +714,6 @@ TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
   ASSERT_EQ(plan.interfaces.size(), 1u);
   EXPECT_FALSE(plan.interfaces[0].load.ok);
   Rig rig(o);
-  for (std::uint8_t n = 1; n <= 6; ++n) rig.add_drive(n);
   try {
     rig.bus->start();
     FAIL();
@@ -633,29 +768,26 @@ TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
 // Power off and on through the RPDO (request_power): "disable operation" 0007h (transition 5)
 // with zero torque, the drive in Switched on reported as no fault; then the power state machine
 // back to Operation enabled with no torque on the way. 605Ah / 605Ch are written at start as
-// configured, with the bytes of an expedited 2-byte download (CiA 301: 2Bh, index LE, sub).
+// configured (values other than the drive's power-on 2 and 1, so that they show), with the bytes
+// of an expedited 2-byte download (CiA 301: 2Bh, index LE, sub); a joint without them gets
+// neither write.
 TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1), cia_joint("b", 2)};
-  o.joints[0].cia402.quick_stop_option_code = 2;
-  o.joints[0].cia402.disable_operation_option_code = 1;
+  o.joints[0].cia402.quick_stop_option_code = 1;
+  o.joints[0].cia402.disable_operation_option_code = 0;
   Rig rig(o);
-  rig.add_drive(1);
-  rig.add_drive(2);
   EXPECT_FALSE(rig.bus->request_power(false));  // not started
   rig.bus->start();
-  const auto& writes = rig.fake.drives[0].writes;
-  const auto written = [&](std::uint16_t index) {
-    for (const auto& w : writes)
-      if (w.index == index) return static_cast<long>(w.value);
-    return -1L;
-  };
-  EXPECT_EQ(written(0x605A), 2);
-  EXPECT_EQ(written(0x605C), 1);
+  EXPECT_EQ(rig.cia(0).quick_stop_option_code(), 1);
+  EXPECT_EQ(rig.cia(0).disable_operation_option_code(), 0);
   EXPECT_TRUE(
-      test_support::same_frame(co::encode_sdo_request(1, co::sdo_download(0x605C, 0, 1, 2)),
-                               literal(0x601, {0x2B, 0x5C, 0x60, 0x00, 0x01, 0x00, 0x00, 0x00})));
-  for (const auto& w : rig.fake.drives[1].writes) EXPECT_NE(w.index, 0x605C) << "not configured";
+      test_support::same_frame(co::encode_sdo_request(1, co::sdo_download(0x605C, 0, 0, 2)),
+                               literal(0x601, {0x2B, 0x5C, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00})));
+  EXPECT_EQ(rig.cia(1).quick_stop_option_code(), 2) << "not configured";
+  EXPECT_EQ(rig.cia(1).disable_operation_option_code(), 1) << "not configured";
+  // The same start-up otherwise: drive 1 got exactly the two writes more.
+  EXPECT_EQ(rig.cia(0).counters().sdo_requests, rig.cia(1).counters().sdo_requests + 2);
 
   JointState s(2);
   const Eigen::VectorXd tau = Eigen::Vector2d(0.5, 0.5);
@@ -665,25 +797,25 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
   for (int t = 0; t < 5; ++t) {
     EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk) << "tick " << t;
     EXPECT_EQ(s.drive_fault[0], 0u);
-    EXPECT_EQ(rig.fake.drives[0].target_torque, 0) << "no torque while unpowered";
+    EXPECT_EQ(rig.cia(0).applied_torque_per_mille(), 0) << "no torque while unpowered";
   }
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kSwitchedOn);
-  EXPECT_EQ(rig.fake.drives[1].sm.state(), ds::State::kSwitchedOn);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kSwitchedOn);
+  EXPECT_EQ(rig.cia(1).power_state(), ds::State::kSwitchedOn);
   EXPECT_TRUE(rig.bus->request_power(true));
   int ticks = 0;
-  for (; ticks < 10 && rig.fake.drives[0].target_torque == 0; ++ticks) {
+  for (; ticks < 10 && rig.cia(0).applied_torque_per_mille() == 0; ++ticks) {
     EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk) << "tick " << ticks;
     EXPECT_EQ(s.drive_fault[0], 0u);
   }
   EXPECT_EQ(scope.allocations(), 0u);
-  EXPECT_EQ(rig.fake.drives[0].sm.state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
   EXPECT_LE(ticks, 4);
-  EXPECT_NE(rig.fake.drives[0].target_torque, 0);
+  EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0);
 
   // A drive in Fault is not walked back by a power-on (that takes `reset`): reported at once.
   EXPECT_TRUE(rig.bus->request_power(false));
   rig.tick(s, tau);
-  rig.fake.fault(rig.fake.drives[1], 0x2310);
+  rig.drives->raise_fault(1, 0x2310, fake_now());
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_TRUE(rig.bus->request_power(true));
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
@@ -692,9 +824,6 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
 
 TEST(SocketCanBus, AnMitJointCannotLeavePowerThroughBrakes) {
   Rig rig(two_cia_one_mit());
-  rig.add_drive(1);
-  rig.add_drive(2);
-  rig.add_motor(3);
   rig.bus->start();
   EXPECT_FALSE(rig.bus->request_power(false));
 }
@@ -729,7 +858,6 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   };
   {
     Rig rig(with_reader(500000, "error-active", true));
-    rig.add_drive(1);
     try {
       rig.bus->start();
       FAIL() << "started at the wrong bit rate";
@@ -743,7 +871,6 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   }
   {
     Rig rig(with_reader(1000000, "bus-off", true));
-    rig.add_drive(1);
     try {
       rig.bus->start();
       FAIL() << "started on a bus-off controller";
@@ -755,7 +882,6 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   }
   {
     Rig rig(with_reader(1000000, "error-active", true));
-    rig.add_drive(1);
     rig.bus->start();
     const std::vector<std::string> lines = rig.bus->describe();
     ASSERT_GE(lines.size(), 2u);
@@ -765,7 +891,6 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   }
   {
     Rig rig(with_reader(0, "error-active", false));  // vcan: no bit timing
-    rig.add_drive(1);
     rig.bus->start();
     EXPECT_EQ(rig.bus->describe()[1],
               "can0: no bit timing (a virtual interface, e.g. vcan, has none), error-active, tx "
@@ -775,7 +900,6 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
   Rig rig(o);
-  rig.add_drive(1);
   rig.bus->start();
   EXPECT_TRUE(rig.bus->link_report().empty());
 }

@@ -1,9 +1,9 @@
 #pragma once
-// In-memory CAN transport: what a bus sends goes to a Peer (a scripted drive in tests, or an
-// in-process drive emulator), what the peer injects comes back on receive(). Same contract as
-// SocketCanTransport (error frames decoded into LinkHealth, no allocation after construction),
-// so protocol and bus code are tested without a kernel CAN stack. Not thread-safe: use it from
-// one thread (the peer runs inside send()).
+// In-memory CAN transport: what a bus sends goes to a Peer (the in-process drive emulation,
+// sim::PlantDrivesPeer, or a test's own peer), what the peer injects comes back on receive(). Same
+// contract as SocketCanTransport (error frames decoded into LinkHealth, no allocation after
+// construction), so protocol and bus code are tested without a kernel CAN stack. Not thread-safe:
+// use it from one thread (the peer runs inside send()).
 
 #include <cstddef>
 #include <cstdint>
