@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
   CLI::App* compare =
       app.add_subcommand("compare", "Run the paper's three cases and print a Table-1 style table");
   compare->add_option("--config", compare_args.config, "YAML configuration")->required();
-  compare->add_option("--out-dir", compare_args.out_dir, "Directory for the plots (PNG, gnuplot)");
+  compare->add_option("--out-dir", compare_args.out_dir, "Directory for the plots (PNG)");
   CLI::Option* compare_duration_opt =
       compare->add_option("--duration", compare_duration, "Simulated time per case, s");
 

@@ -1,10 +1,15 @@
 #include "ctracc/app/metrics_report.hpp"
 
 #include <fmt/format.h>
+#include <spawn.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <ostream>
@@ -49,30 +54,98 @@ void print_metrics_table(std::ostream& out, const std::vector<std::string>& case
   }
 }
 
+namespace {
+
+// A gnuplot string in single quotes: a quote inside is doubled (gnuplot's syntax), so any path
+// can be named.
+std::string gnuplot_quoted(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) {
+    out += c;
+    if (c == '\'') out += '\'';
+  }
+  return out + "'";
+}
+
+// Runs gnuplot (found on PATH, no shell in between) on `script` given through its stdin; its
+// output goes to a temporary file and comes back as the error text when it fails.
+void run_gnuplot(const std::string& script) {
+  int sv[2];
+  if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+    throw std::runtime_error(std::string("cannot run gnuplot: socketpair: ") +
+                             std::strerror(errno));
+  FILE* log = std::tmpfile();
+  if (log == nullptr) {
+    close(sv[0]);
+    close(sv[1]);
+    throw std::runtime_error(std::string("cannot run gnuplot: tmpfile: ") + std::strerror(errno));
+  }
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, sv[1], 0);
+  posix_spawn_file_actions_adddup2(&actions, fileno(log), 1);
+  posix_spawn_file_actions_adddup2(&actions, fileno(log), 2);
+  char arg0[] = "gnuplot";
+  char* argv[] = {arg0, nullptr};
+  pid_t pid = -1;
+  const int spawned = posix_spawnp(&pid, "gnuplot", &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(sv[1]);
+  if (spawned != 0) {
+    close(sv[0]);
+    std::fclose(log);
+    throw std::runtime_error(std::string("cannot run gnuplot (is Debian's gnuplot-nox "
+                                         "installed?): ") +
+                             std::strerror(spawned));
+  }
+  // A socket rather than a pipe: send() with MSG_NOSIGNAL, so a gnuplot that exits early is an
+  // EPIPE here, not a SIGPIPE that kills the caller.
+  std::size_t sent = 0;
+  while (sent < script.size()) {
+    const ssize_t n = ::send(sv[0], script.data() + sent, script.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;  // gnuplot stopped reading: its status and output say why
+    sent += static_cast<std::size_t>(n);
+  }
+  close(sv[0]);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  std::string output;
+  std::rewind(log);
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, log) != nullptr) output += buf;
+  std::fclose(log);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || sent < script.size()) {
+    throw std::runtime_error("gnuplot failed: " + (output.empty() ? "no output" : output));
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> plot_log(const telemetry::TelemetryLog& log, const std::string& dir,
                                   const std::string& stem, const std::string& title) {
   namespace fs = std::filesystem;
   fs::create_directories(dir);
-  const std::string data = (fs::path(dir) / (stem + ".dat")).string();
-  {
-    std::ofstream f(data);
-    if (!f) throw std::runtime_error(data + ": cannot write");
-    for (std::size_t i = 0; i < log.size(); ++i) {
-      const auto row = log.row(i);
-      for (std::size_t k = 0; k < row.size(); ++k)
-        f << (k ? " " : "") << fmt::format("{:.9g}", row[k]);
-      f << '\n';
+  // The data goes in the script itself, as a datablock (gnuplot 5): no .dat or .gp file is
+  // left beside the figures.
+  std::string gp = "$data << EOD\n";
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    const auto row = log.row(i);
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      if (k > 0) gp += ' ';
+      gp += fmt::format("{:.9g}", row[k]);
     }
+    gp += '\n';
   }
+  gp += "EOD\n";
   const std::size_t n = log.dof();
   const auto col = [&](telemetry::Quantity q, std::size_t j) {
     return log.layout().index(q, j) + 1;
   };
   std::vector<std::string> files;
-  const std::string script = (fs::path(dir) / (stem + ".gp")).string();
-  std::ofstream gp(script);
-  gp << "set terminal pngcairo size 1000," << 300 * n << " font 'sans,10'\n"
-     << "set grid\nset key top right\n";
+  gp += fmt::format(
+      "set terminal pngcairo size 1000,{} font 'sans,10'\nset grid\nset key top right\n", 300 * n);
   struct Figure {
     const char* suffix;
     const char* label;
@@ -88,33 +161,24 @@ std::vector<std::string> plot_log(const telemetry::TelemetryLog& log, const std:
   for (const Figure& fig : figures) {
     const std::string png = (fs::path(dir) / fmt::format("{}_{}.png", stem, fig.suffix)).string();
     files.push_back(png);
-    gp << fmt::format("set output '{}'\nset multiplot layout {},1 title '{} — {}'\n", png, n, title,
-                      fig.suffix);
+    gp += fmt::format("set output {}\nset multiplot layout {},1 title {}\n", gnuplot_quoted(png), n,
+                      gnuplot_quoted(title + " — " + fig.suffix));
     for (std::size_t j = 0; j < n; ++j) {
-      gp << fmt::format("set xlabel 't (s)'\nset ylabel 'joint {} {}'\n", j + 1, fig.label);
+      gp += fmt::format("set xlabel 't (s)'\nset ylabel 'joint {} {}'\n", j + 1, fig.label);
       if (fig.has_desired) {
-        gp << fmt::format(
-            "plot '{0}' using 1:{1} with lines lw 2 title 'desired', '' using 1:{2} with lines "
+        gp += fmt::format(
+            "plot $data using 1:{} with lines lw 2 title 'desired', $data using 1:{} with lines "
             "title 'actual'\n",
-            data, col(fig.desired, j), col(fig.actual, j));
+            col(fig.desired, j), col(fig.actual, j));
       } else {
-        gp << fmt::format("plot '{0}' using 1:{1} with lines title 'commanded'\n", data,
-                          col(fig.actual, j));
+        gp +=
+            fmt::format("plot $data using 1:{} with lines title 'commanded'\n", col(fig.actual, j));
       }
     }
-    gp << "unset multiplot\n";
+    gp += "unset multiplot\n";
   }
-  gp.close();
-  const std::string command = fmt::format("gnuplot '{}' 2>&1", script);
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) throw std::runtime_error("cannot run gnuplot");
-  std::string output;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, pipe) != nullptr) output += buf;
-  const int status = pclose(pipe);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error("gnuplot failed (is Debian's gnuplot-nox installed?): " + output);
-  }
+  gp += "set output\n";  // closes the last PNG before gnuplot exits
+  run_gnuplot(gp);
   return files;
 }
 

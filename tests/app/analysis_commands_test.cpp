@@ -203,9 +203,12 @@ TEST(ModelCommand, SubnormalJointValuesAreNumbers) {
 }
 
 TEST(CompareCommand, TableAndPlots) {
-  const std::string dir = ::testing::TempDir() + "/ctracc_compare_plots";
+  // A quote and a space in the path: gnuplot runs without a shell, and the path is quoted for
+  // gnuplot's own syntax.
+  const std::string dir = ::testing::TempDir() + "/ctracc_compare_plots it's";
   std::filesystem::remove_all(dir);
-  const auto r = run_ctracc("compare --config " + kPaper + " --duration 6.5 --out-dir " + dir);
+  const auto r =
+      run_ctracc("compare --config " + kPaper + " --duration 6.5 --out-dir \"" + dir + "\"");
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* c : {"ct ", "ct_af ", "ctracc "})
     EXPECT_NE(r.out.find(c), std::string::npos) << r.out;
@@ -220,6 +223,28 @@ TEST(CompareCommand, TableAndPlots) {
       EXPECT_EQ(std::string(magic + 1, 3), "PNG");
     }
   }
+  // Only the figures are left: the data and the script went to gnuplot through its stdin.
+  std::size_t files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    ++files;
+    EXPECT_EQ(e.path().extension(), ".png") << e.path();
+  }
+  EXPECT_EQ(files, 9u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CompareCommand, WithoutGnuplotTheErrorSaysWhatToInstall) {
+  const std::string dir = ::testing::TempDir() + "/ctracc_compare_no_gnuplot";
+  std::filesystem::remove_all(dir);
+  const auto r = ctracc::test::run_command("env PATH=/nonexistent " CTRACC_BINARY_DIR
+                                           "/src/app/ctracc compare --config " +
+                                           kPaper + " --duration 6.5 --out-dir " + dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err,
+            "ctracc compare: cannot run gnuplot (is Debian's gnuplot-nox installed?): No such "
+            "file or directory\n");
+  // Nothing was left behind for the figures that could not be drawn.
+  EXPECT_TRUE(!std::filesystem::exists(dir) || std::filesystem::is_empty(dir));
   std::filesystem::remove_all(dir);
 }
 
