@@ -14,11 +14,11 @@
 #include <vector>
 
 #include "allocation_counter.hpp"
-#include "ctracc/hal/can/memory_transport.hpp"
 #include "ctracc/hal/can/socketcan_transport.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
-#include "fake_drives.hpp"
+#include "ctracc/sim/plant_drives.hpp"
+#include "emulated_drives.hpp"
 
 namespace ctracc::hal::can {
 namespace {
@@ -266,15 +266,22 @@ TEST(SocketCanLink, UnknownInterfaceIsAClearError) {
   }
 }
 
-// The scripted drives of the bus unit tests, served from a second socket on vcan0 by a thread:
-// the whole SocketCanBus path through the kernel (filters, batches, timestamps).
+// The emulated drives of ctracc-plantd (sim::PlantDrives around a coaxial plant, as in the bus
+// unit tests), served from a second socket on vcan0 by a thread: the whole SocketCanBus path
+// through the kernel (filters, batches, timestamps). The joints are so heavy (10^9 kg·m²) that
+// the torques of the test move them by less than 10^-8 rad: the positions the drives report stay
+// the initial ones to the count.
 class VcanDrives {
  public:
-  VcanDrives() : sock_(options()), outbox_({{kIface}, 1024}), fake_(&now_ns_noexcept) {
-    fake_.set_link(&outbox_);
+  VcanDrives(std::vector<SocketCanJointOptions> joints, const Eigen::VectorXd& q0)
+      : sock_(options()),
+        drives_(hal::test_support::coaxial_plant(q0, Eigen::VectorXd::Zero(q0.size()), 1e9),
+                plant_options(std::move(joints))) {
+    drives_.power_on(now_ns());
   }
   ~VcanDrives() { stop(); }
-  test_support::FakeBus& fake() { return fake_; }
+  // Read only once stop() has returned.
+  const sim::PlantDrives& drives() const { return drives_; }
   void run() {
     running_ = true;
     thread_ = std::thread([this] {
@@ -284,10 +291,12 @@ class VcanDrives {
         const ReceiveResult r = sock_.receive(in);
         for (std::size_t k = 0; k < r.received; ++k) {
           in[k].interface = 0;
-          fake_.on_frame(in[k], outbox_);
+          drives_.on_frame(in[k], in[k].stamp_ns != 0 ? in[k].stamp_ns : now_ns());
         }
-        const ReceiveResult o = outbox_.receive(out);
-        if (o.received > 0) sock_.send(std::span<const CanFrame>(out.data(), o.received));
+        const std::int64_t now = now_ns();
+        drives_.poll(now);
+        for (std::size_t n = drives_.take_due(now, out); n > 0; n = drives_.take_due(now, out))
+          sock_.send(std::span<const CanFrame>(out.data(), n));
       }
     });
   }
@@ -297,30 +306,22 @@ class VcanDrives {
   }
 
  private:
-  static std::int64_t now_ns_noexcept() noexcept { return now_ns(); }
+  static sim::PlantDrivesOptions plant_options(std::vector<SocketCanJointOptions> joints) {
+    sim::PlantDrivesOptions o;
+    o.joints = std::move(joints);
+    o.interfaces = {kIface};
+    o.settings.rated_torque_Nm.assign(o.joints.size(), 2.0);  // 6076h = 2000 mN·m
+    o.max_step_s = 1e-3;
+    return o;
+  }
   SocketCanTransport sock_;
-  MemoryTransport outbox_;
-  test_support::FakeBus fake_;
+  sim::PlantDrives drives_;
   std::atomic<bool> running_{false};
   std::thread thread_;
 };
 
 TEST(SocketCanLink, SocketCanBusAgainstDrivesOnVcan) {
   REQUIRE_VCAN0();
-  VcanDrives drives;
-  for (std::uint8_t n : {1, 2}) {
-    test_support::FakeCia402Drive d;
-    d.node = n;
-    d.position = 1000 * n;
-    drives.fake().drives.push_back(std::move(d));
-  }
-  test_support::FakeMitMotor m;
-  m.id = 3;
-  m.master = 0x010;  // not 0x000: CANopen drives share the bus
-  m.position_rad = 0.75;
-  drives.fake().motors.push_back(m);
-  drives.run();
-
   SocketCanBus::Options o;
   for (std::uint8_t n : {1, 2}) {
     SocketCanJointOptions j;
@@ -335,10 +336,13 @@ TEST(SocketCanLink, SocketCanBusAgainstDrivesOnVcan) {
   w.interface = kIface;
   w.node_id = 3;
   w.protocol = DriveProtocol::kMit;
-  w.mit.master_id = 0x010;
+  w.mit.master_id = 0x010;  // not 0x000: CANopen drives share the bus
   o.joints.push_back(w);
   o.response_timeout_s = 1.0;  // slow virtual machines
   o.loop_rate_hz = 500;        // two CiA 402 drives and an MIT actuator: 958 bits per tick
+  // The drives at 1000 and 2000 counts (of 4000 per revolution), the actuator at 0.75 rad.
+  VcanDrives drives(o.joints, Eigen::Vector3d(0.5 * 3.14159265358979, 3.14159265358979, 0.75));
+  drives.run();
   SocketCanBus bus(o);
   ASSERT_NO_THROW(bus.start());
 
@@ -362,12 +366,17 @@ TEST(SocketCanLink, SocketCanBusAgainstDrivesOnVcan) {
   bus.stop();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   drives.stop();
+  const sim::Cia402DriveEmulator& d1 = *drives.drives().cia402(0);
+  const sim::MitActuatorEmulator& m3 = *drives.drives().mit(2);
+  EXPECT_EQ(d1.position_actual(), 1000);
+  EXPECT_EQ(drives.drives().cia402(1)->position_actual(), 2000);
   // 1 N·m at rated 2 N·m, gear 1: 500 per mille; then shutdown and zero torque on stop.
-  EXPECT_EQ(drives.fake().drives[0].sm.state(), protocol::cia402::State::kReadyToSwitchOn);
-  EXPECT_GT(drives.fake().drives[0].rpdos, 150);
-  EXPECT_EQ(drives.fake().drives[0].target_torque, 0);
-  EXPECT_FALSE(drives.fake().motors[0].motor_mode);
-  EXPECT_GT(drives.fake().motors[0].commands, 150);
+  EXPECT_EQ(d1.power_state(), protocol::cia402::State::kReadyToSwitchOn);
+  EXPECT_GT(d1.counters().rpdos, 150u);
+  EXPECT_EQ(d1.target_torque(), 0);
+  EXPECT_EQ(d1.applied_torque_per_mille(), 0);
+  EXPECT_FALSE(m3.motor_mode());
+  EXPECT_GT(m3.counters().commands, 150u);
 }
 
 }  // namespace
