@@ -95,15 +95,9 @@ int run_plantd_process(const PlantdOptions& options) {
   for (const auto& i : setup.interfaces) interfaces += (interfaces.empty() ? "" : ", ") + i;
   std::cerr << fmt::format("ctracc-plantd: {} drives on {} from {}\n{}\n", drives.dof(), interfaces,
                            config.file, setup.description);
-  const sim::InjectedFaults& f = drives.options().settings.faults;
-  if (f.drop_fraction > 0 || f.delay_s > 0 || f.silent_joint >= 0 || f.fault_joint >= 0 ||
-      f.stop_after_s < sim::InjectedFaults::kNever) {
-    std::cerr << fmt::format(
-        "ctracc-plantd: fault schedule (s from the first cyclic exchange): drop {:g} from {:g}, "
-        "delay {:g} s from {:g}, silence joint {} from {:g}, fault joint {} code {:04X}h at "
-        "{:g}, stop at {:g}\n",
-        f.drop_fraction, f.drop_after_s, f.delay_s, f.delay_after_s, f.silent_joint + 1,
-        f.silent_after_s, f.fault_joint + 1, f.fault_code, f.fault_after_s, f.stop_after_s);
+  if (!setup.fault_schedule.empty()) {
+    std::cerr << "ctracc-plantd: injected faults (times in s from the first cyclic exchange):\n";
+    for (const std::string& line : setup.fault_schedule) std::cerr << "  " << line << '\n';
   }
   std::cerr << "ctracc-plantd: ready" << std::endl;
   SystemdNotifier notifier;

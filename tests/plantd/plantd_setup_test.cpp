@@ -1,6 +1,7 @@
 // ctracc-plantd's set-up from the daemon's YAML and its command line: the plant where the
 // trajectory starts, interface renaming, fault options over hal.plantd, the fault injections of
-// hal.plantd.faults and their errors, and the executable's exit statuses for bad input.
+// hal.plantd.faults (YAML and options) and their errors, the start-up log's fault schedule, and
+// the executable's exit statuses for bad input.
 
 #include "ctracc/app/plantd_setup.hpp"
 
@@ -120,6 +121,175 @@ TEST(PlantdSetup, FaultOptionSyntax) {
       EXPECT_NE(std::string(e.what()).find(b.error), std::string::npos) << e.what();
     }
   }
+}
+
+// The command-line forms of the injections of hal.plantd.faults (docs/CONFIG.md): joint 1 is a
+// CiA 402 drive, joint 2 an MIT actuator, as in socketcan_custom_pdo.yaml.
+TEST(PlantdSetup, DriveFaultInjectionOptionSyntax) {
+  const std::vector<hal::DriveProtocol> protocols = {hal::DriveProtocol::kCia402,
+                                                     hal::DriveProtocol::kMit};
+  sim::InjectedFaults f;
+  apply_fault_option(f, "silence", "2@power-on", 2, protocols);  // MIT too: it only transmits
+  EXPECT_EQ(f.silent_joint, 1);
+  EXPECT_TRUE(f.silent_from_power_on);
+  EXPECT_DOUBLE_EQ(f.silent_after_s, 0.0);
+  apply_fault_option(f, "silence", "1@2.5", 2, protocols);  // a time: no longer from power-on
+  EXPECT_EQ(f.silent_joint, 0);
+  EXPECT_FALSE(f.silent_from_power_on);
+  EXPECT_DOUBLE_EQ(f.silent_after_s, 2.5);
+
+  apply_fault_option(f, "mute-heartbeat", "1", 2, protocols);
+  EXPECT_EQ(f.mute_heartbeat_joint, 0);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 0.0);
+  EXPECT_EQ(f.mute_heartbeat_for_s, sim::InjectedFaults::kNever);
+  apply_fault_option(f, "mute-heartbeat", "1@1.5+0.25", 2, protocols);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 1.5);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_for_s, 0.25);
+  apply_fault_option(f, "mute-heartbeat", "1+2e+0", 2, protocols);  // an exponent's '+'
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 0.0);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_for_s, 2.0);
+  apply_fault_option(f, "mute-heartbeat", "1@1e+1", 2, protocols);  // FOR_S left out: kept
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 10.0);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_for_s, 2.0);
+
+  apply_fault_option(f, "mode-stuck", "1", 2, protocols);
+  EXPECT_EQ(f.mode_stuck_joint, 0);
+
+  apply_fault_option(f, "sdo-abort", "1:0x6060", 2, protocols);
+  EXPECT_EQ(f.sdo_abort_joint, 0);
+  EXPECT_EQ(f.sdo_abort_index, 0x6060);
+  EXPECT_EQ(f.sdo_abort_code, 0x08000000u);  // default: general error
+  apply_fault_option(f, "sdo-abort", "1:24666:0x06090030", 2, protocols);
+  EXPECT_EQ(f.sdo_abort_index, 0x605A);
+  EXPECT_EQ(f.sdo_abort_code, 0x06090030u);
+
+  apply_fault_option(f, "device-type", "1", 2, protocols);
+  EXPECT_EQ(f.device_type_joint, 0);
+  EXPECT_EQ(f.device_type, 0x191u);  // default: profile 401, an I/O module
+  apply_fault_option(f, "device-type", "1:0xFFFFFFFF", 2, protocols);
+  EXPECT_EQ(f.device_type, 0xFFFFFFFFu);
+  apply_fault_option(f, "device-type", "1:0", 2, protocols);
+  EXPECT_EQ(f.device_type, 0u);
+
+  // Without the protocols (unknown), joint 2 is taken.
+  apply_fault_option(f, "mode-stuck", "2", 2);
+  EXPECT_EQ(f.mode_stuck_joint, 1);
+
+  const char* const mit = "joint 2 is an MIT joint; this fault needs a CiA 402 drive";
+  const struct {
+    const char* option;
+    const char* value;
+    std::string error;
+  } bad[] = {
+      {"silence", "x@power-on", "--silence x@power-on: 'x' is not a non-negative integer"},
+      {"silence", "1@power", "--silence 1@power: 'power' is not a number"},
+      {"silence", "3@power-on", "--silence 3@power-on: 3 is outside [1, 2]"},
+      {"mute-heartbeat", "2", std::string("--mute-heartbeat 2: ") + mit},
+      {"mute-heartbeat", "3", "--mute-heartbeat 3: 3 is outside [1, 2]"},
+      {"mute-heartbeat", "1+0",
+       "--mute-heartbeat 1+0: FOR_S must be > 0 (leave +FOR_S out for ever)"},
+      {"mute-heartbeat", "1+x", "--mute-heartbeat 1+x: 'x' is not a number"},
+      {"mute-heartbeat", "1@-1", "--mute-heartbeat 1@-1: -1 is outside [0, 1e+09]"},
+      {"mute-heartbeat", "1+0.5@2", "--mute-heartbeat 1+0.5@2: '0.5@2' is not a number"},
+      {"mode-stuck", "2", std::string("--mode-stuck 2: ") + mit},
+      {"mode-stuck", "0", "--mode-stuck 0: 0 is outside [1, 2]"},
+      {"mode-stuck", "", "--mode-stuck : '' is not a non-negative integer"},
+      {"sdo-abort", "1", "--sdo-abort 1: give JOINT:INDEX[:CODE]; the object INDEX is missing"},
+      {"sdo-abort", "1:", "--sdo-abort 1:: '' is not a non-negative integer"},
+      {"sdo-abort", "1:0", "--sdo-abort 1:0: 0 is outside [1, 65535]"},
+      {"sdo-abort", "1:0x10000", "--sdo-abort 1:0x10000: 65536 is outside [1, 65535]"},
+      {"sdo-abort", "1:0x6060:0", "--sdo-abort 1:0x6060:0: 0 is outside [1, 4294967295]"},
+      {"sdo-abort", "1:0x6060:0x100000000",
+       "--sdo-abort 1:0x6060:0x100000000: 4294967296 is outside [1, 4294967295]"},
+      {"sdo-abort", "1:0x6060:x", "--sdo-abort 1:0x6060:x: 'x' is not a non-negative integer"},
+      {"sdo-abort", "2:0x6060", std::string("--sdo-abort 2:0x6060: ") + mit},
+      {"sdo-abort", "3:0x6060", "--sdo-abort 3:0x6060: 3 is outside [1, 2]"},
+      {"device-type", "2", std::string("--device-type 2: ") + mit},
+      {"device-type", "1:-1", "--device-type 1:-1: '-1' is not a non-negative integer"},
+      {"device-type", "1:0x100000000",
+       "--device-type 1:0x100000000: 4294967296 is outside [0, 4294967295]"},
+  };
+  for (const auto& b : bad) {
+    sim::InjectedFaults before;
+    try {
+      apply_fault_option(before, b.option, b.value, 2, protocols);
+      ADD_FAILURE() << b.option << " " << b.value << " accepted";
+    } catch (const PlantdUsageError& e) {
+      EXPECT_EQ(std::string(e.what()), b.error);
+    }
+  }
+}
+
+// The options over the YAML's injections, and the start-up log's account of the effective ones.
+TEST(PlantdSetup, DriveFaultInjectionOptionsOverrideTheYamlAndAreLogged) {
+  const std::string plantd = "    rated_torque_Nm: [2.5, 1.5]";
+  config::test::VariantFile v(
+      kDir + "socketcan_cia402.yaml",
+      {{plantd, plantd + "\n    faults:\n"
+                         "      silence: {joint: 1, after_s: 4}\n"
+                         "      mute_heartbeat: {joint: 1, after_s: 1.5, for_s: 0.25}\n"
+                         "      sdo_abort: {joint: 1, index: 0x6060, code: 0x06090030}\n"}});
+  const config::Config c = config::load_config_file(v.path());
+  PlantdOptions o;
+  o.faults = {{"silence", "2@power-on"},    {"mute-heartbeat", "2@3"},
+              {"mode-stuck", "1"},          {"sdo-abort", "2:0x605A"},
+              {"device-type", "1:0x20192"}, {"drive-fault", "1:0x3210@2"},
+              {"stop-after", "9"}};
+  const PlantdSetup s = make_plantd(c, o);
+  const sim::InjectedFaults& f = s.drives->options().settings.faults;
+  EXPECT_EQ(f.silent_joint, 1);
+  EXPECT_TRUE(f.silent_from_power_on);
+  EXPECT_EQ(f.mute_heartbeat_joint, 1);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_after_s, 3.0);
+  EXPECT_DOUBLE_EQ(f.mute_heartbeat_for_s, 0.25);  // the YAML's, FOR_S left out
+  EXPECT_EQ(f.mode_stuck_joint, 0);
+  EXPECT_EQ(f.sdo_abort_joint, 1);
+  EXPECT_EQ(f.sdo_abort_index, 0x605A);
+  EXPECT_EQ(f.sdo_abort_code, 0x06090030u);  // the YAML's, CODE left out
+  EXPECT_EQ(f.device_type_joint, 0);
+  EXPECT_EQ(f.device_type, 0x20192u);
+  EXPECT_EQ(s.fault_schedule,
+            (std::vector<std::string>{
+                "silence: joint 2 (joint2) from power-on (not even a boot-up message)",
+                "mute heartbeat: joint 2 (joint2) produces no heartbeat from 3 s for 0.25 s",
+                "mode stuck: joint 1 (joint1) from power-on (6061h stays 0 \"no mode\" whatever "
+                "6060h says)",
+                "SDO abort: joint 2 (joint2) from power-on aborts every download to 605Ah with "
+                "06090030h (invalid value for parameter (download only))",
+                "device type: joint 1 (joint1) reports 00020192h as its 1000h",
+                "drive fault: joint 1 (joint1) at 2 s, code 3210h",
+                "stop: no drive transmits anything from 9 s",
+            }));
+  // None: nothing to log.
+  EXPECT_TRUE(make_plantd(config::load_config_file(kDir + "socketcan_cia402.yaml"), {})
+                  .fault_schedule.empty());
+}
+
+// Each line of the log, alone; a silence at a time, a mute for ever, the reply faults.
+TEST(PlantdSetup, FaultScheduleLines) {
+  std::vector<hal::SocketCanJointOptions> joints(2);
+  joints[0].name = "shoulder";
+  sim::InjectedFaults f;
+  f.drop_fraction = 0.2;
+  f.drop_after_s = 1.5;
+  f.seed = 7;
+  f.delay_s = 0.05;
+  f.delay_after_s = 2;
+  f.silent_joint = 0;
+  f.silent_after_s = 3;
+  f.mute_heartbeat_joint = 1;
+  f.sdo_abort_joint = 0;
+  f.sdo_abort_index = 0x1017;
+  EXPECT_EQ(describe_faults(f, joints),
+            (std::vector<std::string>{
+                "drop replies: 0.2 of the cyclic replies from 1.5 s (seed 7)",
+                "delay replies: every cyclic reply 0.05 s late from 2 s",
+                "silence: joint 1 (shoulder) from 3 s",
+                "mute heartbeat: joint 2 produces no heartbeat from 0 s for ever",
+                "SDO abort: joint 1 (shoulder) from power-on aborts every download to 1017h "
+                "with 08000000h (general error)",
+            }));
+  EXPECT_TRUE(describe_faults({}, joints).empty());
 }
 
 // The drive-side faults of hal.plantd.faults reach the emulation (docs/CONFIG.md); joint 1 is a
@@ -262,10 +432,36 @@ TEST(PlantdExecutable, ExitStatusesForBadInput) {
     EXPECT_EQ(status, 1) << out;
     EXPECT_NE(out.find("CAN interface 'nosuchcan0'"), std::string::npos) << out;
   }
+  // The injections' options: the same exit status and message as apply_fault_option's.
+  const struct {
+    std::string args;
+    std::string error;
+  } bad[] = {
+      {cfg + " --silence 2@power", "--silence 2@power: 'power' is not a number"},
+      {cfg + " --mute-heartbeat 1+0",
+       "--mute-heartbeat 1+0: FOR_S must be > 0 (leave +FOR_S out for ever)"},
+      {cfg + " --mode-stuck 3", "--mode-stuck 3: 3 is outside [1, 2]"},
+      {cfg + " --sdo-abort 2",
+       "--sdo-abort 2: give JOINT:INDEX[:CODE]; the object INDEX is missing"},
+      {cfg + " --sdo-abort 2:0x6060:0", "--sdo-abort 2:0x6060:0: 0 is outside [1, 4294967295]"},
+      {cfg + " --device-type 1:0x100000000",
+       "--device-type 1:0x100000000: 4294967296 is outside [0, 4294967295]"},
+      {" --config " + kDir + "socketcan_custom_pdo.yaml --mode-stuck 2",
+       "--mode-stuck 2: joint 2 is an MIT joint; this fault needs a CiA 402 drive"},
+  };
+  for (const auto& b : bad) {
+    const auto [status, out] = run_plantd(b.args);
+    EXPECT_EQ(status, 2) << b.args << ": " << out;
+    EXPECT_EQ(out, b.error + "\n") << b.args;
+  }
   {
     const auto [status, out] = run_plantd("--help");
     EXPECT_EQ(status, 0);
-    EXPECT_NE(out.find("--drive-fault"), std::string::npos) << out;
+    for (const char* option :
+         {"--drive-fault", "--mute-heartbeat", "--mode-stuck", "--sdo-abort", "--device-type"})
+      EXPECT_NE(out.find(option), std::string::npos) << option << "\n" << out;
+    EXPECT_NE(out.find("--silence JOINT[@T|@power-on]"), std::string::npos) << out;
+    EXPECT_NE(out.find("--sdo-abort JOINT:INDEX[:CODE]"), std::string::npos) << out;
   }
 }
 
