@@ -394,6 +394,46 @@ TEST(PlantdVcan, Cia402DroppedRepliesAreRiddenThrough) {
   EXPECT_EQ(out.find("replies dropped 0,"), std::string::npos) << out;
 }
 
+// A drive that fails the host's start-up from power-on (an injection of hal.plantd.faults, here
+// through plantd's command line): ctraccd does not start (exit status 1, kExitRuntime) and its
+// standard error names the joint, its node and what was wrong. plantd's start-up log names the
+// injection; it goes on running for the next host.
+void start_fails(const std::string& name, std::vector<std::string> fault_args,
+                 const std::string& injected, const std::string& error) {
+  Pair pair(name);
+  ChildProcess& p = pair.start_plantd(kCia402, std::move(fault_args));
+  EXPECT_NE(p.err().find(injected), std::string::npos) << p.err();
+  ChildProcess& d = pair.start_daemon(kCia402, {"--enable"});
+  EXPECT_EQ(d.wait_exit(30.0), 1) << d.err();
+  EXPECT_NE(d.err().find(error), std::string::npos) << d.err();
+  std::cout << name << ": " << d.err();
+  EXPECT_TRUE(p.running());
+  EXPECT_EQ(p.terminate(5.0), 0);
+}
+
+// The host writes 6060h = 10 (cyclic synchronous torque) at start, before any other download;
+// the drive's abort reaches the daemon's error with its CiA 301 text.
+TEST(PlantdVcan, Cia402SdoAbortFailsTheStart) {
+  REQUIRE_VCAN();
+  start_fails("sdo_abort", {"--sdo-abort", "2:0x6060"},
+              "SDO abort: joint 2 (joint2) from power-on aborts every download to 6060h with "
+              "08000000h (general error)",
+              "ctraccd: joint 'joint2' (node 2 on vcan0): SDO write 6060h:00 = 10 (modes of "
+              "operation: cyclic synchronous torque): aborted by the drive with 08000000h "
+              "(general error)");
+}
+
+// A drive that takes 6060h but never switches: the host's check of 6061h after the power state
+// machine fails the start (0 "no mode", not 10).
+TEST(PlantdVcan, Cia402ModeStuckFailsTheStart) {
+  REQUIRE_VCAN();
+  start_fails("mode_stuck", {"--mode-stuck", "1"},
+              "mode stuck: joint 1 (joint1) from power-on (6061h stays 0 \"no mode\" whatever "
+              "6060h says)",
+              "ctraccd: joint 'joint1' (node 1 on vcan0): modes of operation display 6061h is 0, "
+              "not 10 (cyclic synchronous torque)");
+}
+
 // The drives' heartbeat consumer: ctraccd killed with SIGKILL (no stop) -> both drives fault
 // with EMCY 8130h; a new ctraccd (cia402.fault_reset: true) resets them and tracks again.
 TEST(PlantdVcan, Cia402DrivesStopWhenTheDaemonDiesAndARestartResetsThem) {

@@ -139,6 +139,12 @@ if(TARGET test_plantd_vcan)
     COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*:PlantdVcan.Cia402Sdo*
     FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
   set_tests_properties(vcan_plantd_motion PROPERTIES PROCESSORS 2)
+  # Drives that fail the daemon's start from power-on (SDO abort, mode stuck): ctraccd exits 1
+  # naming the joint, its node and what was wrong.
+  ctracc_add_vcan_test(vcan_plantd_start_faults
+    COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.*FailsTheStart
+    FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
+  set_tests_properties(vcan_plantd_start_faults PROPERTIES PROCESSORS 2)
   # candump beside the pair: the captures of docs/PROTOCOLS.md land in <build>/tests/vcan/
   # plantd-capture/candump_{cia402,mit}.log.
   if(CTRACC_CANDUMP)
