@@ -1,5 +1,14 @@
 find_package(GTest REQUIRED)
 
+# Under ASan + UBSan the tests' own code is compiled at -O1 (after the flavour's -O2, so it
+# wins): that build is the longest stage of scripts/test, and gcc takes 40 % less time on a
+# test file at -O1 (tests/control/riccati_test.cpp: 75 s at -O2, 46 s at -O1, -g1, measured).
+# What the tests exercise (the libraries, ctraccd, ctracc-plantd) keeps -O2: the process tests'
+# 1 kHz loops need it under the sanitizers (scripts/build, "asan").
+if(CTRACC_SANITIZE)
+  add_compile_options(-O1)
+endif()
+
 # Allocation counter shared by every test (tests/support/allocation_counter.hpp).
 add_library(ctracc_test_support OBJECT support/allocation_counter.cpp)
 target_include_directories(ctracc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)

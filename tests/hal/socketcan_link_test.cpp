@@ -339,7 +339,10 @@ TEST(SocketCanLink, SocketCanBusAgainstDrivesOnVcan) {
   w.mit.master_id = 0x010;  // not 0x000: CANopen drives share the bus
   o.joints.push_back(w);
   o.response_timeout_s = 1.0;  // slow virtual machines
-  o.loop_rate_hz = 500;        // two CiA 402 drives and an MIT actuator: 958 bits per tick
+  // Two CiA 402 drives and an MIT actuator: 958 bits per tick. 200 Hz, not faster: the drives'
+  // thread integrates the plant at every SYNC, and in the one-vCPU VM under ASan it answered
+  // within a 2 ms tick only 33 times in 200 (the scripted drives it replaced did no dynamics).
+  o.loop_rate_hz = 200;
   // The drives at 1000 and 2000 counts (of 4000 per revolution), the actuator at 0.75 rad.
   VcanDrives drives(o.joints, Eigen::Vector3d(0.5 * 3.14159265358979, 3.14159265358979, 0.75));
   drives.run();
@@ -351,7 +354,7 @@ TEST(SocketCanLink, SocketCanBusAgainstDrivesOnVcan) {
   tau << 1.0, -1.0, 0.5;
   int ok = 0;
   for (int k = 0; k < 200; ++k) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
     if (bus.read(s) == BusStatus::kOk) ++ok;
     EXPECT_NE(bus.write(tau), BusStatus::kBusError);
   }
