@@ -1,13 +1,14 @@
 cmake_minimum_required(VERSION 3.25)
+# Default build type and Release flags, applied only where the user gives none.
+if(NOT DEFINED CMAKE_USER_MAKE_RULES_OVERRIDE_CXX)
+  set(CMAKE_USER_MAKE_RULES_OVERRIDE_CXX ${CMAKE_CURRENT_SOURCE_DIR}/cmake/CtraccFlagDefaults.cmake)
+endif()
 project(ctracc VERSION 0.1.0 DESCRIPTION "Real-time CTRACC joint-servo controller daemon" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
-if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
-endif()
 
 option(CTRACC_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
 option(CTRACC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

@@ -11,7 +11,5 @@ function(ctracc_add_bench name)
 endfunction()
 
 foreach(dir model control rt hal stream)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

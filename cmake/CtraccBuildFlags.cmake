@@ -5,10 +5,8 @@
 # The check is one branch per allocation; outside tests allocation stays allowed.
 add_compile_definitions(EIGEN_RUNTIME_NO_MALLOC)
 
-# -O2 rather than CMake's -O3 for Release: gcc 12 at -O3 emits false -Wrestrict and
-# -Wmaybe-uninitialized warnings inside libstdc++'s std::string (gcc PR 105329, 105651), which
-# -Werror would turn into build failures. Debian builds its libraries (KDL among them) with -O2.
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags" FORCE)
+# The default build type and Release flags (-O2) are in CtraccFlagDefaults.cmake: CMake has to
+# read them before project() creates the cache entries, so that a user's value is kept.
 
 add_library(ctracc_build_flags INTERFACE)
 target_compile_options(ctracc_build_flags INTERFACE
@@ -70,4 +68,19 @@ function(ctracc_module name)
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
   target_link_libraries(ctracc_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS}
                         ctracc_build_flags)
+endfunction()
+
+# ctracc_hot_path_sources(TARGET FILE ...): the per-tick hot path's sources of TARGET at -O3 in
+# every optimised build type (Release, RelWithDebInfo; per configuration with a multi-config
+# generator), after the build type's own -O2. Debug and MinSizeRel keep their flags. A file that
+# is not a source of TARGET is an error, so that a renamed file cannot lose -O3 unnoticed.
+function(ctracc_hot_path_sources target)
+  get_target_property(sources ${target} SOURCES)
+  foreach(file IN LISTS ARGN)
+    if(NOT file IN_LIST sources)
+      message(FATAL_ERROR "ctracc_hot_path_sources: ${file} is not a source of ${target}")
+    endif()
+  endforeach()
+  set_property(SOURCE ${ARGN} TARGET_DIRECTORY ${target} APPEND
+               PROPERTY COMPILE_OPTIONS $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
 endfunction()

@@ -25,10 +25,6 @@ set(CTRACC_HAL_SOURCES
   protocol/sdo.cpp
   protocol/sdo_transfer.cpp
   protocol/sync.cpp)
-# The in-process simulated bus is written by the sim owner; build it when it is there.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sim_bus.cpp)
-  list(APPEND CTRACC_HAL_SOURCES sim_bus.cpp)
-endif()
 
 ctracc_module(hal
   SOURCES ${CTRACC_HAL_SOURCES}

@@ -48,7 +48,5 @@ add_test(NAME citation_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-citatio
 set_tests_properties(citation_check PROPERTIES LABELS "unit;no_sanitizer")
 
 foreach(dir client model control traj rt telemetry safety hal sim config app ops integration plantd vcan)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+  add_subdirectory(${dir})
 endforeach()

@@ -4,7 +4,8 @@ ctracc_module(app
           daemon_state_machine.cpp daemon_loop.cpp reload_plan.cpp state_dir_lock.cpp seconds_option.cpp
           metrics_report.cpp analysis_commands.cpp loop_snapshot.cpp daemon.cpp daemon_sdo.cpp daemon_process.cpp
           loop_event.cpp event_log.cpp unix_listener.cpp control_socket_server.cpp stream_channel.cpp stream_server.cpp control_client.cpp sdo_value.cpp status_text.cpp systemd_notifier.cpp
-          theta_store.cpp simulated_robot.cpp ${PROJECT_BINARY_DIR}/generated/build_info.cpp
+          theta_store.cpp simulated_robot.cpp plantd_setup.cpp plantd_process.cpp
+          ${PROJECT_BINARY_DIR}/generated/build_info.cpp
   PUBLIC_DEPS ctracc::client ctracc::model ctracc::control ctracc::config ctracc::safety ctracc::sim ctracc::traj
               ctracc::telemetry ctracc::hal ctracc::rt nlohmann_json::nlohmann_json
   PRIVATE_DEPS fmt::fmt spdlog::spdlog PkgConfig::SYSTEMD)
@@ -26,7 +27,6 @@ include(${PROJECT_SOURCE_DIR}/systemd/install.cmake)
 
 # ctracc-plantd: the drives of hal.socketcan emulated on CAN interfaces (logic in sim/ and in
 # plantd_setup.cpp / plantd_process.cpp, so that tests reach it).
-target_sources(ctracc_app PRIVATE plantd_setup.cpp plantd_process.cpp)
 add_executable(ctracc-plantd ctracc_plantd_main.cpp)
 target_link_libraries(ctracc-plantd PRIVATE ctracc::app CLI11::CLI11 ctracc_build_flags)
 install(TARGETS ctracc-plantd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

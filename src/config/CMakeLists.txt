@@ -9,13 +9,11 @@ ctracc_module(config
     teach_section.cpp
     reference_limit_check.cpp
     safety_section.cpp
+    socketcan_section.cpp
     trajectory_section.cpp
     value_text.cpp
     yaml_document.cpp
     yaml_reader.cpp
     yaml_text_limits.cpp
-  PUBLIC_DEPS ctracc::control ctracc::model ctracc::safety ctracc::sim ctracc::traj
+  PUBLIC_DEPS ctracc::control ctracc::model ctracc::safety ctracc::sim ctracc::traj ctracc::hal
   PRIVATE_DEPS ctracc::telemetry yaml-cpp fmt::fmt)
-# hal.socketcan / hal.plantd (the drives on the CAN bus and their emulation).
-target_sources(ctracc_config PRIVATE socketcan_section.cpp)
-target_link_libraries(ctracc_config PUBLIC ctracc::hal)

@@ -14,7 +14,4 @@ ctracc_module(control
 # The per-tick hot path (Ctracc::update and the rule bases): at -O3 gcc vectorises the plain
 # loops over Θ and the basis (-O2's very-cheap cost model leaves them scalar). See
 # bench/control/ctracc_bench.cpp.
-if(CMAKE_BUILD_TYPE STREQUAL "Release")
-  set_source_files_properties(ctracc.cpp fuzzy_basis.cpp adaptive_fuzzy_bound.cpp
-                              PROPERTIES COMPILE_OPTIONS "-O3")
-endif()
+ctracc_hot_path_sources(ctracc_control ctracc.cpp fuzzy_basis.cpp adaptive_fuzzy_bound.cpp)

@@ -11,7 +11,4 @@ ctracc_module(model
 
 # The recursive algorithms are the per-tick hot path: at -O3 gcc inlines Eigen's small fixed-size
 # products that it leaves as calls at -O2 (measured with callgrind: docs/BENCHMARKS.md).
-if(CMAKE_BUILD_TYPE STREQUAL "Release")
-  set_source_files_properties(crba.cpp rnea.cpp joint_poses.cpp forward_dynamics.cpp
-                              PROPERTIES COMPILE_OPTIONS "-O3")
-endif()
+ctracc_hot_path_sources(ctracc_model crba.cpp rnea.cpp joint_poses.cpp forward_dynamics.cpp)
