@@ -1,22 +1,22 @@
 #include "ctracc/app/daemon_process.hpp"
 
 #include <fmt/format.h>
-#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
-#include <sys/signalfd.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include "ctracc/app/control_socket_server.hpp"
+#include "ctracc/app/signal_wait.hpp"
 #include "ctracc/app/stream_server.hpp"
 #include "ctracc/app/systemd_notifier.hpp"
 #include "ctracc/config/config_error.hpp"
@@ -64,22 +64,18 @@ int run_daemon_process(const DaemonOptions& options) {
   // Human logs go to standard error (the journal under systemd); standard output carries only
   // the final statistics.
   spdlog::set_default_logger(spdlog::stderr_color_mt("ctraccd"));
-  // Signals are taken synchronously by this thread (signalfd); every thread created from here
-  // on inherits the mask, so none of them is interrupted.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Signals are taken synchronously by this thread; every thread created from here on inherits
+  // the mask, so none of them is interrupted.
+  std::unique_ptr<SignalWait> signals;
+  try {
+    signals = std::make_unique<SignalWait>(std::initializer_list<int>{SIGTERM, SIGINT, SIGHUP});
+  } catch (const std::exception& e) {
+    std::cerr << "ctraccd: " << e.what() << '\n';
+    return kExitRuntime;
+  }
   // A telemetry log or client that is a pipe whose reader has gone must be an error return
   // (EPIPE, counted), not the end of a daemon holding an arm.
   signal(SIGPIPE, SIG_IGN);
-  const int signal_fd = signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK);
-  if (signal_fd < 0) {
-    std::cerr << "ctraccd: signalfd: " << std::strerror(errno) << '\n';
-    return kExitRuntime;
-  }
 
   config::Config config;
   try {
@@ -87,7 +83,6 @@ int run_daemon_process(const DaemonOptions& options) {
     config::validate_controller(config);
   } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';
-    close(signal_fd);
     return kExitBadConfig;
   }
 
@@ -148,33 +143,29 @@ int run_daemon_process(const DaemonOptions& options) {
       stop_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
     };
     while (daemon.loop_running()) {
-      pollfd p{signal_fd, POLLIN, 0};
-      const int ready = poll(&p, 1, 20);
-      if (ready > 0) {
-        signalfd_siginfo info{};
-        while (read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
-          const char* name = info.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT";
-          if (info.ssi_signo == SIGHUP) {
-            if (stopping) {
-              spdlog::warn("SIGHUP: reload refused: the daemon is stopping");
-              continue;
-            }
-            notifier.reloading("SIGHUP");
-            const nlohmann::json reply = daemon.reload();
-            notifier.ready();
-            if (!reply.value("ok", false))
-              spdlog::warn("SIGHUP: reload refused: {}", reply.value("error", ""));
-          } else if (!stopping) {
-            spdlog::info("ctraccd: {}: stopping (a second one ends the loop at once)", name);
-            notifier.stopping("ramping the torque to zero");
-            daemon.request_stop();
-            stopping = true;
-            stop_deadline = std::chrono::steady_clock::now() +
-                            std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                std::chrono::duration<double>(daemon.stop_bound_s()));
-          } else {
-            stop_now(fmt::format("second {}", name).c_str());
+      // 20 ms: how late the loop's end, the watchdog and the status line are noticed.
+      for (int s = signals->wait(std::chrono::milliseconds(20)); s != 0; s = signals->take()) {
+        const std::string name = signal_name(s);
+        if (s == SIGHUP) {
+          if (stopping) {
+            spdlog::warn("SIGHUP: reload refused: the daemon is stopping");
+            continue;
           }
+          notifier.reloading("SIGHUP");
+          const nlohmann::json reply = daemon.reload();
+          notifier.ready();
+          if (!reply.value("ok", false))
+            spdlog::warn("SIGHUP: reload refused: {}", reply.value("error", ""));
+        } else if (!stopping) {
+          spdlog::info("ctraccd: {}: stopping (a second one ends the loop at once)", name);
+          notifier.stopping("ramping the torque to zero");
+          daemon.request_stop();
+          stopping = true;
+          stop_deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                              std::chrono::duration<double>(daemon.stop_bound_s()));
+        } else {
+          stop_now(fmt::format("second {}", name).c_str());
         }
       }
       const auto now = std::chrono::steady_clock::now();
@@ -213,7 +204,6 @@ int run_daemon_process(const DaemonOptions& options) {
     std::cerr << "ctraccd: " << e.what() << '\n';
     status = kExitRuntime;
   }
-  close(signal_fd);
   return status;
 }
 

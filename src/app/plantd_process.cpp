@@ -4,18 +4,19 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
-#include <sys/signalfd.h>
 #include <time.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <vector>
 
+#include "ctracc/app/signal_wait.hpp"
 #include "ctracc/app/systemd_notifier.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/hal/can/socketcan_transport.hpp"
@@ -44,14 +45,12 @@ std::string vector_text(const Eigen::VectorXd& v) {
 }  // namespace
 
 int run_plantd_process(const PlantdOptions& options) {
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-  const int signal_fd = signalfd(-1, &signals, SFD_CLOEXEC | SFD_NONBLOCK);
-  if (signal_fd < 0) {
-    std::cerr << "ctracc-plantd: signalfd: " << std::strerror(errno) << '\n';
+  // SIGTERM/SIGINT end the emulation loop at its next wake-up (signalfd, beside the CAN sockets).
+  std::unique_ptr<SignalWait> signals;
+  try {
+    signals = std::make_unique<SignalWait>(std::initializer_list<int>{SIGTERM, SIGINT});
+  } catch (const std::exception& e) {
+    std::cerr << "ctracc-plantd: " << e.what() << '\n';
     return kPlantdExitRuntime;
   }
 
@@ -62,7 +61,6 @@ int run_plantd_process(const PlantdOptions& options) {
     setup = make_plantd(config, options);
   } catch (const std::exception& e) {
     std::cerr << e.what() << '\n';
-    close(signal_fd);
     return kPlantdExitBadConfig;
   }
 
@@ -80,7 +78,6 @@ int run_plantd_process(const PlantdOptions& options) {
     transport = std::make_unique<hal::can::SocketCanTransport>(std::move(t));
   } catch (const std::exception& e) {
     std::cerr << "ctracc-plantd: " << e.what() << '\n';
-    close(signal_fd);
     return kPlantdExitRuntime;
   }
   if (options.fifo_priority > 0) {
@@ -106,7 +103,7 @@ int run_plantd_process(const PlantdOptions& options) {
   std::vector<pollfd> fds;
   for (std::size_t i = 0; i < transport->interface_count(); ++i)
     fds.push_back({transport->native_handle(i), POLLIN, 0});
-  fds.push_back({signal_fd, POLLIN, 0});
+  fds.push_back({signals->fd(), POLLIN, 0});
   std::array<hal::can::CanFrame, 256> rx{}, tx{};
   std::array<sim::PlantDrives::Event, 64> events{};
   std::uint64_t send_failures = 0, receive_errors = 0;
@@ -127,9 +124,8 @@ int run_plantd_process(const PlantdOptions& options) {
       break;
     }
     if (fds.back().revents & POLLIN) {
-      signalfd_siginfo info{};
-      while (read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
-        stop_reason = info.ssi_signo == SIGTERM ? "SIGTERM" : "SIGINT";
+      for (int s = signals->take(); s != 0; s = signals->take()) {
+        stop_reason = signal_name(s);
         run = false;
       }
     }
@@ -166,7 +162,6 @@ int run_plantd_process(const PlantdOptions& options) {
     if (t >= end_ns) run = false;
   }
   notifier.stopping(stop_reason);
-  close(signal_fd);
 
   const sim::PlantDrivesCounters& c = drives.counters();
   rusage usage{};

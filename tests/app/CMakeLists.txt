@@ -15,3 +15,5 @@ target_compile_definitions(test_app_version PRIVATE CTRACC_EXPECTED_VERSION="${P
 add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd)
 ctracc_add_test(test_app_event_log SOURCES event_log_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_sdo_value SOURCES sdo_value_test.cpp LIBS ctracc::app LABELS unit)
+# The signalfd wait of ctraccd's and ctracc-plantd's process mains, with signals sent to itself.
+ctracc_add_test(test_app_signal_wait SOURCES signal_wait_test.cpp LIBS ctracc::app LABELS unit)
