@@ -36,6 +36,7 @@ pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
 
 # Modules, in dependency order (docs/ARCHITECTURE.md, "Modules"). Sources of `hal` and `sim` live in the
 # top-level folders of the same name; their headers, like every module's, in include/ctracc/<module>/.
+add_subdirectory(src/common)
 add_subdirectory(src/client)
 add_subdirectory(src/model)
 add_subdirectory(src/control)

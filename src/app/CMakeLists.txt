@@ -9,7 +9,7 @@ ctracc_module(app
           ${PROJECT_BINARY_DIR}/generated/build_info.cpp
   PUBLIC_DEPS ctracc::client ctracc::model ctracc::control ctracc::config ctracc::safety ctracc::sim ctracc::traj
               ctracc::telemetry ctracc::hal ctracc::rt nlohmann_json::nlohmann_json
-  PRIVATE_DEPS fmt::fmt spdlog::spdlog PkgConfig::SYSTEMD)
+  PRIVATE_DEPS ctracc::common fmt::fmt spdlog::spdlog PkgConfig::SYSTEMD)
 
 add_executable(ctracc ctracc_main.cpp)
 target_link_libraries(ctracc PRIVATE ctracc::app CLI11::CLI11 ctracc_build_flags)

@@ -1,6 +1,5 @@
 #include "ctracc/app/theta_store.hpp"
 
-#include <dirent.h>
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <sys/stat.h>
@@ -8,7 +7,6 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -16,8 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
-#include "ctracc/control/errors.hpp"
-#include "ctracc/control/rule_base_layout.hpp"
+#include "ctracc/common/atomic_file_write.hpp"
 #include "ctracc/telemetry/regular_file.hpp"
 
 namespace ctracc::app {
@@ -29,66 +26,8 @@ constexpr int kVersion = 1;
 // or hostile file can make the daemon read into memory.
 constexpr std::size_t kMaxThetaFileBytes = std::size_t{64} << 20;
 
-// Exact and locale-independent: the hexadecimal form of the double ("0x1.8p+1" → "1.8p+1").
-std::string exact(double v) {
-  if (v == 0.0) v = 0.0;  // -0 and +0 shape Θ alike
-  char buffer[64];
-  const auto r = std::to_chars(buffer, buffer + sizeof buffer, v, std::chars_format::hex);
-  return std::string(buffer, r.ptr);
-}
-
-std::string layout_text(const std::vector<control::RuleBaseOptions>& bases) {
-  std::string out = "ctracc theta layout 1\n";
-  out += fmt::format("rule_bases {}\n", bases.size());
-  for (std::size_t b = 0; b < bases.size(); ++b) {
-    const control::RuleBaseOptions& base = bases[b];
-    out += fmt::format("rule_base {} joints", b);
-    for (const std::size_t j : base.joints) out += fmt::format(" {}", j);
-    out += fmt::format(" inputs {}\n", base.inputs.size());
-    for (std::size_t i = 0; i < base.inputs.size(); ++i) {
-      const control::FuzzyInput& input = base.inputs[i];
-      out += fmt::format("input {} signal {} joint {} centres", i, control::to_string(input.signal),
-                         input.joint);
-      const auto& centres = input.membership.centres;
-      const auto& sigmas = input.membership.sigmas;
-      for (const double c : centres) out += " " + exact(c);
-      out += " sigmas";
-      // One σ for all labels means the same as that σ repeated per label.
-      if (sigmas.size() == 1) {
-        for (std::size_t k = 0; k < centres.size(); ++k) out += " " + exact(sigmas[0]);
-      } else {
-        for (const double s : sigmas) out += " " + exact(s);
-      }
-      out += "\n";
-    }
-  }
-  return out;
-}
-
-std::string fingerprint_of(const std::string& text) {
-  return fmt::format("fnv1a64:{:016x}", fnv1a64(text));
-}
-
 std::string errno_text(int error) {
   return std::strerror(error);
-}
-
-// Writes all of `data`, retrying short writes; errno on failure.
-bool write_all(int fd, const std::string& data) {
-  std::size_t done = 0;
-  while (done < data.size()) {
-    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    if (n == 0) {
-      errno = EIO;
-      return false;
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  return true;
 }
 
 std::string number_text(double v) {
@@ -104,76 +43,6 @@ std::string json_text(const nlohmann::json& value) {
 }
 
 }  // namespace
-
-std::uint64_t fnv1a64(std::string_view bytes) noexcept {
-  std::uint64_t hash = 14695981039346656037ull;
-  for (const char c : bytes) {
-    hash ^= static_cast<unsigned char>(c);
-    hash *= 1099511628211ull;
-  }
-  return hash;
-}
-
-std::string controller_layout_text(const control::CtraccOptions& options) {
-  if (options.control_case == control::ControlCase::kComputedTorque) return layout_text({});
-  if (!options.rule_bases.empty()) return layout_text(options.rule_bases);
-  return layout_text(control::single_rule_base(static_cast<std::size_t>(options.Kp.rows())));
-}
-
-std::string controller_fingerprint(const control::CtraccOptions& options) {
-  return fingerprint_of(controller_layout_text(options));
-}
-
-std::string controller_fingerprint(const control::Ctracc& controller) {
-  std::vector<control::RuleBaseOptions> bases;
-  for (std::size_t i = 0; i < controller.rule_base_count(); ++i) {
-    bases.push_back(controller.rule_base_layout(i));
-  }
-  return fingerprint_of(layout_text(bases));
-}
-
-std::vector<Eigen::VectorXd> controller_theta(const control::Ctracc& controller) {
-  std::vector<Eigen::VectorXd> theta;
-  for (std::size_t i = 0; i < controller.rule_base_count(); ++i) {
-    const control::AdaptiveFuzzyBound& base = controller.rule_base(i);
-    Eigen::VectorXd t(static_cast<Eigen::Index>(base.rule_count()));
-    base.theta(t);
-    theta.push_back(std::move(t));
-  }
-  return theta;
-}
-
-std::size_t set_controller_theta(control::Ctracc& controller, std::vector<Eigen::VectorXd> theta) {
-  if (theta.size() != controller.rule_base_count()) {
-    throw control::ControlOptionsError(
-        fmt::format("Theta of {} rule bases for a controller with {}", theta.size(),
-                    controller.rule_base_count()));
-  }
-  // Validate everything before changing anything: all rule bases or none.
-  std::size_t clipped = 0;
-  for (std::size_t i = 0; i < theta.size(); ++i) {
-    const control::AdaptiveFuzzyBound& base = controller.rule_base(i);
-    if (static_cast<std::size_t>(theta[i].size()) != base.rule_count()) {
-      throw control::ControlOptionsError(
-          fmt::format("Theta of rule base {} has {} values, the rule base {} rules", i,
-                      theta[i].size(), base.rule_count()));
-    }
-    const double cap = base.options().theta_max;
-    for (Eigen::Index l = 0; l < theta[i].size(); ++l) {
-      double& v = theta[i][l];
-      if (!std::isfinite(v) || v < 0.0) {
-        throw control::ControlOptionsError(
-            fmt::format("Theta of rule base {}, value {} is {}", i, l, number_text(v)));
-      }
-      if (v > cap) {
-        v = cap;
-        ++clipped;
-      }
-    }
-  }
-  for (std::size_t i = 0; i < theta.size(); ++i) controller.set_theta(i, theta[i]);
-  return clipped;
-}
 
 ThetaStore::ThetaStore(Options options) : options_(std::move(options)) {}
 
@@ -205,65 +74,18 @@ void ThetaStore::save(const std::string& fingerprint,
       {"rule_bases", std::move(bases)}};
   const std::string text = document.dump(1) + "\n";
 
-  const std::string& dir = options_.directory;
   if (options_.create_directory) {
+    const std::string& dir = options_.directory;
     if (::mkdir(dir.c_str(), 0750) != 0 && errno != EEXIST) {
       throw ThetaStoreError(
           fmt::format("{}: cannot create the state directory: {}", dir, errno_text(errno)));
     }
   }
-  // Leftovers of a save that was interrupted (e.g. by a power cut) are ours to remove.
-  const std::string temp_prefix = "." + options_.file_name + ".";
-  if (DIR* d = ::opendir(dir.c_str())) {
-    while (const dirent* entry = ::readdir(d)) {
-      const std::string name = entry->d_name;
-      if (name.rfind(temp_prefix, 0) == 0) ::unlinkat(::dirfd(d), name.c_str(), 0);
-    }
-    ::closedir(d);
+  try {
+    common::write_file_atomically(target, text, 0640);
+  } catch (const common::AtomicFileWriteError& e) {
+    throw ThetaStoreError(e.what());
   }
-
-  std::string temp = (std::filesystem::path(dir) / (temp_prefix + "XXXXXX")).string();
-  const int fd = ::mkstemp(temp.data());
-  if (fd < 0) {
-    throw ThetaStoreError(fmt::format("{}: cannot create a temporary file in {}: {}", target, dir,
-                                      errno_text(errno)));
-  }
-  auto fail = [&](const char* step) {
-    const int error = errno;
-    ::close(fd);
-    ::unlink(temp.c_str());
-    throw ThetaStoreError(
-        fmt::format("{}: not saved ({} of {} failed: {}); the previous file is "
-                    "unchanged",
-                    target, step, temp, errno_text(error)));
-  };
-  if (::fchmod(fd, 0640) != 0) fail("fchmod");
-  if (!write_all(fd, text)) fail("write");
-  if (::fsync(fd) != 0) fail("fsync");
-  if (::close(fd) != 0) {
-    const int error = errno;
-    ::unlink(temp.c_str());
-    throw ThetaStoreError(
-        fmt::format("{}: not saved (close of {} failed: {})", target, temp, errno_text(error)));
-  }
-  if (::rename(temp.c_str(), target.c_str()) != 0) {
-    const int error = errno;
-    ::unlink(temp.c_str());
-    throw ThetaStoreError(
-        fmt::format("{}: not saved (rename from {} failed: {}); the previous "
-                    "file is unchanged",
-                    target, temp, errno_text(error)));
-  }
-  // The rename is durable only once the directory entry is on disk.
-  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd < 0 || ::fsync(dir_fd) != 0) {
-    const int error = errno;
-    if (dir_fd >= 0) ::close(dir_fd);
-    throw ThetaStoreError(fmt::format(
-        "{}: written, but syncing the directory {} failed ({}): a power cut may lose it", target,
-        dir, errno_text(error)));
-  }
-  ::close(dir_fd);
 }
 
 ThetaLoadResult ThetaStore::load(const std::string& fingerprint,
@@ -407,14 +229,14 @@ ThetaLoadResult ThetaStore::load(const std::string& fingerprint,
   }
   std::size_t count = 0;
   for (const auto& t : theta) count += static_cast<std::size_t>(t.size());
-  result.reason = fmt::format("Theta restored from {} ({} rule base{}, {} values)", file,
-                              theta.size(), theta.size() == 1 ? "" : "s", count);
+  result.reason = fmt::format("Θ restored from {} ({} rule base{}, {} values)", file, theta.size(),
+                              theta.size() == 1 ? "" : "s", count);
   result.theta = std::move(theta);
   return result;
 }
 
 void ThetaStore::save(const control::Ctracc& controller) const {
-  save(controller_fingerprint(controller), controller_theta(controller));
+  save(control::controller_fingerprint(controller), control::controller_theta(controller));
 }
 
 ThetaLoadResult ThetaStore::restore(control::Ctracc& controller) const {
@@ -422,11 +244,11 @@ ThetaLoadResult ThetaStore::restore(control::Ctracc& controller) const {
   for (std::size_t i = 0; i < controller.rule_base_count(); ++i) {
     sizes.push_back(controller.rule_base(i).rule_count());
   }
-  ThetaLoadResult result = load(controller_fingerprint(controller), sizes);
+  ThetaLoadResult result = load(control::controller_fingerprint(controller), sizes);
   if (!result) return result;
   try {
-    result.clipped = set_controller_theta(controller, *result.theta);
-    result.theta = controller_theta(controller);  // as applied, capped
+    result.clipped = control::set_controller_theta(controller, *result.theta);
+    result.theta = control::controller_theta(controller);  // as applied, capped
   } catch (const std::exception& e) {
     result.reason = fmt::format("{}: rule_bases: not restored: {}", path(), e.what());
     result.theta.reset();

@@ -22,3 +22,9 @@ ctracc_add_test(test_control_teach_torque
   SOURCES teach_torque_test.cpp
   LIBS ctracc::control
   LABELS unit)
+
+# What gives Θ its meaning (the fingerprint) and Θ of all rule bases at once.
+ctracc_add_test(test_control_theta
+  SOURCES controller_fingerprint_test.cpp controller_theta_test.cpp
+  LIBS ctracc::control ctracc::model fmt::fmt
+  LABELS unit)

@@ -1,10 +1,10 @@
-// ThetaStore and the controller fingerprint: exact round trips, every way a file can be wrong,
-// and the old file surviving a save that fails half-way.
+// ThetaStore, the Θ file's schema: exact round trips, every way a file can be wrong, the old file
+// surviving a save that fails half-way, and what restore() says. The fingerprint and setting Θ
+// are tested in tests/control, the atomic replacement in tests/common.
 
 #include "ctracc/app/theta_store.hpp"
 
 #include <fcntl.h>
-#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -23,7 +23,6 @@
 #include <vector>
 
 #include "../app/run_command.hpp"
-#include "ctracc/control/errors.hpp"
 #include "ctracc/control/rule_base_layout.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "socket_test_support.hpp"
@@ -63,73 +62,6 @@ std::vector<std::string> leftovers(const std::string& dir) {
     if (name.rfind(".theta.json.", 0) == 0) names.push_back(name);
   }
   return names;
-}
-
-TEST(Fnv1a64, PublishedTestVectors) {
-  // From the FNV reference test suite (Fowler, Noll, Vo).
-  EXPECT_EQ(fnv1a64(""), 0xcbf29ce484222325ull);
-  EXPECT_EQ(fnv1a64("a"), 0xaf63dc4c8601ec8cull);
-  EXPECT_EQ(fnv1a64("foobar"), 0x85944171f73967e8ull);
-}
-
-TEST(ControllerFingerprint, CanonicalTextOfTheLayout) {
-  control::CtraccOptions o = control::paper_options(1);
-  control::RuleBaseOptions base;
-  base.inputs = {{control::FuzzySignal::kPosition, 0, {{-1.0, 1.0}, {0.5}}}};
-  base.joints = {0};
-  o.rule_bases = {base};
-  EXPECT_EQ(controller_layout_text(o),
-            "ctracc theta layout 1\n"
-            "rule_bases 1\n"
-            "rule_base 0 joints 0 inputs 1\n"
-            "input 0 signal q joint 0 centres -1p+0 1p+0 sigmas 1p-1 1p-1\n");
-  EXPECT_EQ(controller_fingerprint(o),
-            fmt::format("fnv1a64:{:016x}", fnv1a64(controller_layout_text(o))));
-  EXPECT_EQ(controller_fingerprint(o).size(), 8u + 16u);
-}
-
-TEST(ControllerFingerprint, ChangesWithTheLayoutOnly) {
-  const control::CtraccOptions paper = control::paper_options(2);
-  const std::string f = controller_fingerprint(paper);
-
-  control::CtraccOptions explicit_layout = paper;
-  explicit_layout.rule_bases = control::single_rule_base(2);
-  EXPECT_EQ(controller_fingerprint(explicit_layout), f) << "the default resolved";
-  control::CtraccOptions per_label = explicit_layout;
-  for (auto& input : per_label.rule_bases[0].inputs) {
-    input.membership.sigmas.assign(input.membership.centres.size(), 0.2124);
-  }
-  EXPECT_EQ(controller_fingerprint(per_label), f) << "one sigma = the same sigma per label";
-
-  control::CtraccOptions tuned = paper;  // gains and adaptation constants do not shape Θ
-  tuned.Kp *= 2.0;
-  tuned.Kv *= 1.5;
-  tuned.L = 5.0;
-  tuned.lambda = 0.1;
-  tuned.kappa = 3.0;
-  tuned.theta_max = 10.0;
-  tuned.xi = 0.5;
-  EXPECT_EQ(controller_fingerprint(tuned), f);
-  control::CtraccOptions case2 = paper;
-  case2.control_case = control::ControlCase::kAdaptiveFuzzy;
-  EXPECT_EQ(controller_fingerprint(case2), f) << "Cases 2 and 3 share the rule base";
-
-  control::CtraccOptions case1 = paper;
-  case1.control_case = control::ControlCase::kComputedTorque;
-  EXPECT_NE(controller_fingerprint(case1), f);
-  control::CtraccOptions centre = explicit_layout;
-  centre.rule_bases[0].inputs[1].membership.centres[4] = 1.01;
-  EXPECT_NE(controller_fingerprint(centre), f);
-  control::CtraccOptions sigma = explicit_layout;
-  sigma.rule_bases[0].inputs[0].membership.sigmas = {0.2125};
-  EXPECT_NE(controller_fingerprint(sigma), f);
-  control::CtraccOptions signal = explicit_layout;
-  signal.rule_bases[0].inputs[0].signal = control::FuzzySignal::kPositionError;
-  EXPECT_NE(controller_fingerprint(signal), f);
-  control::CtraccOptions per_joint = paper;
-  per_joint.rule_bases = control::per_joint_rule_bases(2);
-  EXPECT_NE(controller_fingerprint(per_joint), f);
-  EXPECT_NE(controller_fingerprint(control::paper_options(3)), controller_fingerprint(paper));
 }
 
 TEST(ThetaStore, RoundTripIsExact) {
@@ -384,57 +316,12 @@ TEST(ThetaStore, TheOldFileSurvivesAWriteThatFailsHalfWay) {
   EXPECT_TRUE(leftovers(dir.path()).empty()) << "the partial temporary file is removed";
 }
 
-TEST(ThetaStore, TheOldFileSurvivesAReadOnlyDirectory) {
-  TempDirectory dir;
-  ThetaStore store({dir.path(), "theta.json", false});
-  const std::string f = "fnv1a64:0123456789abcdef";
-  store.save(f, random_theta({25}, 9));
-  const std::string before = read_whole_file(store.path());
-  ASSERT_EQ(::chmod(dir.path().c_str(), 0555), 0);
-  // Root writes into any directory: the save runs in a child that drops to user nobody.
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    if (::geteuid() == 0 && (::setgid(65534) != 0 || ::setuid(65534) != 0)) _exit(3);
-    if (::access(dir.path().c_str(), W_OK) == 0) _exit(3);
-    try {
-      store.save(f, random_theta({25}, 10));
-    } catch (const ThetaStoreError& e) {
-      _exit(std::string(e.what()).find("cannot create a temporary file in " + dir.path()) !=
-                    std::string::npos
-                ? 0
-                : 2);
-    }
-    _exit(1);
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ::chmod(dir.path().c_str(), 0700);
-  ASSERT_TRUE(WIFEXITED(status));
-  if (WEXITSTATUS(status) == 3) GTEST_SKIP() << "cannot make the directory read-only for us";
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: saved into a read-only directory, 2: wrong message";
-  EXPECT_EQ(read_whole_file(store.path()), before);
-  EXPECT_TRUE(store.load(f, {25}));
-}
-
-TEST(ThetaStore, ARenameThatFailsLeavesNoTemporaryFile) {
-  TempDirectory dir;
-  fs::create_directories(dir.file("theta.json/occupied"));  // the target is a full directory
-  ThetaStore store({dir.path(), "theta.json", false});
-  try {
-    store.save("f", random_theta({3}, 11));
-    ADD_FAILURE() << "renamed over a directory";
-  } catch (const ThetaStoreError& e) {
-    EXPECT_NE(std::string(e.what()).find("rename from"), std::string::npos) << e.what();
-  }
-  EXPECT_TRUE(leftovers(dir.path()).empty());
-}
-
 TEST(ThetaStore, DirectoriesAndLeftovers) {
   TempDirectory dir;
   ThetaStore created({dir.file("state"), "theta.json", true});
   created.save("f", random_theta({3}, 12));
   EXPECT_EQ(test::file_mode(dir.file("state")) & 0750u, 0750u);
+  EXPECT_EQ(test::file_mode(created.path()), 0640u);
   EXPECT_TRUE(created.load("f", {3}));
 
   ThetaStore missing({dir.file("state-missing"), "theta.json", false});
@@ -479,6 +366,7 @@ TEST_F(ThetaStoreController, SaveAndRestoreAController) {
   const ThetaLoadResult r = store.restore(second);
   ASSERT_TRUE(r) << r.reason;
   EXPECT_EQ(r.clipped, 0u);
+  EXPECT_EQ(r.reason, "Θ restored from " + store.path() + " (1 rule base, 625 values)");
   EXPECT_EQ(controller_theta(second)[0], learned[0]);
 
   // Retuned gains keep Θ; a lower theta_max caps it.
@@ -492,9 +380,9 @@ TEST_F(ThetaStoreController, SaveAndRestoreAController) {
   for (Eigen::Index l = 0; l < learned[0].size(); ++l) above += learned[0][l] > 25.0 ? 1 : 0;
   EXPECT_GT(above, 0u);
   EXPECT_EQ(capped.clipped, above);
-  EXPECT_NE(capped.reason.find(std::to_string(above) + " values above theta_max capped"),
-            std::string::npos)
-      << capped.reason;
+  // The line the daemon logs says so.
+  EXPECT_EQ(capped.reason, "Θ restored from " + store.path() + " (1 rule base, 625 values); " +
+                               std::to_string(above) + " values above theta_max capped to it");
   EXPECT_EQ(controller_theta(third)[0], Eigen::VectorXd(learned[0].cwiseMin(25.0)));
 }
 
@@ -516,31 +404,6 @@ TEST_F(ThetaStoreController, AnotherLayoutStartsFromThetaInitial) {
   computed_torque.control_case = control::ControlCase::kComputedTorque;
   control::Ctracc ct = make(computed_torque);
   EXPECT_FALSE(store.restore(ct));
-}
-
-TEST_F(ThetaStoreController, ThetaCarriesOverToAReloadedController) {
-  control::CtraccOptions options = control::paper_options(2);
-  control::Ctracc running = make(options);
-  const auto learned = random_theta({running.rule_base(0).rule_count()}, 18, 50.0);
-  running.set_theta(0, learned[0]);
-  control::CtraccOptions retuned = options;
-  retuned.Kv *= 1.2;
-  control::Ctracc next = make(retuned);
-  ASSERT_EQ(controller_fingerprint(next), controller_fingerprint(running));
-  EXPECT_EQ(set_controller_theta(next, controller_theta(running)), 0u);
-  EXPECT_EQ(controller_theta(next)[0], learned[0]);
-
-  // All or nothing: a refused vector leaves Θ as it was.
-  control::Ctracc fresh = make(options);
-  auto bad = learned;
-  bad[0][7] = -1.0;
-  EXPECT_THROW(set_controller_theta(fresh, bad), control::ControlOptionsError);
-  EXPECT_EQ(controller_theta(fresh)[0].maxCoeff(), options.theta_initial);
-  EXPECT_THROW(set_controller_theta(fresh, {}), control::ControlOptionsError);
-  auto short_one = learned;
-  short_one[0].conservativeResize(10);
-  EXPECT_THROW(set_controller_theta(fresh, short_one), control::ControlOptionsError);
-  EXPECT_EQ(controller_theta(fresh)[0].maxCoeff(), options.theta_initial);
 }
 
 }  // namespace
