@@ -45,7 +45,7 @@ void BM_HistogramSnapshot(benchmark::State& state) {
 }
 BENCHMARK(BM_HistogramSnapshot);
 
-// One telemetry record of a six-joint arm: 1 + 6 * 6 doubles.
+// One telemetry record of a two-, six- and twelve-joint arm: 2 + 6 n doubles.
 void BM_RingPushPop(benchmark::State& state) {
   const auto width = static_cast<std::size_t>(state.range(0));
   SpscRing<double> ring(ctracc::rt::SpscRingOptions{1024}, width);
@@ -57,7 +57,7 @@ void BM_RingPushPop(benchmark::State& state) {
     benchmark::DoNotOptimize(out.data());
   }
 }
-BENCHMARK(BM_RingPushPop)->Arg(13)->Arg(37)->Arg(73);
+BENCHMARK(BM_RingPushPop)->Arg(14)->Arg(38)->Arg(74);
 
 // Sustained two-thread throughput: the producer retries until each record is accepted while a
 // consumer thread drains (the cache lines of the indices bounce between the cores).

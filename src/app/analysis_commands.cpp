@@ -166,18 +166,29 @@ int run_report_command(const ReportCommandArgs& args, std::ostream& out, std::os
   try {
     if (args.period_s && !(*args.period_s > 0.0))
       throw std::invalid_argument("--period: must be positive");
+    telemetry::TrackingMetricsOptions options;
+    options.period_s = args.period_s.value_or(2.0 * std::numbers::pi);
+    // A post-mortem dump holds well under a period: its rows are then the window, and it says so.
+    options.allow_short_window = true;
+    if (args.state == "all") {
+      options.state.reset();
+    } else if (const auto state = telemetry::parse_row_state(args.state)) {
+      options.state = *state;
+    } else {
+      throw std::invalid_argument(fmt::format("--state: '{}' is not a state ({}) nor all",
+                                              args.state, telemetry::row_state_list()));
+    }
     const telemetry::TelemetryLog log = telemetry::read_telemetry_csv(args.csv);
     // A cut-short last row (a crash, a full disk) is left out by the reader: say so.
     for (const std::string& w : log.warnings()) err << "ctracc report: warning: " << w << '\n';
-    const double period = args.period_s.value_or(2.0 * std::numbers::pi);
-    const telemetry::TrackingMetrics m = telemetry::compute_tracking_metrics(log, {period});
+    const telemetry::TrackingMetrics m = telemetry::compute_tracking_metrics(log, options);
     if (args.json) {
       nlohmann::json doc = metrics_json(args.csv, m);
       doc["warnings"] = log.warnings();
       out << doc.dump() << '\n';
     } else {
-      out << fmt::format("{}: {} samples, t = {:.3f} to {:.3f} s; Ep, Ev over the last {:.4f} s\n",
-                         args.csv, log.size(), log.time_s(0), log.time_s(log.size() - 1), period);
+      out << fmt::format("{}: {} rows, t = {:.3f} to {:.3f} s; period T = {:.4f} s\n", args.csv,
+                         log.size(), log.time_s(0), log.time_s(log.size() - 1), options.period_s);
       print_metrics_table(out, {"log"}, {m});
     }
     if (!args.out_dir.empty()) {

@@ -4,6 +4,9 @@
 
 namespace ctracc::app {
 
+// The state column of the telemetry record holds a DaemonState by its number.
+static_assert(kDaemonStateCount == telemetry::kRowStateNames.size());
+
 ControlCycle::ControlCycle(hal::JointBus& bus, const traj::Reference& reference,
                            control::Ctracc& controller, safety::Guard& guard, RecordSink* sink)
     : bus_(bus),
@@ -67,13 +70,18 @@ CycleResult ControlCycle::run(const CycleCommand& command) noexcept {
   in.now_ns = command.now_ns;
   in.tick = command.tick;
   in.time_s = command.reference_time_s;
+  const Eigen::VectorXd& rho = law ? controller_->rho() : zeros_;
+  const auto state = static_cast<std::size_t>(command.state);
+  in.dqd = &dqd_;
+  in.rho = &rho;
+  in.state_code = static_cast<double>(state);
+  in.log_time_s = command.log_time_s;
   result.guard_ok = guard_->filter(in, tau_out_);
 
   result.write_status = bus_.write(tau_out_);
 
   if (sink_ != nullptr) {
-    const Eigen::VectorXd& rho = law ? controller_->rho() : zeros_;
-    layout_.pack(record_, command.log_time_s, qd_, state_.q, dqd_, state_.dq, tau_out_, rho);
+    layout_.pack(record_, command.log_time_s, qd_, state_.q, dqd_, state_.dq, tau_out_, rho, state);
     result.record_pushed = sink_->push(record_);
   }
   return result;

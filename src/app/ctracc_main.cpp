@@ -61,6 +61,12 @@ int main(int argc, char** argv) {
   CLI::Option* report_period_opt = report->add_option(
       "--period", report_period, "Trajectory period for eq. (24), s (default 2π)");
   report->add_option("--out-dir", report_args.out_dir, "Directory for the plots");
+  report
+      ->add_option("--state", report_args.state,
+                   "Count the rows in this state (disabled, holding, moving, tracking, "
+                   "stopping, disabling, faulted, stopped, streaming, teach), or all")
+      ->capture_default_str()
+      ->type_name("STATE");
   report->add_flag("--json", report_args.json, "Print one JSON object with the metrics");
 
   name_placeholders(app, {{"--urdf", "FILE"},

@@ -23,6 +23,7 @@
 #include "ctracc/rt/monotonic_clock.hpp"
 #include "ctracc/rt/periodic_timer.hpp"
 #include "ctracc/sim/simulated_joint_bus.hpp"
+#include "ctracc/telemetry/tick_record_layout.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
 #include "ctracc/traj/csv_reference.hpp"
 #include "ctracc/traj/hold_reference.hpp"
@@ -863,15 +864,18 @@ nlohmann::json Daemon::dump_json() const {
   }
   const safety::Guard& g = *guard_;
   if (g.postmortem_size() == 0) return error_reply("no post-mortem record");
-  nlohmann::json columns = {"t"};
-  for (std::size_t j = 1; j <= config_.dof(); ++j) {
-    for (const char* q : {"q", "dq", "qd", "tau_req", "tau"})
-      columns.push_back(fmt::format("{}{}", q, j));
-  }
+  // The telemetry log's columns and then the torque asked for (safety/guard.hpp), so that
+  // `ctracc report` reads the dump as it reads a log.
+  const telemetry::TickRecordLayout layout(config_.dof());
+  nlohmann::json columns = layout.column_names();
+  for (std::size_t j = 1; j <= config_.dof(); ++j) columns.push_back(fmt::format("tau_req{}", j));
   nlohmann::json rows = nlohmann::json::array();
   for (std::size_t i = 0; i < g.postmortem_size(); ++i) {
     const auto r = g.postmortem_record(i);
-    rows.push_back(std::vector<double>(r.begin(), r.end()));
+    nlohmann::json row = std::vector<double>(r.begin(), r.end());
+    const auto state = telemetry::row_state_name(r[layout.state_index()]);
+    row[layout.state_index()] = state ? std::string(*state) : std::string("unknown");
+    rows.push_back(std::move(row));
   }
   return {{"ok", true},
           {"fault", fault_json(g.postmortem_fault())},

@@ -255,6 +255,7 @@ bool DaemonLoop::tick(const rt::TickTiming& timing) noexcept {
   command.now_ns = timing.wake_ns;
   command.tick = tick_;
   command.overrun = timing.missed_periods > 0;
+  command.state = machine_.state();
   command.torque_scale = machine_.torque_scale(loop_t);
   command.teach_weight = machine_.teach_weight(loop_t);
   command.teach = &options_.teach;

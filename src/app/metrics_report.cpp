@@ -21,7 +21,30 @@ nlohmann::json metrics_json(const std::string& case_name, const telemetry::Track
   nlohmann::json joints = nlohmann::json::array();
   for (const auto& j : m.joints)
     joints.push_back({{"Ep", j.Ep}, {"Ev", j.Ev}, {"max_abs_e", j.max_abs_e}});
-  return {{"case", case_name}, {"joints", joints}};
+  return {{"case", case_name},
+          {"joints", joints},
+          {"state", m.state},
+          {"rows_counted", m.rows_counted},
+          {"rows_total", m.rows_total},
+          {"window_samples", m.window_samples},
+          {"window_s", {m.window_start_s, m.window_end_s}},
+          {"short_window", m.short_window}};
+}
+
+std::string counted_rows_text(const telemetry::TrackingMetrics& m) {
+  const std::string rows = m.state == "all" ? fmt::format("all {} rows", m.rows_total)
+                                            : fmt::format("the {} rows in state {} of {}",
+                                                          m.rows_counted, m.state, m.rows_total);
+  if (m.short_window) {
+    return fmt::format(
+        "Ep, Ev over {} (they span {:.4f} s, less than one period: all of them); "
+        "max|e| over them",
+        rows, m.window_end_s - m.window_start_s);
+  }
+  return fmt::format(
+      "Ep, Ev over the last period of {} ({} samples, t = {:.4f} to {:.4f} s); "
+      "max|e| over all of them",
+      rows, m.window_samples, m.window_start_s, m.window_end_s);
 }
 
 void print_metrics_table(std::ostream& out, const std::vector<std::string>& case_names,
@@ -46,11 +69,13 @@ void print_metrics_table(std::ostream& out, const std::vector<std::string>& case
       out << '\n';
     }
   }
+  for (std::size_t c = 0; c < metrics.size(); ++c) {
+    out << fmt::format("{}{}, eq. (24)\n", metrics.size() > 1 ? case_names[c] + ": " : "",
+                       counted_rows_text(metrics[c]));
+  }
   if (baseline >= 0) {
-    out << fmt::format(
-        "(Ep, Ev over the last trajectory period, eq. (24); max|e| over the whole run; "
-        "d…%: reduction relative to case {})\n",
-        case_names[static_cast<std::size_t>(baseline)]);
+    out << fmt::format("(d…%: reduction relative to case {})\n",
+                       case_names[static_cast<std::size_t>(baseline)]);
   }
 }
 

@@ -40,6 +40,7 @@ struct Schedule {
   Eigen::VectorXd q0;
   double period_s = 0.0;
   double approach_s = 0.0;
+  std::size_t approach_ticks = 0;  // the first ticks, in state moving
   std::size_t total_ticks = 0;
 };
 
@@ -82,8 +83,9 @@ Schedule make_schedule(const config::Config& config, std::optional<double> durat
     }
     s.approach_s = s.approach->approach_duration_s();
   }
-  // The whole log is held in memory: (1 + 6 n) doubles per tick.
-  const double ticks = std::round(duration / dt) + std::ceil(s.approach_s / dt);
+  // The whole log is held in memory: (2 + 6 n) doubles per tick.
+  const double approach_ticks = std::ceil(s.approach_s / dt);
+  const double ticks = std::round(duration / dt) + approach_ticks;
   const double record_bytes =
       static_cast<double>(telemetry::TickRecordLayout(n).width() * sizeof(double));
   if (ticks * record_bytes > static_cast<double>(kMaxOfflineLogBytes)) {
@@ -95,13 +97,16 @@ Schedule make_schedule(const config::Config& config, std::optional<double> durat
                     static_cast<double>(kMaxOfflineLogBytes) / record_bytes * dt - s.approach_s));
   }
   s.total_ticks = static_cast<std::size_t>(ticks);
-  // Eq. (24) is evaluated over the last period of the log (telemetry::compute_tracking_metrics):
-  // the log must span it. Its samples are at k dt − approach_s, k = 0 … total_ticks − 1.
-  const double span = static_cast<double>(s.total_ticks > 0 ? s.total_ticks - 1 : 0) * dt;
+  s.approach_ticks = static_cast<std::size_t>(approach_ticks);
+  // Eq. (24) is evaluated over the last period of the tracking rows (after the approach;
+  // telemetry::compute_tracking_metrics): they must span it. Their samples are at
+  // k dt − approach_s, k = approach_ticks … total_ticks − 1.
+  const std::size_t tracking_ticks = s.total_ticks - s.approach_ticks;
+  const double span = static_cast<double>(tracking_ticks > 0 ? tracking_ticks - 1 : 0) * dt;
   if (span < s.period_s - 1e-9 * std::max(1.0, span)) {
     refuse(
-        fmt::format("{:g} s is shorter than one trajectory period ({:.6g} s; the log spans "
-                    "{:.6g} s), over which eq. (24) is evaluated",
+        fmt::format("{:g} s is shorter than one trajectory period ({:.6g} s; the tracking "
+                    "spans {:.6g} s), over which eq. (24) is evaluated",
                     duration, s.period_s, span));
   }
   return s;
@@ -157,6 +162,11 @@ OfflineRunResult run_offline(const config::Config& config, control::ControlCase 
     command.dt_s = dt;
     command.now_ns = bus.now_ns();
     command.tick = k;
+    // The states the daemon would be in: the approach is a move; a latched fault's reaction is
+    // not tracking (the telemetry's state column, which the metrics count by).
+    command.state = guard.faulted()               ? DaemonState::kFaulted
+                    : k < schedule.approach_ticks ? DaemonState::kMoving
+                                                  : DaemonState::kTracking;
     cycle.run(command);
   }
   result.wall_time_s =
@@ -164,7 +174,11 @@ OfflineRunResult run_offline(const config::Config& config, control::ControlCase 
   bus.stop();
   result.ticks = total_ticks;
   result.fault = guard.faulted() ? guard.fault() : safety::FaultRecord{};
-  result.metrics = telemetry::compute_tracking_metrics(result.log, {period});
+  // A fault ends the tracking early: the metrics then cover what was tracked, however short.
+  telemetry::TrackingMetricsOptions metrics_options;
+  metrics_options.period_s = period;
+  metrics_options.allow_short_window = guard.faulted();
+  result.metrics = telemetry::compute_tracking_metrics(result.log, metrics_options);
   result.final_theta_norm =
       Eigen::VectorXd::Zero(static_cast<Eigen::Index>(controller.rule_base_count()));
   for (std::size_t b = 0; b < controller.rule_base_count(); ++b) {

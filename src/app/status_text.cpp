@@ -387,9 +387,13 @@ std::size_t write_dump_csv(const json& reply, std::ostream& out) {
           fmt::format("dump row {} does not have {} values", i + 1, columns.size()));
     }
     for (const json& x : rows[i]) {
-      if (!x.is_number() && !x.is_null()) {
+      // A string is the state column's word: letters and '_' only, so it cannot break the CSV.
+      const bool word = x.is_string() && !x.get<std::string>().empty() &&
+                        x.get<std::string>().find_first_not_of("abcdefghijklmnopqrstuvwxyz_") ==
+                            std::string::npos;
+      if (!x.is_number() && !x.is_null() && !word) {
         throw ReplyFormatError(
-            fmt::format("dump row {} holds a value that is not a number", i + 1));
+            fmt::format("dump row {} holds a value that is neither a number nor a state", i + 1));
       }
     }
   }
@@ -402,7 +406,11 @@ std::size_t write_dump_csv(const json& reply, std::ostream& out) {
     line.clear();
     for (std::size_t c = 0; c < row.size(); ++c) {
       if (c > 0) line += ',';
-      line += row[c].is_null() ? std::string("nan") : fmt::format("{}", row[c].get<double>());
+      if (row[c].is_string()) {
+        line += row[c].get<std::string>();
+      } else {
+        line += row[c].is_null() ? std::string("nan") : fmt::format("{}", row[c].get<double>());
+      }
     }
     out << line << '\n';
   }

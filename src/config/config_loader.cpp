@@ -95,7 +95,7 @@ TelemetryConfig read_telemetry(YamlMap m, std::size_t n) {
   const long capacity = m.integer_in("ring_capacity_records", 8192, 16, 1L << 24);
   if ((capacity & (capacity - 1)) != 0)
     m.fail("ring_capacity_records", fmt::format("{} is not a power of two", capacity));
-  // One record is a tick of telemetry::TickRecordLayout: 1 + 6 n doubles.
+  // One record is a tick of telemetry::TickRecordLayout: 2 + 6 n doubles.
   const std::size_t record_bytes = telemetry::TickRecordLayout(n).width() * sizeof(double);
   if (static_cast<std::size_t>(capacity) > kMaxTelemetryRingBytes / record_bytes) {
     std::size_t largest = 16;

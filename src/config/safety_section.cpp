@@ -78,9 +78,8 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
     }
   }
   const long ticks = m.integer_in("postmortem_ticks", 500, 1, 100000);
-  // The guard holds the last ticks in a ring and a frozen copy, each (1 + 5 n) doubles a tick.
-  const std::size_t bytes_per_tick =
-      2 * (1 + safety::Guard::kPostmortemPerJoint * n) * sizeof(double);
+  // The guard holds the last ticks in a ring and a frozen copy, each (2 + 7 n) doubles a tick.
+  const std::size_t bytes_per_tick = 2 * safety::Guard::postmortem_record_width(n) * sizeof(double);
   if (static_cast<std::size_t>(ticks) > kMaxPostmortemBytes / bytes_per_tick) {
     m.fail("postmortem_ticks",
            fmt::format("{} ticks of {} joints need {} bytes, more than the {} MiB the post-mortem "

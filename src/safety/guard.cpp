@@ -139,16 +139,20 @@ void Guard::record(const GuardInput& in,
   if (postmortem_ticks_ == 0) return;
   const std::size_t width = postmortem_record_width();
   double* r = ring_.data() + ring_next_ * width;
-  r[0] = in.time_s;
+  r[0] = std::isnan(in.log_time_s) ? in.time_s : in.log_time_s;
+  double* const requested = r + 2 + kPostmortemPerJoint * n_;
   for (std::size_t j = 0; j < n_; ++j) {
     const auto i = static_cast<Eigen::Index>(j);
     double* p = r + 1 + kPostmortemPerJoint * j;
-    p[0] = in.state->q[i];
-    p[1] = in.state->dq[i];
-    p[2] = (*in.qd)[i];
-    p[3] = (*in.tau)[i];
+    p[0] = (*in.qd)[i];
+    p[1] = in.state->q[i];
+    p[2] = in.dqd != nullptr ? (*in.dqd)[i] : 0.0;
+    p[3] = in.state->dq[i];
     p[4] = tau_out[i];
+    p[5] = in.rho != nullptr ? (*in.rho)[i] : 0.0;
+    requested[j] = (*in.tau)[i];
   }
+  r[1 + kPostmortemPerJoint * n_] = in.state_code;
   ring_next_ = (ring_next_ + 1) % postmortem_ticks_;
   ring_count_ = std::min(ring_count_ + 1, postmortem_ticks_);
 }

@@ -8,6 +8,8 @@
 #include <cerrno>
 #include <charconv>
 #include <cstring>
+#include <optional>
+#include <string_view>
 #include <system_error>
 #include <utility>
 
@@ -16,7 +18,8 @@
 
 namespace ctracc::telemetry {
 
-std::size_t format_csv_row(std::span<const double> record, std::span<char> out) noexcept {
+std::size_t format_csv_row(std::span<const double> record, std::span<char> out,
+                           std::size_t state_index) noexcept {
   char* pos = out.data();
   char* const end = out.data() + out.size();
   for (std::size_t i = 0; i < record.size(); ++i) {
@@ -25,6 +28,16 @@ std::size_t format_csv_row(std::span<const double> record, std::span<char> out) 
         return 0;
       }
       *pos++ = ',';
+    }
+    if (i == state_index) {
+      if (const std::optional<std::string_view> name = row_state_name(record[i])) {
+        if (static_cast<std::size_t>(end - pos) < name->size()) {
+          return 0;
+        }
+        pos = std::copy(name->begin(), name->end(), pos);
+        continue;
+      }
+      // Not a state code (a wiring error): the number, which the reader refuses by name.
     }
     const std::to_chars_result r = std::to_chars(pos, end, record[i]);
     if (r.ec != std::errc{}) {
@@ -40,7 +53,10 @@ std::size_t format_csv_row(std::span<const double> record, std::span<char> out) 
 }
 
 CsvLogFile::CsvLogFile(std::string path, const TickRecordLayout& layout, const Options& options)
-    : path_(std::move(path)), options_(options), width_(layout.width()) {
+    : path_(std::move(path)),
+      options_(options),
+      width_(layout.width()),
+      state_index_(layout.state_index()) {
   const std::size_t row = max_row_chars(width_);
   buffer_.resize(std::max(options.buffer_bytes, 2 * row));
   const SafeOpenResult opened =
@@ -70,7 +86,7 @@ bool CsvLogFile::append(std::span<const double> record) noexcept {
   if (buffer_.size() - used_ < max_row_chars(width_) && !flush()) {
     return false;
   }
-  used_ += format_csv_row(record, std::span<char>(buffer_).subspan(used_));
+  used_ += format_csv_row(record, std::span<char>(buffer_).subspan(used_), state_index_);
   ++rows_;
   ++buffered_rows_;
   return true;

@@ -109,7 +109,7 @@ bool LogWriter::push(double t_s, const Eigen::Ref<const Eigen::VectorXd>& qd,
                      const Eigen::Ref<const Eigen::VectorXd>& dqd,
                      const Eigen::Ref<const Eigen::VectorXd>& dq,
                      const Eigen::Ref<const Eigen::VectorXd>& tau,
-                     const Eigen::Ref<const Eigen::VectorXd>& rho) noexcept {
+                     const Eigen::Ref<const Eigen::VectorXd>& rho, std::size_t state) noexcept {
   const Admission admission = admit();
   if (admission != Admission::kQueue) {
     return admission == Admission::kSkip;
@@ -118,7 +118,8 @@ bool LogWriter::push(double t_s, const Eigen::Ref<const Eigen::VectorXd>& qd,
   if (slot == nullptr) {
     return false;  // counted by the ring as an overflow
   }
-  if (!layout_.pack(std::span<double>(slot, layout_.width()), t_s, qd, q, dqd, dq, tau, rho)) {
+  if (!layout_.pack(std::span<double>(slot, layout_.width()), t_s, qd, q, dqd, dq, tau, rho,
+                    state)) {
     bump(rejected_);
     return false;  // slot not committed: it is reused by the next push
   }

@@ -42,22 +42,48 @@ std::optional<double> parse_number(std::string_view text) {
   throw TelemetryError(source + ":" + std::to_string(line) + ": " + what);
 }
 
-std::size_t parse_header(const std::string& source, std::size_t line_number,
+// What a header holds besides the record's columns.
+struct HeaderShape {
+  std::size_t dof = 0;
+  bool has_state = true;          // false: a log written before the state column existed
+  std::size_t extra_columns = 0;  // tau_req<J> of a post-mortem dump (ctraccctl dump)
+};
+
+HeaderShape parse_header(const std::string& source, std::size_t line_number,
                          std::string_view line) {
   const std::vector<std::string_view> names = split_csv_line(line);
   const std::string expectation =
-      " (the header is t, then qd<J>,q<J>,dqd<J>,dq<J>,tau<J>,rho<J> for J = 1..n)";
+      " (the header is t, then qd<J>,q<J>,dqd<J>,dq<J>,tau<J>,rho<J> for J = 1..n, then state; a "
+      "post-mortem dump adds tau_req<J> for J = 1..n)";
   if (names.front() != "t") {
     fail(source, line_number,
          "column 1 is '" + std::string(names.front()) + "', expected 't'" + expectation);
   }
   const std::size_t per_joint = TickRecordLayout::kQuantitiesPerJoint;
-  if (names.size() < 1 + per_joint || (names.size() - 1) % per_joint != 0) {
-    fail(source, line_number,
-         std::to_string(names.size()) + " columns, expected 1 + 6 n" + expectation);
+  HeaderShape shape;
+  // The joints are the rho<J> columns before the first non-joint column (state, or the end).
+  std::size_t joint_columns = 0;
+  while (1 + joint_columns < names.size() &&
+         names[1 + joint_columns] != TickRecordLayout::kStateColumn) {
+    ++joint_columns;
   }
-  const std::size_t dof = (names.size() - 1) / per_joint;
-  const std::vector<std::string> expected = TickRecordLayout(dof).column_names();
+  shape.has_state = 1 + joint_columns < names.size();
+  if (joint_columns < per_joint || joint_columns % per_joint != 0) {
+    fail(source, line_number,
+         std::to_string(names.size()) + " columns, expected 2 + 6 n" + expectation);
+  }
+  shape.dof = joint_columns / per_joint;
+  shape.extra_columns = names.size() - 1 - joint_columns - (shape.has_state ? 1 : 0);
+  std::vector<std::string> expected = TickRecordLayout(shape.dof).column_names();
+  if (!shape.has_state) expected.pop_back();
+  if (shape.extra_columns > 0) {
+    for (std::size_t j = 1; j <= shape.dof; ++j) expected.push_back("tau_req" + std::to_string(j));
+  }
+  if (names.size() != expected.size()) {
+    fail(source, line_number,
+         std::to_string(names.size()) + " columns, expected " + std::to_string(expected.size()) +
+             " for " + std::to_string(shape.dof) + " joints" + expectation);
+  }
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (names[i] != expected[i]) {
       fail(source, line_number,
@@ -65,7 +91,7 @@ std::size_t parse_header(const std::string& source, std::size_t line_number,
                expected[i] + "'" + expectation);
     }
   }
-  return dof;
+  return shape;
 }
 
 // A read-only stream buffer over a descriptor (the file was opened by open_file_safely, which
@@ -104,7 +130,8 @@ TelemetryLog parse_telemetry_csv(std::istream& in, const std::string& source) {
   std::string line;
   std::size_t line_number = 0;
   std::optional<TelemetryLog> log;
-  std::vector<std::string> names;
+  HeaderShape shape;
+  std::vector<std::string> names;  // of the file's columns
   std::vector<double> record;
   double previous_t = 0.0;
   while (std::getline(in, line)) {
@@ -124,25 +151,46 @@ TelemetryLog parse_telemetry_csv(std::istream& in, const std::string& source) {
       break;
     }
     if (!log) {
-      log.emplace(parse_header(source, line_number, text), source);
-      names = log->layout().column_names();
+      shape = parse_header(source, line_number, text);
+      log.emplace(shape.dof, source);
+      const std::vector<std::string_view> header = split_csv_line(text);
+      names.assign(header.begin(), header.end());
       record.resize(log->layout().width());
+      if (!shape.has_state) {
+        // Every row is taken as tracking, so that such a log reports as it did.
+        record[log->layout().state_index()] = static_cast<double>(kTrackingRowState);
+        log->add_warning(source + ":" + std::to_string(line_number) +
+                         ": no state column (a log written before the state was logged): "
+                         "every row counts as tracking");
+      }
       continue;
     }
     const std::vector<std::string_view> fields = split_csv_line(text);
-    if (fields.size() != record.size()) {
+    if (fields.size() != names.size()) {
       fail(source, line_number,
-           std::to_string(fields.size()) + " fields, expected " + std::to_string(record.size()) +
+           std::to_string(fields.size()) + " fields, expected " + std::to_string(names.size()) +
                " as in the header");
     }
+    const std::size_t state_field = shape.has_state ? log->layout().state_index() : names.size();
     for (std::size_t i = 0; i < fields.size(); ++i) {
+      if (i == state_field) {
+        const std::optional<std::size_t> state = parse_row_state(fields[i]);
+        if (!state) {
+          fail(source, line_number,
+               "field " + std::to_string(i + 1) + " (state): '" + std::string(fields[i]) +
+                   "' is not a state (" + row_state_list() + ")");
+        }
+        record[i] = static_cast<double>(*state);
+        continue;
+      }
       const std::optional<double> value = parse_number(fields[i]);
       if (!value) {
         fail(source, line_number,
              "field " + std::to_string(i + 1) + " (" + names[i] + "): '" + std::string(fields[i]) +
                  "' is not a number");
       }
-      record[i] = *value;
+      // The post-mortem's tau_req columns are checked but not kept: no metric uses them.
+      if (i < record.size()) record[i] = *value;
     }
     const double t = record[TickRecordLayout::kTimeIndex];
     if (!std::isfinite(t)) {

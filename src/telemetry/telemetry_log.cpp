@@ -15,6 +15,10 @@ void TelemetryLog::append(std::span<const double> record) {
                          " values, expected " + std::to_string(layout_.width()) + " for " +
                          std::to_string(layout_.dof()) + " joints");
   }
+  if (!row_state_name(record[layout_.state_index()])) {
+    throw TelemetryError(source_ + ": record with state " +
+                         std::to_string(record[layout_.state_index()]) + ", not a state code");
+  }
   values_.insert(values_.end(), record.begin(), record.end());
 }
 

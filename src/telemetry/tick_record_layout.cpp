@@ -22,6 +22,30 @@ const char* column_prefix(Quantity quantity) noexcept {
   return "?";
 }
 
+std::optional<std::string_view> row_state_name(double code) noexcept {
+  if (!(code >= 0.0) || code >= static_cast<double>(kRowStateNames.size()) ||
+      code != static_cast<double>(static_cast<std::size_t>(code))) {
+    return std::nullopt;  // NaN, negative, too large or not an integer
+  }
+  return kRowStateNames[static_cast<std::size_t>(code)];
+}
+
+std::optional<std::size_t> parse_row_state(std::string_view name) noexcept {
+  for (std::size_t i = 0; i < kRowStateNames.size(); ++i) {
+    if (kRowStateNames[i] == name) return i;
+  }
+  return std::nullopt;
+}
+
+std::string row_state_list() {
+  std::string list;
+  for (const std::string_view name : kRowStateNames) {
+    if (!list.empty()) list += ", ";
+    list += name;
+  }
+  return list;
+}
+
 TickRecordLayout::TickRecordLayout(std::size_t dof) : dof_(dof) {
   if (dof == 0) {
     throw TelemetryError("telemetry record: the number of joints must be at least 1");
@@ -37,6 +61,7 @@ std::vector<std::string> TickRecordLayout::column_names() const {
       names.push_back(column_prefix(static_cast<Quantity>(k)) + std::to_string(j + 1));
     }
   }
+  names.emplace_back(kStateColumn);
   return names;
 }
 
@@ -51,16 +76,14 @@ std::string TickRecordLayout::csv_header() const {
   return header;
 }
 
-bool TickRecordLayout::pack(std::span<double> record, double t_s,
-                            const Eigen::Ref<const Eigen::VectorXd>& qd,
-                            const Eigen::Ref<const Eigen::VectorXd>& q,
-                            const Eigen::Ref<const Eigen::VectorXd>& dqd,
-                            const Eigen::Ref<const Eigen::VectorXd>& dq,
-                            const Eigen::Ref<const Eigen::VectorXd>& tau,
-                            const Eigen::Ref<const Eigen::VectorXd>& rho) const noexcept {
+bool TickRecordLayout::pack(
+    std::span<double> record, double t_s, const Eigen::Ref<const Eigen::VectorXd>& qd,
+    const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& dqd,
+    const Eigen::Ref<const Eigen::VectorXd>& dq, const Eigen::Ref<const Eigen::VectorXd>& tau,
+    const Eigen::Ref<const Eigen::VectorXd>& rho, std::size_t state) const noexcept {
   const auto n = static_cast<Eigen::Index>(dof_);
   if (record.size() != width() || qd.size() != n || q.size() != n || dqd.size() != n ||
-      dq.size() != n || tau.size() != n || rho.size() != n) {
+      dq.size() != n || tau.size() != n || rho.size() != n || state >= kRowStateNames.size()) {
     return false;
   }
   record[kTimeIndex] = t_s;
@@ -74,6 +97,7 @@ bool TickRecordLayout::pack(std::span<double> record, double t_s,
     joint[4] = tau[i];
     joint[5] = rho[i];
   }
+  record[state_index()] = static_cast<double>(state);
   return true;
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -58,7 +59,74 @@ TEST(SimCommand, JsonMetricsAndCsvAgreeWithReport) {
   std::ifstream f(csv);
   std::string header;
   std::getline(f, header);
-  EXPECT_EQ(header, "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2");
+  EXPECT_EQ(header, "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state");
+  // The paper starts on the trajectory: every row tracks, and all of them count.
+  EXPECT_EQ(doc["state"], "tracking");
+  EXPECT_EQ(doc["rows_counted"], 6500);
+  EXPECT_EQ(doc["rows_total"], 6500);
+  EXPECT_EQ(doc["short_window"], false);
+  const auto rep = run_ctracc("report " + csv + " --json");
+  ASSERT_EQ(rep.status, 0) << rep.err;
+  const auto again = nlohmann::json::parse(rep.out);
+  EXPECT_EQ(again["rows_counted"], 6500);
+  for (int j = 0; j < 2; ++j) {
+    for (const char* key : {"Ep", "Ev", "max_abs_e"}) {
+      EXPECT_DOUBLE_EQ(again["joints"][j][key].get<double>(), doc["joints"][j][key].get<double>())
+          << key;
+    }
+  }
+  std::filesystem::remove(csv);
+}
+
+// With a configured start position the run begins with the daemon's approach move: those rows
+// are in state moving, at t < 0, and the metrics leave them out (sim and report alike).
+TEST(SimCommand, TheApproachRowsAreMovingAndNotCounted) {
+  const std::string yaml = ::testing::TempDir() + "/ctracc_sim_approach.yaml";
+  {
+    std::ifstream in(kPaper);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string config = text.str();
+    const std::string absent =
+        "    # initial_position_rad absent: q(0) = qd(0), dq(0) = 0 as in the paper";
+    const auto at = config.find(absent);
+    ASSERT_NE(at, std::string::npos);
+    config.replace(at, absent.size(), "    initial_position_rad: [0.0, 0.0]");
+    // The copy lives elsewhere: its URDF paths, relative to the file, become absolute.
+    for (std::size_t u = config.find("../urdf/"); u != std::string::npos;
+         u = config.find("../urdf/", u))
+      config.replace(u, 3, CTRACC_SOURCE_DIR "/config/");
+    std::ofstream(yaml) << config;
+  }
+  const std::string csv = ::testing::TempDir() + "/ctracc_sim_approach.csv";
+  const auto r =
+      run_ctracc("sim --config " + yaml + " --case ct --duration 6.5 --out " + csv + " --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["rows_counted"], 6500);
+  const int total = doc["rows_total"].get<int>();
+  EXPECT_GT(total, 6500);  // the approach from (0, 0) to qd(0) = (0.5, -0.5) takes a while
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  int moving = 0, tracking = 0, rows = 0;
+  while (std::getline(f, line)) {
+    ++rows;
+    const std::string state = line.substr(line.rfind(',') + 1);
+    const double t = std::stod(line.substr(0, line.find(',')));
+    if (state == "moving") {
+      ++moving;
+      EXPECT_LT(t, 0.0) << line;
+      EXPECT_EQ(tracking, 0) << "a moving row after the tracking began: " << line;
+    } else {
+      ASSERT_EQ(state, "tracking") << line;
+      ++tracking;
+      EXPECT_GT(t, -1e-9) << line;
+    }
+  }
+  EXPECT_EQ(rows, total);
+  EXPECT_EQ(tracking, 6500);
+  EXPECT_EQ(moving, total - 6500);
   const auto rep = run_ctracc("report " + csv + " --json");
   ASSERT_EQ(rep.status, 0) << rep.err;
   const auto again = nlohmann::json::parse(rep.out);
@@ -68,7 +136,22 @@ TEST(SimCommand, JsonMetricsAndCsvAgreeWithReport) {
           << key;
     }
   }
+  // Every row, or the approach's alone, when asked.
+  const auto all = nlohmann::json::parse(run_ctracc("report " + csv + " --json --state all").out);
+  EXPECT_EQ(all["rows_counted"], total);
+  EXPECT_GE(all["joints"][0]["max_abs_e"].get<double>(),
+            doc["joints"][0]["max_abs_e"].get<double>());
+  const auto approach =
+      nlohmann::json::parse(run_ctracc("report " + csv + " --json --state moving").out);
+  EXPECT_EQ(approach["rows_counted"], total - 6500);
+  EXPECT_EQ(approach["short_window"], true);  // the approach is shorter than 2π s
+  const auto text = run_ctracc("report " + csv);
+  EXPECT_NE(text.out.find("Ep, Ev over the last period of the 6500 rows in state tracking of " +
+                          std::to_string(total)),
+            std::string::npos)
+      << text.out;
   std::filesystem::remove(csv);
+  std::filesystem::remove(yaml);
 }
 
 TEST(SimCommand, CasesDiffer) {
@@ -86,9 +169,10 @@ TEST(SimCommand, BadInput) {
   EXPECT_EQ(r.err, "ctracc sim: --case: 'pid' is not one of ct, ct_af, ctracc\n");
   r = run_ctracc("sim --config " + kPaper + " --duration 3");
   EXPECT_EQ(r.status, 2);
-  EXPECT_EQ(r.err,
-            "ctracc sim: --duration: 3 s is shorter than one trajectory period (6.28319 s; the log "
-            "spans 2.999 s), over which eq. (24) is evaluated\n");
+  EXPECT_EQ(
+      r.err,
+      "ctracc sim: --duration: 3 s is shorter than one trajectory period (6.28319 s; the tracking "
+      "spans 2.999 s), over which eq. (24) is evaluated\n");
   r = run_ctracc("sim --config /nonexistent.yaml");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "ctracc sim: /nonexistent.yaml: no such file\n");
@@ -169,8 +253,8 @@ TEST(SimCommand, DurationIsBounded) {
   r = run_ctracc("sim --config " + kPaper + " --duration 1e9");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err,
-            "ctracc sim: --duration: 1e+09 s at 1000 Hz is 1e+12 ticks, whose telemetry (99182129 "
-            "MiB) would not fit the 256 MiB an offline run may hold in memory (at most 2581 s)\n");
+            "ctracc sim: --duration: 1e+09 s at 1000 Hz is 1e+12 ticks, whose telemetry (106811523 "
+            "MiB) would not fit the 256 MiB an offline run may hold in memory (at most 2397 s)\n");
   r = run_ctracc("compare --config " + kPaper + " --duration -1");
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(r.err, "ctracc compare: --duration: -1 is not a positive, finite number of seconds\n");
@@ -250,10 +334,59 @@ TEST(CompareCommand, WithoutGnuplotTheErrorSaysWhatToInstall) {
 
 TEST(ReportCommand, MalformedCsvNamesTheLine) {
   const std::string csv = ::testing::TempDir() + "/ctracc_bad.csv";
-  std::ofstream(csv) << "t,qd1,q1,dqd1,dq1,tau1,rho1\n0,0,0,0,0,0,0\n0.001,0,x,0,0,0,0\n";
+  std::ofstream(csv) << "t,qd1,q1,dqd1,dq1,tau1,rho1,state\n0,0,0,0,0,0,0,tracking\n"
+                        "0.001,0,x,0,0,0,0,tracking\n";
   const auto r = run_ctracc("report " + csv);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find(csv + ":3:"), std::string::npos) << r.err;
+  std::filesystem::remove(csv);
+}
+
+TEST(ReportCommand, AnUnknownStateIsRefusedBeforeTheFileIsRead) {
+  const auto r = run_ctracc("report /nonexistent.csv --state Tracking");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "ctracc report: --state: 'Tracking' is not a state (disabled, holding, moving, "
+            "tracking, stopping, disabling, faulted, stopped, streaming, teach) nor all\n");
+}
+
+// A log whose rows hold no tracking (a hold, say) names what it does hold and the way out.
+TEST(ReportCommand, ALogWithoutTrackingRowsSaysWhatItHolds) {
+  const std::string csv = ::testing::TempDir() + "/ctracc_holding.csv";
+  {
+    std::ofstream f(csv);
+    f << "t,qd1,q1,dqd1,dq1,tau1,rho1,state\n";
+    for (int k = 0; k < 10; ++k) f << k * 0.001 << ",0.1,0.1,0,0,0,0,holding\n";
+  }
+  const auto r = run_ctracc("report " + csv);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err,
+            "ctracc report: " + csv + ": no row in state tracking (of 10 rows: 10 holding)\n");
+  const auto held = run_ctracc("report " + csv + " --state holding --json");
+  ASSERT_EQ(held.status, 0) << held.err;
+  const auto doc = nlohmann::json::parse(held.out);
+  EXPECT_EQ(doc["state"], "holding");
+  EXPECT_EQ(doc["rows_counted"], 10);
+  EXPECT_EQ(doc["short_window"], true);  // 9 ms, far less than 2π s
+  std::filesystem::remove(csv);
+}
+
+// A log of an earlier version (no state column) reads as it did, with a warning.
+TEST(ReportCommand, ALogWithoutTheStateColumnCountsEveryRowAndSaysSo) {
+  const std::string csv = ::testing::TempDir() + "/ctracc_old.csv";
+  {
+    std::ofstream f(csv);
+    f << "t,qd1,q1,dqd1,dq1,tau1,rho1\n";
+    for (int k = 0; k < 20; ++k) f << k * 0.001 << ",0.1,0.05,0,0,0,0\n";
+  }
+  const auto r = run_ctracc("report " + csv + " --period 0.01 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.err, "ctracc report: warning: " + csv +
+                       ":1: no state column (a log written before the state was logged): every "
+                       "row counts as tracking\n");
+  const auto doc = nlohmann::json::parse(r.out);
+  EXPECT_EQ(doc["rows_counted"], 20);
+  EXPECT_DOUBLE_EQ(doc["joints"][0]["Ep"].get<double>(), 0.05 * 0.05);
   std::filesystem::remove(csv);
 }
 
@@ -262,13 +395,18 @@ TEST(ReportCommand, ACutShortLastRowIsLeftOutAndSaidSo) {
   const std::string csv = ::testing::TempDir() + "/ctracc_cut.csv";
   {
     std::ofstream f(csv);
-    f << "t,qd1,q1,dqd1,dq1,tau1,rho1\n";
-    for (int k = 0; k < 20; ++k) f << k * 0.001 << ",0.1,0.1,0,0,0,0\n";
+    f << "t,qd1,q1,dqd1,dq1,tau1,rho1,state\n";
+    for (int k = 0; k < 20; ++k) f << k * 0.001 << ",0.1,0.1,0,0,0,0,tracking\n";
     f << "0.02,0.1,0.";  // cut short
   }
   const auto r = run_ctracc("report " + csv + " --period 0.01");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find(": 20 samples"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(": 20 rows"), std::string::npos) << r.out;
+  // (0.009, 0.019]: 10 samples of the 20 tracking rows.
+  EXPECT_NE(r.out.find("Ep, Ev over the last period of the 20 rows in state tracking of 20 (10 "
+                       "samples, t = 0.0090 to 0.0190 s)"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.err.find("ctracc report: warning: " + csv + ":22: the last row is cut short"),
             std::string::npos)
       << r.err;

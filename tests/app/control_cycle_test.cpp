@@ -157,4 +157,48 @@ TEST(ControlCycle, TeachTicksAllocateNothing) {
   EXPECT_FALSE(rig.guard->faulted());
 }
 
+// The state of the tick goes into the telemetry record's last column, and the guard's
+// post-mortem record is that same record followed by the torque asked for: a dump reads like the
+// log (docs/OPERATIONS.md, "Requests and replies": dump).
+class CaptureSink final : public ctracc::app::RecordSink {
+ public:
+  bool push(std::span<const double> r) noexcept override {
+    last.assign(r.begin(), r.end());  // the test's sink may allocate; the daemon's does not
+    return true;
+  }
+  std::vector<double> last;
+};
+
+TEST(ControlCycle, TheRecordCarriesTheStateAndThePostmortemIsTheRecordAndTauRequested) {
+  Rig rig;
+  CaptureSink capture;
+  ctracc::app::ControlCycle cycle(*rig.bus, rig.reference, *rig.controller, *rig.guard, &capture);
+  const ctracc::telemetry::TickRecordLayout layout(2);
+  ctracc::app::CycleCommand c;
+  c.dt_s = 1e-3;
+  for (std::uint64_t k = 0; k < 20; ++k) {
+    c.reference_time_s = 1e-3 * static_cast<double>(k);
+    c.log_time_s = c.reference_time_s + 100.0;  // another time axis than the reference's
+    c.now_ns = rig.bus->now_ns();
+    c.tick = k;
+    c.state = k < 10 ? ctracc::app::DaemonState::kMoving : ctracc::app::DaemonState::kTracking;
+    cycle.run(c);
+    ASSERT_EQ(capture.last.size(), layout.width());
+    EXPECT_EQ(capture.last[layout.state_index()], k < 10 ? 2.0 : 3.0) << k;
+  }
+  rig.guard->emergency_stop(20, 0.02);
+  ASSERT_EQ(rig.guard->postmortem_size(), 20u);
+  const auto last = rig.guard->postmortem_record(19);
+  ASSERT_EQ(last.size(), layout.width() + 2);
+  for (std::size_t i = 0; i < layout.width(); ++i) {
+    EXPECT_EQ(last[i], capture.last[i]) << "column " << layout.column_names()[i];
+  }
+  EXPECT_DOUBLE_EQ(last[0], 100.019);  // the log's time axis
+  EXPECT_EQ(last[layout.width()], cycle.tau_requested()[0]);
+  EXPECT_EQ(last[layout.width() + 1], cycle.tau_requested()[1]);
+  EXPECT_NE(last[layout.index(ctracc::telemetry::Quantity::kDqd, 0)], 0.0);  // the sinusoid's
+  EXPECT_NE(last[layout.index(ctracc::telemetry::Quantity::kRho, 0)], 0.0);
+  EXPECT_EQ(rig.guard->postmortem_record(0)[layout.state_index()], 2.0);  // moving
+}
+
 }  // namespace

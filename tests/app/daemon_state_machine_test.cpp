@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "ctracc/telemetry/tick_record_layout.hpp"
+
 namespace {
 
 using ctracc::app::DaemonEvent;
@@ -146,6 +148,19 @@ DaemonStateMachine reach(const Start& start) {
   EXPECT_EQ(m.state(), start.state) << start.name;
   EXPECT_EQ(pending_of(m), start.pending) << start.name;
   return m;
+}
+
+// The telemetry's state column writes a DaemonState by its number and reads it by these words:
+// the two lists must be the same, in the same order.
+TEST(DaemonStateMachine, TheTelemetryStateWordsAreTheStatesNames) {
+  ASSERT_EQ(static_cast<std::size_t>(ctracc::app::kDaemonStateCount),
+            ctracc::telemetry::kRowStateNames.size());
+  for (int i = 0; i < ctracc::app::kDaemonStateCount; ++i) {
+    EXPECT_EQ(ctracc::app::to_string(static_cast<DaemonState>(i)),
+              ctracc::telemetry::kRowStateNames[static_cast<std::size_t>(i)]);
+  }
+  EXPECT_EQ(ctracc::telemetry::kRowStateNames[ctracc::telemetry::kTrackingRowState],
+            ctracc::app::to_string(DaemonState::kTracking));
 }
 
 TEST(DaemonStateMachine, EveryStateAgainstEveryEvent) {

@@ -247,8 +247,8 @@ TEST(MemoryBounds, RingAndPostmortemFitWhatTheDaemonLocks) {
     VariantFile v(kPaper, {{"run:\n", "telemetry:\n  ring_capacity_records: 16777216\nrun:\n"}});
     EXPECT_EQ(error_of(v.path()),
               v.path() +
-                  ": telemetry.ring_capacity_records: 16777216 records of 104 bytes (2 joints) "
-                  "need 1744830464 bytes, more than the 64 MiB the ring may lock in memory (at "
+                  ": telemetry.ring_capacity_records: 16777216 records of 112 bytes (2 joints) "
+                  "need 1879048192 bytes, more than the 64 MiB the ring may lock in memory (at "
                   "most 524288 records) (line " +
                   std::to_string(v.line_of("  ring_capacity_records")) + ")");
   }
@@ -261,8 +261,8 @@ TEST(MemoryBounds, RingAndPostmortemFitWhatTheDaemonLocks) {
                   {{"safety:\n", "safety:\n  postmortem_ticks: 100000\n"}});
     EXPECT_EQ(error_of(v.path()),
               v.path() +
-                  ": safety.postmortem_ticks: 100000 ticks of 6 joints need 49600000 bytes, more "
-                  "than the 16 MiB the post-mortem buffers may lock in memory (at most 33825 "
+                  ": safety.postmortem_ticks: 100000 ticks of 6 joints need 70400000 bytes, more "
+                  "than the 16 MiB the post-mortem buffers may lock in memory (at most 23831 "
                   "ticks) (line " +
                   std::to_string(v.line_of("  postmortem_ticks")) + ")");
   }

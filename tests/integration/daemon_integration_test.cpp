@@ -136,11 +136,14 @@ TEST(Daemon, StaleFeedbackLatchesAFaultWithItsReactionAndPostMortem) {
   const auto dump = d.command("dump");
   ASSERT_TRUE(dump["ok"].get<bool>()) << dump.dump();
   EXPECT_EQ(dump["columns"][0], "t");
-  EXPECT_EQ(dump["columns"].size(), 11u);
+  // The telemetry log's columns (t, then qd q dqd dq tau rho per joint, state), then tau_req.
+  EXPECT_EQ(dump["columns"].size(), 16u);
+  EXPECT_EQ(dump["columns"][4], "dq1");
+  EXPECT_EQ(dump["columns"][5], "tau1");
   EXPECT_GT(dump["rows"].size(), 100u);
   // The reaction (damping, on a velocity that no longer updates) is in the last rows.
   const auto& last = dump["rows"].back();
-  EXPECT_DOUBLE_EQ(last[5].get<double>(), std::clamp(-5.0 * last[2].get<double>(), -250.0, 250.0));
+  EXPECT_DOUBLE_EQ(last[5].get<double>(), std::clamp(-5.0 * last[4].get<double>(), -250.0, 250.0));
 
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(30), 0);
@@ -195,8 +198,26 @@ TEST(Daemon, DrivenThroughCtraccctl) {
   r = ctraccctl(d, "dump --out " + dir + "/postmortem.csv");
   EXPECT_EQ(r.status, 0) << r.err;
   const std::string csv = DaemonProcess::read_text(dir + "/postmortem.csv");
-  EXPECT_EQ(csv.rfind("t,q1,dq1,qd1,tau_req1,tau1,q2,", 0), 0u) << csv.substr(0, 200);
-  EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 100);
+  // The telemetry log's columns, then the torque asked for.
+  EXPECT_EQ(csv.rfind("t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state,tau_req1,"
+                      "tau_req2\n",
+                      0),
+            0u)
+      << csv.substr(0, 200);
+  const auto rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  EXPECT_GT(rows, 100);
+  // Up to the estop the daemon approached the trajectory's start and tracked it.
+  const std::string last_row = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
+  EXPECT_NE(last_row.find(",tracking,"), std::string::npos) << last_row;
+  EXPECT_EQ(csv.find(",faulted,"), std::string::npos);
+  // `ctracc report` reads the dump as it reads a log.
+  const auto report =
+      ctracc::test::run_ctracc("report " + dir + "/postmortem.csv --state all --json");
+  ASSERT_EQ(report.status, 0) << report.err;
+  const auto metrics = nlohmann::json::parse(report.out);
+  EXPECT_EQ(metrics["rows_counted"].get<long>(), rows);
+  EXPECT_EQ(metrics["short_window"], true);
+  EXPECT_TRUE(metrics["warnings"].empty()) << metrics.dump();
   r = ctraccctl(d, "reset");
   EXPECT_EQ(r.status, 0) << r.err;
   r = ctraccctl(d, "disable");

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,7 @@ namespace {
 using ctracc::test::DaemonProcess;
 using ctracc::test::DaemonYaml;
 using ctracc::test::Row;
+using ctracc::test::run_ctracc;
 using Daemon = ctracc::test::MotionDaemon;
 using nlohmann::json;
 
@@ -89,6 +91,37 @@ TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
   }
   ASSERT_GT(arrived, 0.0);
   EXPECT_NEAR(arrived - t_move, 1.5, 0.1);
+  // The state column: disabled, holding, the move, holding again, then SIGTERM's stop (and the
+  // loop's last tick, stopped), in that order and each once; the moving rows are the 1.5 s of
+  // the move.
+  std::vector<std::string> phases;
+  double first_moving = -1.0, last_moving = -1.0;
+  for (const Row& r : rows) {
+    if (phases.empty() || phases.back() != r.state) phases.push_back(r.state);
+    if (r.state == "moving") {
+      if (first_moving < 0.0) first_moving = r.t;
+      last_moving = r.t;
+    }
+  }
+  ASSERT_GE(phases.size(), 4u);
+  EXPECT_EQ(std::vector<std::string>(phases.begin(), phases.begin() + 4),
+            (std::vector<std::string>{"disabled", "holding", "moving", "holding"}));
+  for (std::size_t i = 4; i < phases.size(); ++i)
+    EXPECT_TRUE(phases[i] == "stopping" || phases[i] == "disabling" || phases[i] == "stopped")
+        << phases[i];
+  EXPECT_EQ(std::count(phases.begin(), phases.end(), "moving"), 1);
+  EXPECT_NEAR(first_moving, t_move, 0.1);
+  EXPECT_NEAR(last_moving - first_moving, 1.5, 0.01);
+  EXPECT_NEAR(arrived, last_moving, 0.01);  // the reference arrives as the move ends
+  // `ctracc report` counts the move's rows when asked for them.
+  const auto report = run_ctracc("report " + d.dir + "/log.csv --state moving --json");
+  ASSERT_EQ(report.status, 0) << report.err;
+  const json m = json::parse(report.out);
+  EXPECT_EQ(m["state"], "moving");
+  EXPECT_EQ(m["rows_counted"].get<std::size_t>(),
+            static_cast<std::size_t>(std::count_if(
+                rows.begin(), rows.end(), [](const Row& r) { return r.state == "moving"; })));
+  EXPECT_EQ(m["short_window"], true);  // 1.5 s, less than the default period 2π s
 }
 
 TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {

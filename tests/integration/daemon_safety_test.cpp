@@ -191,10 +191,10 @@ TEST(DaemonSafety, AReloadRacingAFaultKeepsTheLatch) {
   ASSERT_TRUE(dump.value("ok", false)) << dump.dump();
   EXPECT_EQ(dump["fault"]["cause"], "velocity limit");
   const auto& last = dump["rows"].back();
-  for (int j = 0; j < 2; ++j) {
-    const double dq = last[2 + 5 * j].get<double>();
+  for (int j = 0; j < 2; ++j) {  // t, then qd q dqd dq tau rho per joint (dq at 4, τ at 5)
+    const double dq = last[4 + 6 * j].get<double>();
     const double limit = j == 0 ? 250.0 : 150.0;
-    EXPECT_DOUBLE_EQ(last[5 + 5 * j].get<double>(), std::clamp(-5.0 * dq, -limit, limit));
+    EXPECT_DOUBLE_EQ(last[5 + 6 * j].get<double>(), std::clamp(-5.0 * dq, -limit, limit));
   }
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");

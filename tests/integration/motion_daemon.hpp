@@ -29,10 +29,11 @@ inline std::string temp_dir(const std::string& prefix, const std::string& name) 
   return dir;
 }
 
-// The telemetry log: t, then per joint qd, q, dqd, dq, tau, rho.
+// The telemetry log: t, then per joint qd, q, dqd, dq, tau, rho, then the state.
 struct Row {
   double t;
   double qd[2], q[2], dqd[2], dq[2], tau[2];
+  std::string state;
 };
 
 inline std::vector<Row> read_log(const std::string& path) {
@@ -47,6 +48,7 @@ inline std::vector<Row> read_log(const std::string& path) {
     if (v.size() < 13) continue;
     Row r{};
     r.t = v[0];
+    r.state = line.substr(line.rfind(',') + 1);
     for (int j = 0; j < 2; ++j) {
       r.qd[j] = v[1 + 6 * j];
       r.q[j] = v[2 + 6 * j];

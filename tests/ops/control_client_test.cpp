@@ -56,8 +56,9 @@ class FakeDaemon : public ControlHandler {
     if (cmd == "dump") {
       return json::parse(R"({"ok": true,
         "fault": {"cause": "velocity limit", "joint": 2, "value": 11.0, "limit": 10.0},
-        "columns": ["t", "q1", "dq1", "qd1", "tau_req1", "tau1"],
-        "rows": [[0.5, 0.1, 0.2, 0.15, 3.0, 3.0], [0.501, 0.1002, 0.2, 0.15, 3.5, 3.25]]})");
+        "columns": ["t", "qd1", "q1", "dqd1", "dq1", "tau1", "rho1", "state", "tau_req1"],
+        "rows": [[0.5, 0.15, 0.1, 0.0, 0.2, 3.0, 0.25, "tracking", 3.0],
+                 [0.501, 0.15, 0.1002, 0.0, 0.2, 3.25, 0.25, "tracking", 3.5]]})");
     }
     return {{"ok", true}, {"command", cmd}, {"state", "disabled"}};
   }
@@ -168,9 +169,9 @@ TEST_F(ControlClientTest, ARefusalIsTheErrorOnStderrAndExitCode1) {
 
 TEST_F(ControlClientTest, DumpWritesCsvToStdoutOrAFile) {
   const std::string csv =
-      "t,q1,dq1,qd1,tau_req1,tau1\n"
-      "0.5,0.1,0.2,0.15,3,3\n"
-      "0.501,0.1002,0.2,0.15,3.5,3.25\n";
+      "t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau_req1\n"
+      "0.5,0.15,0.1,0,0.2,3,0.25,tracking,3\n"
+      "0.501,0.15,0.1002,0,0.2,3.25,0.25,tracking,3.5\n";
   Run r = run(invocation("dump"));
   EXPECT_EQ(r.code, kCtlExitOk);
   EXPECT_EQ(r.out, csv);
@@ -402,7 +403,8 @@ TEST_F(ControlClientTest, TheBinary) {
   const std::string csv = dir.file("dump.csv");
   r = test::run_command(kCtl + socket + " dump --out " + csv);
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(test::read_whole_file(csv).substr(0, 27), "t,q1,dq1,qd1,tau_req1,tau1\n");
+  EXPECT_EQ(test::read_whole_file(csv).substr(0, 43),
+            "t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau_req1\n");
   for (const char* cmd : {"enable", "disable", "estop"}) {
     r = test::run_command(kCtl + socket + " " + cmd);
     EXPECT_EQ(r.status, 0) << cmd << ": " << r.err;

@@ -142,22 +142,22 @@ TEST(StatusText, CommandReplies) {
 TEST(StatusText, DumpAsCsv) {
   const json reply = json::parse(R"({"ok": true,
       "fault": {"cause": "position limit", "joint": 1},
-      "columns": ["t", "q1", "dq1", "qd1", "tau_req1", "tau1"],
-      "rows": [[0.001, 0.1, -0.2, 0.1, 5, 5],
-               [0.002, 0.30000000000000004, 1e-300, null, -1.5e10, 0]]})");
+      "columns": ["t", "qd1", "q1", "dqd1", "dq1", "tau1", "rho1", "state", "tau_req1"],
+      "rows": [[0.001, 0.1, 0.1, 0, -0.2, 5, 0.5, "tracking", 5],
+               [0.002, null, 0.30000000000000004, 0, 1e-300, 0, 0.5, "moving", -1.5e10]]})");
   std::ostringstream out;
   EXPECT_EQ(write_dump_csv(reply, out), 2u);
   EXPECT_EQ(out.str(),
-            "t,q1,dq1,qd1,tau_req1,tau1\n"
-            "0.001,0.1,-0.2,0.1,5,5\n"
-            "0.002,0.30000000000000004,1e-300,nan,-15000000000,0\n");
+            "t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau_req1\n"
+            "0.001,0.1,0.1,0,-0.2,5,0.5,tracking,5\n"
+            "0.002,nan,0.30000000000000004,0,1e-300,0,0.5,moving,-15000000000\n");
   // Every value reads back exactly.
   std::istringstream back(out.str());
   std::string header, line;
   std::getline(back, header);
   std::getline(back, line);
   std::getline(back, line);
-  EXPECT_EQ(std::stod(line.substr(6, 19)), 0.30000000000000004);
+  EXPECT_EQ(std::stod(line.substr(10, 19)), 0.30000000000000004);
 
   std::ostringstream empty;
   EXPECT_EQ(write_dump_csv(json{{"ok", true}, {"columns", {"t"}}, {"rows", json::array()}}, empty),
@@ -171,7 +171,10 @@ TEST(StatusText, MisshapenDumpsAreRefusedBeforeWritingAnything) {
       json{{"ok", true}, {"columns", json::array()}},
       json{{"ok", true}, {"columns", {"t", 3}}},
       json{{"ok", true}, {"columns", {"t", "q1"}}, {"rows", {{0.0}}}},
-      json{{"ok", true}, {"columns", {"t"}}, {"rows", {{"x"}}}},
+      json{{"ok", true}, {"columns", {"t"}}, {"rows", {{"x,y"}}}},
+      json{{"ok", true}, {"columns", {"t"}}, {"rows", {{"Tracking"}}}},
+      json{{"ok", true}, {"columns", {"t"}}, {"rows", {{""}}}},
+      json{{"ok", true}, {"columns", {"t"}}, {"rows", {{"holding\n"}}}},
       json{{"ok", true}, {"columns", {"t"}}, {"rows", 3}},
   };
   for (const json& reply : cases) {

@@ -36,11 +36,18 @@ struct Rig {
     in.overrun = overrun;
     in.bus_status = bus;
     in.controller_ok = controller_ok;
+    if (with_postmortem_extras) {
+      in.dqd = &dqd;
+      in.rho = &rho;
+      in.state_code = 3.0;
+    }
     return guard.filter(in, out);
   }
   Guard guard;
   ctracc::hal::JointState state{2};
   Eigen::VectorXd qd, tau, out = Eigen::VectorXd::Zero(2);
+  Eigen::VectorXd dqd = Eigen::Vector2d(0.25, -0.75), rho = Eigen::Vector2d(0.125, 0.375);
+  bool with_postmortem_extras = false;
   std::uint64_t tick_index = 0;
   bool overrun = false;
   bool controller_ok = true;
@@ -230,13 +237,40 @@ TEST(Guard, PostmortemIsFrozenAtTheFaultOldestFirst) {
   EXPECT_EQ(r.guard.postmortem_fault().tick, 20u);
   for (std::size_t i = 0; i < 8; ++i) {
     const auto rec = r.guard.postmortem_record(i);
-    ASSERT_EQ(rec.size(), 1 + 5 * 2u);
+    ASSERT_EQ(rec.size(), 2 + 7 * 2u);
     EXPECT_NEAR(rec[0], 1e-3 * static_cast<double>(13 + i), 1e-12);  // ticks 13 … 20
   }
+  // The telemetry log's columns, then τ requested: t, (qd q dqd dq tau rho) × 2, state, tau_req
+  // × 2.
   const auto last = r.guard.postmortem_record(7);
-  EXPECT_DOUBLE_EQ(last[1], 1.5);          // q1 at the fault
-  EXPECT_DOUBLE_EQ(last[4], 10.0);         // τ1 requested
-  EXPECT_DOUBLE_EQ(last[5], -10.0 * 0.5);  // τ1 applied: the damping reaction
+  EXPECT_DOUBLE_EQ(last[1], 1.5);           // qd1
+  EXPECT_DOUBLE_EQ(last[2], 1.5);           // q1 at the fault
+  EXPECT_DOUBLE_EQ(last[3], 0.0);           // dqd1: none given
+  EXPECT_DOUBLE_EQ(last[4], 0.5);           // dq1
+  EXPECT_DOUBLE_EQ(last[5], -10.0 * 0.5);   // τ1 applied: the damping reaction
+  EXPECT_DOUBLE_EQ(last[6], 0.0);           // ρ1: none given
+  EXPECT_DOUBLE_EQ(last[7], -0.2);          // qd2
+  EXPECT_DOUBLE_EQ(last[10], -0.5);         // dq2
+  EXPECT_DOUBLE_EQ(last[11], -4.0 * -0.5);  // τ2 applied
+  EXPECT_DOUBLE_EQ(last[13], 0.0);          // state code: none given
+  EXPECT_DOUBLE_EQ(last[14], 10.0);         // τ1 requested
+  EXPECT_DOUBLE_EQ(last[15], -5.0);         // τ2 requested
+}
+
+TEST(Guard, PostmortemRecordsTheReferenceVelocityRhoAndTheOwnersState) {
+  Rig r(limits());
+  r.with_postmortem_extras = true;
+  r.tick();
+  r.guard.emergency_stop(1, 1e-3);
+  ASSERT_EQ(r.guard.postmortem_size(), 1u);
+  const auto rec = r.guard.postmortem_record(0);
+  EXPECT_DOUBLE_EQ(rec[3], 0.25);    // dqd1
+  EXPECT_DOUBLE_EQ(rec[6], 0.125);   // ρ1
+  EXPECT_DOUBLE_EQ(rec[9], -0.75);   // dqd2
+  EXPECT_DOUBLE_EQ(rec[12], 0.375);  // ρ2
+  EXPECT_DOUBLE_EQ(rec[13], 3.0);    // the state code as given
+  EXPECT_DOUBLE_EQ(rec[5], 10.0);    // τ1 applied (within the limits) …
+  EXPECT_DOUBLE_EQ(rec[14], 10.0);   // … as requested
 }
 
 TEST(Guard, FilterAllocatesNothing) {

@@ -33,8 +33,20 @@ TEST(FormatCsvRow, ShortestRoundTripForm) {
   EXPECT_EQ(format_csv_row(record, small), 0u);
 }
 
+TEST(FormatCsvRow, TheStateColumnIsWrittenAsItsWordAndANonCodeAsANumber) {
+  std::vector<char> out(max_row_chars(3));
+  const std::vector<double> tracking{0.5, 1.25, 3.0};
+  EXPECT_EQ(std::string(out.data(), format_csv_row(tracking, out, 2)), "0.5,1.25,tracking\n");
+  const std::vector<double> teach{0.5, 9.0, 9.0};  // only the state column is a word
+  EXPECT_EQ(std::string(out.data(), format_csv_row(teach, out, 2)), "0.5,9,teach\n");
+  const std::vector<double> not_a_code{0.5, 1.25, 2.5};
+  EXPECT_EQ(std::string(out.data(), format_csv_row(not_a_code, out, 2)), "0.5,1.25,2.5\n");
+  std::vector<char> small(12);  // "0.5,1.25," fits, "tracking\n" does not
+  EXPECT_EQ(format_csv_row(tracking, small, 2), 0u);
+}
+
 TEST(FormatCsvRow, WorstCaseFitsTheBound) {
-  const std::vector<double> record(13, -2.2250738585072014e-308);
+  const std::vector<double> record(14, -2.2250738585072014e-308);
   std::vector<char> out(max_row_chars(record.size()));
   EXPECT_GT(format_csv_row(record, out), 0u);
 }
@@ -43,16 +55,16 @@ TEST(CsvLogFile, WritesHeaderAndRowsByteForByte) {
   const std::string path = temp_path("bytes.csv");
   {
     CsvLogFile file(path, TickRecordLayout(1));
-    EXPECT_TRUE(file.append(std::vector<double>{0, 0.5, 0.25, 1, -1, 2.5, 0}));
-    EXPECT_TRUE(file.append(std::vector<double>{0.001, 0.5, 0.25, 1, -1, 2.5, 0.125}));
+    EXPECT_TRUE(file.append(std::vector<double>{0, 0.5, 0.25, 1, -1, 2.5, 0, 2}));
+    EXPECT_TRUE(file.append(std::vector<double>{0.001, 0.5, 0.25, 1, -1, 2.5, 0.125, 3}));
     EXPECT_FALSE(file.append(std::vector<double>{1, 2}));  // wrong size, refused
     EXPECT_EQ(file.rows(), 2u);
     EXPECT_TRUE(file.close());
   }
   EXPECT_EQ(read_text(path),
-            "t,qd1,q1,dqd1,dq1,tau1,rho1\n"
-            "0,0.5,0.25,1,-1,2.5,0\n"
-            "0.001,0.5,0.25,1,-1,2.5,0.125\n");
+            "t,qd1,q1,dqd1,dq1,tau1,rho1,state\n"
+            "0,0.5,0.25,1,-1,2.5,0,moving\n"
+            "0.001,0.5,0.25,1,-1,2.5,0.125,tracking\n");
 }
 
 TEST(CsvLogFile, ValuesReadBackBitForBit) {
@@ -69,9 +81,10 @@ TEST(CsvLogFile, ValuesReadBackBitForBit) {
     for (int i = 0; i < 500; ++i) {
       std::vector<double> row(layout.width());
       row[0] = i * 1e-3;
-      for (std::size_t k = 1; k < row.size(); ++k) {
+      for (std::size_t k = 1; k < layout.state_index(); ++k) {
         row[k] = uniform(rng) * std::pow(10.0, static_cast<int>(k % 7) - 3);
       }
+      row[layout.state_index()] = static_cast<double>(i % kRowStateNames.size());
       if (i == 3) {
         row[5] = std::numeric_limits<double>::quiet_NaN();  // a drive that reports no torque
         row[6] = -std::numeric_limits<double>::infinity();
@@ -177,7 +190,7 @@ TEST(CsvLogFile, APipeWhoseReaderExitsIsAWriteErrorNotACrash) {
   char header[256];
   EXPECT_GT(::read(ends[0], header, sizeof header), 0);
   ::close(ends[0]);  // the reader exits
-  const std::vector<double> row(13, 0.5);
+  const std::vector<double> row(14, 0.5);
   bool refused = false;
   for (int i = 0; i < 1000 && !refused; ++i) refused = !file.append(row);
   EXPECT_TRUE(refused);
@@ -198,7 +211,7 @@ TEST(CsvLogFile, APipeThatIsNotReadTimesOutInsteadOfBlocking) {
   options.regular_file_only = false;
   options.pipe_write_timeout_s = 0.05;
   CsvLogFile file("/proc/self/fd/" + std::to_string(ends[1]), TickRecordLayout(2), options);
-  const std::vector<double> row(13, 0.5);
+  const std::vector<double> row(14, 0.5);
   const auto start = std::chrono::steady_clock::now();
   bool refused = false;
   for (int i = 0; i < 100000 && !refused; ++i) refused = !file.append(row);  // > 64 KiB pipe
@@ -222,7 +235,7 @@ TEST(CsvLogFile, WriteErrorWhileLoggingIsKeptAndReported) {
     CsvLogFileOptions options;
     options.buffer_bytes = 1024;
     CsvLogFile file(path, TickRecordLayout(2), options);
-    const std::vector<double> row(13, 0.123456789);
+    const std::vector<double> row(14, 0.123456789);
     for (int i = 0; i < 1000 && !failed; ++i) {
       failed = !file.append(row);
     }

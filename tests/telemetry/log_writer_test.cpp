@@ -40,8 +40,10 @@ struct FakeTick {
                   dqd = Eigen::VectorXd::Zero(2), dq = Eigen::VectorXd::Zero(2),
                   tau = Eigen::VectorXd::Zero(2), rho = Eigen::VectorXd::Zero(2);
   double t = 0.0;
+  std::size_t state = 0;
   void set(std::uint64_t k) {
     t = static_cast<double>(k) * 1e-3;
+    state = static_cast<std::size_t>(k % kRowStateNames.size());
     for (Eigen::Index j = 0; j < 2; ++j) {
       const double base = static_cast<double>(k) + 0.125 * static_cast<double>(j);
       qd[j] = base;
@@ -52,7 +54,7 @@ struct FakeTick {
       rho[j] = 5 * base;
     }
   }
-  bool push(LogWriter& writer) { return writer.push(t, qd, q, dqd, dq, tau, rho); }
+  bool push(LogWriter& writer) { return writer.push(t, qd, q, dqd, dq, tau, rho, state); }
 };
 
 void expect_row_is_tick(const TelemetryLog& log, std::size_t row, std::uint64_t k) {
@@ -68,6 +70,7 @@ void expect_row_is_tick(const TelemetryLog& log, std::size_t row, std::uint64_t 
     EXPECT_EQ(log.value(row, Quantity::kTau, j), tick.tau[i]);
     EXPECT_EQ(log.value(row, Quantity::kRho, j), tick.rho[i]);
   }
+  EXPECT_EQ(log.state(row), tick.state) << "row " << row;
 }
 
 // A producer thread standing in for the loop pushes 20 000 ticks at full speed; the ring is large
@@ -182,13 +185,14 @@ TEST(LogWriter, WrongSizesAreRefused) {
   LogWriter writer(options, 2);
   writer.start();
   const Eigen::VectorXd two = Eigen::VectorXd::Zero(2), three = Eigen::VectorXd::Zero(3);
-  EXPECT_FALSE(writer.push(0.0, two, two, two, two, two, three));
-  const std::vector<double> short_record(12);
+  EXPECT_FALSE(writer.push(0.0, two, two, two, two, two, three, 3));
+  EXPECT_FALSE(writer.push(0.0, two, two, two, two, two, two, kRowStateNames.size()));
+  const std::vector<double> short_record(13);
   EXPECT_FALSE(writer.push_record(short_record));
-  const std::vector<double> record(13, 1.0);
+  const std::vector<double> record(14, 1.0);
   EXPECT_TRUE(writer.push_record(record));
   const LogSummary summary = writer.stop();
-  EXPECT_EQ(summary.counters.dropped, 2u);
+  EXPECT_EQ(summary.counters.dropped, 3u);
   EXPECT_EQ(summary.counters.written, 1u);
 }
 

@@ -23,18 +23,21 @@ std::string parse_error(const std::string& text) {
   return "(no error)";
 }
 
-const char* const kHeader1 = "t,qd1,q1,dqd1,dq1,tau1,rho1\n";
+const char* const kHeader1 = "t,qd1,q1,dqd1,dq1,tau1,rho1,state\n";
 
 TEST(TelemetryCsvReader, ReadsTwoJointsWithCrlfSpacesAndBlankLines) {
   std::istringstream in(
-      "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2\r\n"
-      "0,1,2,3,4,5,6,7,8,9,10,11,12\r\n"
+      "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state\r\n"
+      "0,1,2,3,4,5,6,7,8,9,10,11,12,moving\r\n"
       "\r\n"
-      " 0.001 , -1e-3,2,3,4,5,6,7,8,9,10,11,+12\n"
+      " 0.001 , -1e-3,2,3,4,5,6,7,8,9,10,11,+12, tracking \n"
       "\n");
   const TelemetryLog log = parse_telemetry_csv(in, "run.csv");
   ASSERT_EQ(log.dof(), 2u);
   ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log.state(0), 2u);  // moving
+  EXPECT_EQ(log.state(1), kTrackingRowState);
+  EXPECT_TRUE(log.warnings().empty());
   EXPECT_EQ(log.time_s(1), 0.001);
   EXPECT_EQ(log.value(1, Quantity::kQd, 0), -1e-3);
   EXPECT_EQ(log.value(0, Quantity::kRho, 1), 12.0);
@@ -48,7 +51,16 @@ TEST(TelemetryCsvReader, HeaderErrorsNameLineAndColumn) {
   EXPECT_NE(parse_error("time,qd1,q1,dqd1,dq1,tau1,rho1\n")
                 .find("run.csv:1: column 1 is 'time', expected 't'"),
             std::string::npos);
-  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1\n").find("run.csv:1: 6 columns, expected 1 + 6 n"),
+  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1\n").find("run.csv:1: 6 columns, expected 2 + 6 n"),
+            std::string::npos);
+  EXPECT_NE(parse_error("t,state\n").find("run.csv:1: 2 columns, expected 2 + 6 n"),
+            std::string::npos);
+  // After the state only a post-mortem's tau_req<J>, all of them.
+  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau1\n")
+                .find("run.csv:1: column 9 is 'tau1', expected 'tau_req1'"),
+            std::string::npos);
+  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state,tau_req1\n")
+                .find("run.csv:1: 15 columns, expected 16 for 2 joints"),
             std::string::npos);
   EXPECT_NE(parse_error("\nt,qd1,dq1,dqd1,q1,tau1,rho1\n")
                 .find("run.csv:2: column 3 is 'dq1', expected 'q1'"),
@@ -59,22 +71,76 @@ TEST(TelemetryCsvReader, HeaderErrorsNameLineAndColumn) {
 }
 
 TEST(TelemetryCsvReader, RowErrorsNameLineAndField) {
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3,4,5,6\n0.1,1,2,3,4,5\n"),
-            "run.csv:3: 6 fields, expected 7 as in the header");
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,1.2.3,4,5,6\n"),
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3,4,5,6,tracking\n0.1,1,2,3,4,5,6\n"),
+            "run.csv:3: 7 fields, expected 8 as in the header");
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,1.2.3,4,5,6,tracking\n"),
             "run.csv:2: field 4 (dqd1): '1.2.3' is not a number");
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,,4,5,6\n"),
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,,4,5,6,tracking\n"),
             "run.csv:2: field 4 (dqd1): '' is not a number");
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3 4,4,5,6\n"),
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3 4,4,5,6,tracking\n"),
             "run.csv:2: field 4 (dqd1): '3 4' is not a number");
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "0.5,1,2,3,4,5,6\n0.5,1,2,3,4,5,6\n"),
-            "run.csv:3: t = 0.5 is not after the previous row's t = 0.5 (time must increase "
-            "strictly)");
-  EXPECT_EQ(parse_error(std::string(kHeader1) + "nan,1,2,3,4,5,6\n"), "run.csv:2: t is not finite");
+  EXPECT_EQ(
+      parse_error(std::string(kHeader1) + "0.5,1,2,3,4,5,6,tracking\n0.5,1,2,3,4,5,6,tracking\n"),
+      "run.csv:3: t = 0.5 is not after the previous row's t = 0.5 (time must increase "
+      "strictly)");
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "nan,1,2,3,4,5,6,tracking\n"),
+            "run.csv:2: t is not finite");
+  const std::string states =
+      "disabled, holding, moving, tracking, stopping, disabling, faulted, stopped, streaming, "
+      "teach";
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3,4,5,6,3\n"),
+            "run.csv:2: field 8 (state): '3' is not a state (" + states + ")");
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3,4,5,6,Tracking\n"),
+            "run.csv:2: field 8 (state): 'Tracking' is not a state (" + states + ")");
+  EXPECT_EQ(parse_error(std::string(kHeader1) + "0,1,2,3,4,5,6,\n"),
+            "run.csv:2: field 8 (state): '' is not a state (" + states + ")");
+}
+
+// A log written before the state column: read as before, every row tracking, and said so.
+TEST(TelemetryCsvReader, ALogWithoutTheStateColumnIsReadAsTrackingWithAWarning) {
+  std::istringstream in("t,qd1,q1,dqd1,dq1,tau1,rho1\n0,1,2,3,4,5,6\n0.001,1,2,3,4,5,6.5\n");
+  const TelemetryLog log = parse_telemetry_csv(in, "old.csv");
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log.layout().width(), 8u);
+  EXPECT_EQ(log.value(1, Quantity::kRho, 0), 6.5);
+  EXPECT_EQ(log.state(0), kTrackingRowState);
+  EXPECT_EQ(log.state(1), kTrackingRowState);
+  ASSERT_EQ(log.warnings().size(), 1u);
+  EXPECT_EQ(log.warnings()[0],
+            "old.csv:1: no state column (a log written before the state was logged): every row "
+            "counts as tracking");
+  EXPECT_EQ(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1\n0,1,2,3,4,5,6,tracking\n"),
+            "run.csv:2: 8 fields, expected 7 as in the header");
+}
+
+// `ctraccctl dump` writes the log's columns and then tau_req<J>: read like a log, the extra
+// columns checked as numbers and not kept.
+TEST(TelemetryCsvReader, APostmortemDumpReadsLikeALog) {
+  const std::string header =
+      "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state,tau_req1,tau_req2\n";
+  std::istringstream in(header +
+                        "0.25,1,2,3,4,5,6,7,8,9,10,11,12,tracking,50,-60\n"
+                        "0.251,1,2,3,4,5,6,7,8,9,10,11,12,moving,nan,1e3\n");
+  const TelemetryLog log = parse_telemetry_csv(in, "dump.csv");
+  ASSERT_EQ(log.dof(), 2u);
+  ASSERT_EQ(log.size(), 2u);
+  EXPECT_EQ(log.layout().width(), 14u);
+  EXPECT_EQ(log.value(0, Quantity::kTau, 1), 11.0);
+  EXPECT_EQ(log.value(1, Quantity::kRho, 1), 12.0);
+  EXPECT_EQ(log.state(0), kTrackingRowState);
+  EXPECT_EQ(log.state(1), 2u);
+  EXPECT_TRUE(log.warnings().empty());
+  std::istringstream bad(header + "0.25,1,2,3,4,5,6,7,8,9,10,11,12,tracking,50,x\n");
+  try {
+    parse_telemetry_csv(bad, "dump.csv");
+    FAIL();
+  } catch (const TelemetryError& e) {
+    EXPECT_EQ(std::string(e.what()), "dump.csv:2: field 16 (tau_req2): 'x' is not a number");
+  }
 }
 
 TEST(TelemetryCsvReader, NonFiniteMeasurementsAreKept) {
-  std::istringstream in(std::string(kHeader1) + "0,1,2,3,4,nan,-inf\n");
+  std::istringstream in(std::string(kHeader1) + "0,1,2,3,4,nan,-inf,tracking\n");
   const TelemetryLog log = parse_telemetry_csv(in, "run.csv");
   EXPECT_TRUE(std::isnan(log.value(0, Quantity::kTau, 0)));
   EXPECT_EQ(log.value(0, Quantity::kRho, 0), -std::numeric_limits<double>::infinity());
@@ -102,8 +168,10 @@ TEST(TelemetryCsvReader, HeaderOnlyGivesAnEmptyLog) {
 // The writer ends every line with a newline: a last line without one was cut by a crash or a full
 // disk, even when it happens to hold the right number of numbers (here "6" was "6.25").
 TEST(TelemetryCsvReader, ALastRowCutShortIsLeftOutWithAWarning) {
-  for (const std::string cut : {"0.002,1,2,3,4,5,6", "0.002,1,2,3", "0.002,1,2,3,4,5,6.2e"}) {
-    std::istringstream in(std::string(kHeader1) + "0,1,2,3,4,5,6\n0.001,1,2,3,4,5,6\n" + cut);
+  for (const std::string cut :
+       {"0.002,1,2,3,4,5,6,tracking", "0.002,1,2,3", "0.002,1,2,3,4,5,6,track"}) {
+    std::istringstream in(std::string(kHeader1) +
+                          "0,1,2,3,4,5,6,tracking\n0.001,1,2,3,4,5,6,tracking\n" + cut);
     const TelemetryLog log = parse_telemetry_csv(in, "run.csv");
     EXPECT_EQ(log.size(), 2u) << cut;
     ASSERT_EQ(log.warnings().size(), 1u) << cut;
@@ -112,12 +180,12 @@ TEST(TelemetryCsvReader, ALastRowCutShortIsLeftOutWithAWarning) {
               "was interrupted or its disk is full); left out");
   }
   // A complete file has no warning; trailing blanks without a newline are nothing.
-  std::istringstream whole(std::string(kHeader1) + "0,1,2,3,4,5,6\n  \r");
+  std::istringstream whole(std::string(kHeader1) + "0,1,2,3,4,5,6,holding\n  \r");
   const TelemetryLog log = parse_telemetry_csv(whole, "run.csv");
   EXPECT_EQ(log.size(), 1u);
   EXPECT_TRUE(log.warnings().empty());
   // A header cut short (here at a joint boundary: it would read as one joint) is an error.
-  EXPECT_EQ(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1"),
+  EXPECT_EQ(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,state"),
             "run.csv:1: the header line is cut short (no newline at the end of the file)");
 }
 
@@ -142,14 +210,14 @@ TEST(TelemetryCsvReader, AFifoOrDirectoryIsRefusedAtOnce) {
 // Thousands of mutations of a valid log (bytes flipped, inserted, deleted, lines duplicated or
 // cut): the reader either reads it or throws TelemetryError naming the source; nothing else.
 TEST(TelemetryCsvReader, MutatedLogsGiveATelemetryErrorOrALog) {
-  std::string valid = "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2\n";
+  std::string valid = "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state\n";
   for (int k = 0; k < 20; ++k) {
     valid += std::to_string(k * 1e-3);
     for (int i = 0; i < 12; ++i) valid += "," + std::to_string(0.25 * (k + i) - 1.5);
-    valid += "\n";
+    valid += k < 5 ? ",moving\n" : ",tracking\n";
   }
   std::mt19937 rng(20240611);
-  const std::string alphabet = "0123456789.,-+eEnaif \t\r\n\x00\xff";
+  const std::string alphabet = "0123456789.,-+eEnaifgmovtrck \t\r\n\x00\xff";
   std::size_t logs = 0, errors = 0;
   for (int round = 0; round < 5000; ++round) {
     std::string text = valid;
@@ -182,7 +250,8 @@ TEST(TelemetryCsvReader, MutatedLogsGiveATelemetryErrorOrALog) {
     try {
       const TelemetryLog log = parse_telemetry_csv(in, "mutant.csv");
       ++logs;
-      EXPECT_LE(log.warnings().size(), 1u);
+      EXPECT_LE(log.warnings().size(), 2u);  // no state column; a last row cut short
+      for (std::size_t i = 0; i < log.size(); ++i) ASSERT_LT(log.state(i), kRowStateNames.size());
     } catch (const TelemetryError& e) {
       ++errors;
       ASSERT_EQ(std::string(e.what()).rfind("mutant.csv", 0), 0u) << e.what();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "allocation_counter.hpp"
@@ -12,11 +13,30 @@ namespace {
 
 TEST(TickRecordLayout, HeaderOfTwoJointsIsTheDocumentedOne) {
   const TickRecordLayout layout(2);
-  EXPECT_EQ(layout.width(), 13u);
-  EXPECT_EQ(layout.csv_header(), "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2");
-  EXPECT_EQ(TickRecordLayout(1).csv_header(), "t,qd1,q1,dqd1,dq1,tau1,rho1");
-  EXPECT_EQ(TickRecordLayout(12).column_names().back(), "rho12");
-  EXPECT_EQ(TickRecordLayout(12).width(), 73u);
+  EXPECT_EQ(layout.width(), 14u);
+  EXPECT_EQ(layout.csv_header(), "t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state");
+  EXPECT_EQ(TickRecordLayout(1).csv_header(), "t,qd1,q1,dqd1,dq1,tau1,rho1,state");
+  EXPECT_EQ(TickRecordLayout(12).column_names().back(), "state");
+  EXPECT_EQ(TickRecordLayout(12).column_names()[72], "rho12");
+  EXPECT_EQ(TickRecordLayout(12).width(), 74u);
+  EXPECT_EQ(TickRecordLayout(12).state_index(), 73u);
+}
+
+TEST(TickRecordLayout, StateWordsAndCodesRoundTripAndNothingElseIsAState) {
+  EXPECT_EQ(kRowStateNames[kTrackingRowState], "tracking");
+  for (std::size_t code = 0; code < kRowStateNames.size(); ++code) {
+    EXPECT_EQ(row_state_name(static_cast<double>(code)), kRowStateNames[code]);
+    EXPECT_EQ(parse_row_state(kRowStateNames[code]), code);
+  }
+  for (const double bad : {-1.0, 10.0, 2.5, std::nan(""), 1e300, -0.5}) {
+    EXPECT_FALSE(row_state_name(bad).has_value()) << bad;
+  }
+  for (const char* bad : {"", "Tracking", "tracking ", "3", "all", "trackin"}) {
+    EXPECT_FALSE(parse_row_state(bad).has_value()) << bad;
+  }
+  EXPECT_EQ(row_state_list(),
+            "disabled, holding, moving, tracking, stopping, disabling, faulted, stopped, "
+            "streaming, teach");
 }
 
 TEST(TickRecordLayout, IndicesMatchTheHeader) {
@@ -45,19 +65,20 @@ TEST(TickRecordLayout, PackPlacesEveryValueWithoutAllocating) {
   bool packed = false;
   {
     ctracc::test::NoAllocationScope scope;
-    packed = layout.pack(record, 0.5, qd, q, dqd, dq, tau, rho);
+    packed = layout.pack(record, 0.5, qd, q, dqd, dq, tau, rho, 6);
     EXPECT_EQ(scope.allocations(), 0u);
   }
   ASSERT_TRUE(packed);
-  const std::vector<double> expected{0.5, 1, 3, 5, 7, 9, 11, 2, 4, 6, 8, 10, 12};
+  const std::vector<double> expected{0.5, 1, 3, 5, 7, 9, 11, 2, 4, 6, 8, 10, 12, 6};
   EXPECT_EQ(record, expected);
 
   const Eigen::VectorXd wrong = Eigen::Vector3d::Zero();
   std::vector<double> untouched(layout.width(), -1.0);
-  EXPECT_FALSE(layout.pack(untouched, 0.5, qd, q, dqd, wrong, tau, rho));
+  EXPECT_FALSE(layout.pack(untouched, 0.5, qd, q, dqd, wrong, tau, rho, 3));
+  EXPECT_FALSE(layout.pack(untouched, 0.5, qd, q, dqd, dq, tau, rho, kRowStateNames.size()));
   EXPECT_EQ(untouched, std::vector<double>(layout.width(), -1.0));
   std::vector<double> short_record(layout.width() - 1);
-  EXPECT_FALSE(layout.pack(short_record, 0.5, qd, q, dqd, dq, tau, rho));
+  EXPECT_FALSE(layout.pack(short_record, 0.5, qd, q, dqd, dq, tau, rho, 3));
 }
 
 }  // namespace

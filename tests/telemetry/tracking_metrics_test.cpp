@@ -21,6 +21,7 @@ TelemetryLog make_log(double dt, double duration, double a, double b, double c) 
   const auto steps = static_cast<int>(std::llround(duration / dt));
   std::vector<double> r(log.layout().width());
   const TickRecordLayout& L = log.layout();
+  r[L.state_index()] = static_cast<double>(kTrackingRowState);
   for (int k = 0; k <= steps; ++k) {
     const double t = k * dt;
     r[0] = t;
@@ -71,6 +72,7 @@ TEST(TrackingMetrics, MatchClosedFormsWithinTheSamplingBound) {
 TEST(TrackingMetrics, WindowIsTheLastFullPeriod) {
   TelemetryLog log(1, "two-phase");
   std::vector<double> r(log.layout().width(), 0.0);
+  r[log.layout().state_index()] = static_cast<double>(kTrackingRowState);
   for (int k = 0; k <= 3000; ++k) {
     r[0] = k * 0.01;  // 0 .. 30 s
     r[log.layout().index(Quantity::kQ, 0)] = r[0] < 10.0 ? 0.5 : 0.0;
@@ -93,8 +95,8 @@ TEST(TrackingMetrics, LogShorterThanOnePeriodIsAClearError) {
     FAIL();
   } catch (const TelemetryError& e) {
     EXPECT_STREQ(e.what(),
-                 "synthetic: the log spans 5 s (t = 0 to 5), shorter than one trajectory period T "
-                 "= 6.28319 s");
+                 "synthetic: the rows in state tracking span 5 s (t = 0 to 5), shorter than one "
+                 "trajectory period T = 6.28319 s");
   }
   // Exactly one period (to rounding) is enough.
   EXPECT_NO_THROW(
@@ -102,6 +104,88 @@ TEST(TrackingMetrics, LogShorterThanOnePeriodIsAClearError) {
   EXPECT_THROW(compute_tracking_metrics(TelemetryLog(1, "empty")), TelemetryError);
   EXPECT_THROW(compute_tracking_metrics(log, TrackingMetricsOptions{0.0}), TelemetryError);
   EXPECT_THROW(compute_tracking_metrics(log, TrackingMetricsOptions{std::nan("")}), TelemetryError);
+}
+
+// A log of 1 s moving (error 0.5), 10 s tracking (error 0.01 · sin t), 1 s faulted (error 2):
+// only the tracking rows count, in Ep and in max |e|, and the window ends with them.
+TelemetryLog three_phase_log() {
+  TelemetryLog log(1, "phases");
+  const TickRecordLayout& L = log.layout();
+  std::vector<double> r(L.width(), 0.0);
+  for (int k = 0; k <= 1200; ++k) {
+    const double t = k * 0.01;  // 0 .. 12 s
+    const bool moving = t<1.0 - 1e-9, faulted = t> 11.0 + 1e-9;
+    r[0] = t;
+    r[L.index(Quantity::kQd, 0)] = 1.0;
+    r[L.index(Quantity::kQ, 0)] = 1.0 - (moving ? 0.5 : faulted ? 2.0 : 0.01 * std::sin(t));
+    r[L.state_index()] = moving ? 2.0 : faulted ? 6.0 : static_cast<double>(kTrackingRowState);
+    log.append(r);
+  }
+  return log;
+}
+
+TEST(TrackingMetrics, OnlyTheRowsInStateTrackingCount) {
+  const TelemetryLog log = three_phase_log();
+  const TrackingMetrics m = compute_tracking_metrics(log, TrackingMetricsOptions{2 * kPi});
+  EXPECT_EQ(m.state, "tracking");
+  EXPECT_EQ(m.rows_total, 1201u);
+  EXPECT_EQ(m.rows_counted, 1001u);  // t = 1.00 … 11.00
+  EXPECT_FALSE(m.short_window);
+  EXPECT_NEAR(m.window_end_s, 11.0, 1e-12);
+  EXPECT_EQ(m.window_samples, static_cast<std::size_t>(std::ceil(2 * kPi / 0.01)));
+  // Over (11 − 2π, 11]: mean of (0.01 sin t)² ≈ 0.5e-4 (within the sampling bound, 1/N relative).
+  EXPECT_NEAR(m.joints[0].Ep, 0.5e-4, 0.5e-4 / 600.0);
+  EXPECT_NEAR(m.joints[0].max_abs_e, 0.01, 1e-6);  // not 0.5 (moving) nor 2 (faulted)
+
+  TrackingMetricsOptions all{2 * kPi};
+  all.state.reset();
+  const TrackingMetrics every = compute_tracking_metrics(log, all);
+  EXPECT_EQ(every.state, "all");
+  EXPECT_EQ(every.rows_counted, 1201u);
+  EXPECT_NEAR(every.window_end_s, 12.0, 1e-12);
+  EXPECT_EQ(every.joints[0].max_abs_e, 2.0);
+  EXPECT_GT(every.joints[0].Ep, 0.5);  // the faulted second is in the last period
+
+  TrackingMetricsOptions moving{0.5};
+  moving.state = 2;
+  const TrackingMetrics m2 = compute_tracking_metrics(log, moving);
+  EXPECT_EQ(m2.state, "moving");
+  EXPECT_EQ(m2.rows_counted, 100u);
+  EXPECT_EQ(m2.window_samples, 50u);  // (0.49, 0.99]
+  EXPECT_DOUBLE_EQ(m2.joints[0].Ep, 0.25);
+}
+
+TEST(TrackingMetrics, NoRowInTheStateNamesWhatTheLogHolds) {
+  TelemetryLog log = three_phase_log();
+  TrackingMetricsOptions holding;
+  holding.state = 1;
+  try {
+    compute_tracking_metrics(log, holding);
+    FAIL();
+  } catch (const TelemetryError& e) {
+    EXPECT_STREQ(e.what(),
+                 "phases: no row in state holding (of 1201 rows: 100 moving, 1001 tracking, 100 "
+                 "faulted)");
+  }
+  holding.state = 10;
+  EXPECT_THROW(compute_tracking_metrics(log, holding), TelemetryError);
+}
+
+// A post-mortem holds well under a period: with allow_short_window its rows are the window.
+TEST(TrackingMetrics, AShortWindowWhenAllowedIsEveryCountedRow) {
+  const TelemetryLog log = make_log(1e-3, 0.5, 0.0, 0.0, 0.02);  // e1 = 0.02, 501 rows
+  EXPECT_THROW(compute_tracking_metrics(log), TelemetryError);
+  TrackingMetricsOptions options;
+  options.allow_short_window = true;
+  const TrackingMetrics m = compute_tracking_metrics(log, options);
+  EXPECT_TRUE(m.short_window);
+  EXPECT_EQ(m.window_samples, 501u);
+  EXPECT_EQ(m.rows_counted, 501u);
+  EXPECT_DOUBLE_EQ(m.window_start_s, 0.0);
+  EXPECT_DOUBLE_EQ(m.window_end_s, 0.5);
+  EXPECT_NEAR(m.joints[0].Ep, 0.02 * 0.02, 1e-15);
+  // A log long enough is not short, allowed or not.
+  EXPECT_FALSE(compute_tracking_metrics(make_log(1e-3, 7.0, 0.1, 0.1, 0.0), options).short_window);
 }
 
 TEST(TrackingMetrics, NonFiniteErrorShowsInTheResult) {

@@ -35,6 +35,7 @@ struct ReportCommandArgs {
   std::optional<double> period_s;  ///< default 2π (the paper's trajectory)
   std::string out_dir;             ///< empty: no plots
   bool json = false;
+  std::string state = "tracking";  ///< the rows counted: a state's name, or "all"
 };
 int run_report_command(const ReportCommandArgs& args, std::ostream& out, std::ostream& err);
 

@@ -9,6 +9,7 @@
 #include <span>
 #include <vector>
 
+#include "ctracc/app/daemon_state_machine.hpp"
 #include "ctracc/control/ctracc.hpp"
 #include "ctracc/control/teach_torque.hpp"
 #include "ctracc/hal/joint_bus.hpp"
@@ -34,6 +35,8 @@ struct CycleCommand {
   std::int64_t now_ns = 0;        ///< time base of the feedback stamps
   std::uint64_t tick = 0;
   bool overrun = false;
+  /// The state the tick runs in: the telemetry record's and the post-mortem's state column.
+  DaemonState state = DaemonState::kTracking;
   /// 1 = the controller's torque; 0 = zero torque without running the controller (disabled:
   /// the reference is then the measured state, so the guard sees no tracking error); in between
   /// = the controller's torque scaled (the ramp to zero on stop).

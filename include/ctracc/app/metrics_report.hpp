@@ -11,11 +11,18 @@
 
 namespace ctracc::app {
 
-/// {"case": name, "joints": [{"Ep":…, "Ev":…, "max_abs_e":…}, …]}
+/// {"case": name, "joints": [{"Ep":…, "Ev":…, "max_abs_e":…}, …], "state": "tracking",
+///  "rows_counted":…, "rows_total":…, "window_samples":…, "window_s": [start, end],
+///  "short_window": false}
 nlohmann::json metrics_json(const std::string& case_name, const telemetry::TrackingMetrics& m);
 
-/// One row per case and joint: Ep (rad²), Ev ((rad/s)²), max |e| (rad); with `baseline`
-/// (index into `metrics`), the improvement over it in percent.
+/// Which rows the figures are over: "Ep, Ev over the last period of the 6284 rows in state
+/// tracking of 7284 (6284 samples, t = 0.0000 to 6.2832 s); max|e| over all of them".
+std::string counted_rows_text(const telemetry::TrackingMetrics& m);
+
+/// One row per case and joint: Ep (rad²), Ev ((rad/s)²), max |e| (rad), then which rows they
+/// are over (counted_rows_text); with `baseline` (index into `metrics`), the improvement over it
+/// in percent.
 void print_metrics_table(std::ostream& out, const std::vector<std::string>& case_names,
                          const std::vector<telemetry::TrackingMetrics>& metrics, int baseline = -1);
 

@@ -12,6 +12,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <vector>
@@ -28,6 +29,13 @@ struct GuardInput {
   hal::BusStatus bus_status = hal::BusStatus::kOk;
   const Eigen::VectorXd* qd = nullptr;   ///< reference position
   const Eigen::VectorXd* tau = nullptr;  ///< torque the controller asks for
+  // For the post-mortem record only (not checked); zeros where null.
+  const Eigen::VectorXd* dqd = nullptr;  ///< reference velocity
+  const Eigen::VectorXd* rho = nullptr;  ///< robust bound ρ per joint
+  double state_code = 0.0;               ///< the owner's state of this tick, recorded as is
+  /// The post-mortem's time, s: the telemetry log's time axis (time_s, the fault record's, can
+  /// restart with each motion). NaN: time_s.
+  double log_time_s = std::numeric_limits<double>::quiet_NaN();
   bool controller_ok = true;
   std::uint32_t controller_status = 0;
   bool overrun = false;     ///< this tick started late by more than a period
@@ -40,8 +48,10 @@ class Guard {
  public:
   using Options = GuardOptions;
 
-  /// Post-mortem record per tick: time, then per joint q, q̇, qd, τ requested, τ applied.
-  static constexpr std::size_t kPostmortemPerJoint = 5;
+  /// Post-mortem record per tick, the columns of the telemetry log (docs/CONFIG.md,
+  /// telemetry.log_path) and then the torque asked for, so that the dump reads like a log:
+  ///   t; per joint qd, q, q̇d, q̇, τ applied, ρ; the state code; per joint τ requested.
+  static constexpr std::size_t kPostmortemPerJoint = 6;
 
   /// Throws SafetyOptionsError for inconsistent options; options.postmortem_ticks sizes the
   /// post-mortem ring for the guard's lifetime.
@@ -83,8 +93,11 @@ class Guard {
   std::uint64_t saturated_ticks(std::size_t joint) const noexcept { return saturations_[joint]; }
 
   /// The post-mortem snapshot of the last latched fault: up to postmortem_ticks records of
-  /// 1 + kPostmortemPerJoint · n doubles, oldest first. Empty before the first fault.
-  std::size_t postmortem_record_width() const noexcept { return 1 + kPostmortemPerJoint * n_; }
+  /// 2 + (kPostmortemPerJoint + 1) · n doubles, oldest first. Empty before the first fault.
+  static constexpr std::size_t postmortem_record_width(std::size_t dof) noexcept {
+    return 2 + (kPostmortemPerJoint + 1) * dof;
+  }
+  std::size_t postmortem_record_width() const noexcept { return postmortem_record_width(n_); }
   std::size_t postmortem_size() const noexcept { return frozen_count_; }
   std::span<const double> postmortem_record(std::size_t i) const noexcept;
   /// The fault the snapshot belongs to.

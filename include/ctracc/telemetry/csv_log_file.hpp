@@ -28,8 +28,10 @@ struct CsvLogFileOptions {
 };
 
 /// Formats one record (layout.width() doubles) as a CSV line with '\n' into `out`; returns the
-/// number of chars written, 0 if `out` is too small (max_row_chars() always suffices).
-std::size_t format_csv_row(std::span<const double> record, std::span<char> out) noexcept;
+/// number of chars written, 0 if `out` is too small (max_row_chars() always suffices). The value
+/// at `state_index` (none by default) is a state code, written as its name (kRowStateNames).
+std::size_t format_csv_row(std::span<const double> record, std::span<char> out,
+                           std::size_t state_index = static_cast<std::size_t>(-1)) noexcept;
 
 /// Upper bound of a formatted row of `width` values, newline included.
 constexpr std::size_t max_row_chars(std::size_t width) noexcept {
@@ -80,6 +82,7 @@ class CsvLogFile {
   std::string path_;
   Options options_;
   std::size_t width_;
+  std::size_t state_index_;  // the state column, written as a word
   int fd_ = -1;
   std::vector<char> buffer_;
   std::size_t used_ = 0;

@@ -85,14 +85,15 @@ class LogWriter {
   /// be opened or is not a regular file, or if already started. Never blocks on a FIFO.
   void start();
 
-  /// rt-safe: logs one tick (decimated). True when the record was queued or skipped by
-  /// decimation; false when it was dropped (ring full, or not started, or a size mismatch).
+  /// rt-safe: logs one tick (decimated; `state` a code of kRowStateNames). True when the record was
+  /// queued or skipped by decimation; false when it was dropped (ring full, or not started, or a
+  /// size mismatch).
   bool push(double t_s, const Eigen::Ref<const Eigen::VectorXd>& qd,
             const Eigen::Ref<const Eigen::VectorXd>& q,
             const Eigen::Ref<const Eigen::VectorXd>& dqd,
             const Eigen::Ref<const Eigen::VectorXd>& dq,
             const Eigen::Ref<const Eigen::VectorXd>& tau,
-            const Eigen::Ref<const Eigen::VectorXd>& rho) noexcept;
+            const Eigen::Ref<const Eigen::VectorXd>& rho, std::size_t state) noexcept;
 
   /// rt-safe: the same for a record already packed (layout().width() doubles).
   bool push_record(std::span<const double> record) noexcept;

@@ -38,6 +38,10 @@ class TelemetryLog {
   double value(std::size_t i, Quantity quantity, std::size_t joint) const noexcept {
     return values_[i * layout_.width() + layout_.index(quantity, joint)];
   }
+  /// The state code of row i (kRowStateNames).
+  std::size_t state(std::size_t i) const noexcept {
+    return static_cast<std::size_t>(values_[i * layout_.width() + layout_.state_index()]);
+  }
   /// One quantity of one joint (0-based) over all rows; time_column() for t.
   Eigen::VectorXd column(Quantity quantity, std::size_t joint) const;
   Eigen::VectorXd time_column() const;
