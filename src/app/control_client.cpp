@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -11,12 +12,15 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <thread>
 #include <utility>
 
 #include "ctracc/app/status_text.hpp"
+#include "ctracc/app/watch_view.hpp"
 
 namespace ctracc::app {
 namespace {
@@ -230,6 +234,107 @@ int run_events(const CtlInvocation& invocation, std::ostream& out, std::ostream&
   }
 }
 
+// Set by SIGINT, SIGTERM and SIGHUP while watch runs: it then restores the terminal and ends.
+volatile std::sig_atomic_t g_watch_stop = 0;
+
+extern "C" void watch_stop_handler(int) {
+  g_watch_stop = 1;
+}
+
+// The handlers of watch for as long as it runs (no SA_RESTART: a sleeping poll wakes up), and
+// the terminal's alternate screen and cursor given back whichever way it ends.
+class WatchSession {
+ public:
+  WatchSession(std::ostream& out, bool terminal) : out_(out), terminal_(terminal) {
+    g_watch_stop = 0;
+    struct sigaction action {};
+    action.sa_handler = watch_stop_handler;
+    sigemptyset(&action.sa_mask);
+    for (std::size_t i = 0; i < std::size(kSignals); ++i)
+      sigaction(kSignals[i], &action, &previous_[i]);
+    // DEC private modes 1049 (alternate screen) and 25 (cursor), as xterm and tmux have them.
+    if (terminal_) out_ << "\x1b[?1049h\x1b[?25l" << std::flush;
+  }
+  ~WatchSession() {
+    if (terminal_) out_ << "\x1b[?25h\x1b[?1049l" << std::flush;
+    for (std::size_t i = 0; i < std::size(kSignals); ++i)
+      sigaction(kSignals[i], &previous_[i], nullptr);
+  }
+  WatchSession(const WatchSession&) = delete;
+  WatchSession& operator=(const WatchSession&) = delete;
+
+  // Sleeps up to `seconds`, less when a stop signal arrives; false once one has.
+  bool sleep(double seconds) const {
+    const Clock::time_point until = deadline_after(seconds);
+    while (g_watch_stop == 0) {
+      const auto left = std::chrono::ceil<std::chrono::milliseconds>(until - Clock::now()).count();
+      if (left <= 0) break;
+      ::poll(nullptr, 0, static_cast<int>(std::min<std::int64_t>(left, 1000)));
+    }
+    return g_watch_stop == 0;
+  }
+
+ private:
+  static constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
+  std::ostream& out_;
+  bool terminal_;
+  struct sigaction previous_[std::size(kSignals)]{};
+};
+
+// The terminal's width (columns), or 100 for anything else.
+std::size_t terminal_width(bool terminal) {
+  winsize size{};
+  if (terminal && ::ioctl(STDOUT_FILENO, TIOCGWINSZ, &size) == 0 && size.ws_col > 0)
+    return size.ws_col;
+  return 100;
+}
+
+// `ctraccctl watch [--interval S] [--once]`: the status as one screen (watch_view.hpp), redrawn
+// every interval until Ctrl-C; the daemon going away shows as a banner, and watch keeps trying.
+int run_watch(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
+  WatchSession session(out, invocation.terminal && !invocation.once);
+  std::optional<ControlClient> client;
+  do {
+    WatchViewOptions view;
+    view.width = terminal_width(invocation.terminal);
+    view.color = invocation.terminal;
+    std::string screen;
+    try {
+      if (!client) client.emplace(invocation.client);
+      const nlohmann::json reply = client->request({{"cmd", "status"}});
+      if (!reply.value("ok", false)) {
+        err << "ctraccctl: watch: status: " << reply.value("error", std::string("refused")) << '\n';
+        return kCtlExitFailed;
+      }
+      screen = render_watch(reply, view);
+    } catch (const ControlClientError& e) {
+      client.reset();  // connect again on the next round
+      if (invocation.once) {
+        err << "ctraccctl: " << e.what() << '\n';
+        return dynamic_cast<const ControlConnectError*>(&e) != nullptr ? kCtlExitNoDaemon
+                                                                       : kCtlExitFailed;
+      }
+      screen = render_watch_unreachable(e.what(), view);
+    }
+    if (invocation.once) {
+      out << screen << std::flush;
+      return kCtlExitOk;
+    }
+    // Home, then every line cleared to its end, then the rest of the screen (ECMA-48 CUP, EL,
+    // ED): a redraw without the flicker of clearing first.
+    std::string frame = invocation.terminal ? "\x1b[H" : "";
+    for (std::size_t start = 0; start < screen.size();) {
+      const std::size_t end = screen.find('\n', start);
+      frame.append(screen, start, end - start);
+      frame += invocation.terminal ? "\x1b[K\n" : "\n";
+      start = end + 1;
+    }
+    if (invocation.terminal) frame += "\x1b[J";
+    out << frame << std::flush;
+  } while (session.sleep(invocation.watch_interval_s));
+  return kCtlExitOk;
+}
+
 }  // namespace
 
 int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
@@ -242,6 +347,14 @@ int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ost
   if (!invocation.out_file.empty() && command != "dump") {
     err << "ctraccctl: --out is an option of dump only\n";
     return kCtlExitUsage;
+  }
+  if (command == "watch") {
+    try {
+      return run_watch(invocation, out, err);
+    } catch (const std::exception& e) {
+      err << "ctraccctl: watch: " << e.what() << '\n';
+      return kCtlExitFailed;
+    }
   }
   if (command == "events") {
     try {

@@ -1,6 +1,8 @@
 // ctraccctl: talks to a running ctraccd over its control socket (docs/OPERATIONS.md). The
 // command line is parsed here; everything else is run_ctl_command() in control_client.cpp.
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
@@ -55,6 +57,9 @@ int main(int argc, char** argv) {
        "read or write an object of a CiA 402 drive: sdo read NODE INDEX:SUB [--type T], sdo "
        "write NODE INDEX:SUB VALUE --type T (NODE: a node-ID or a joint name; reads while "
        "disabled or faulted, writes while disabled)"},
+      {"watch",
+       "a live view of the loop, redrawn ten times a second: state and fault, per joint q, qd, "
+       "error, torque against the effort limit and rho, latency, bus (Ctrl-C to quit)"},
   };
   std::string to, max_velocity, max_acceleration, play_file;
   double duration_s = 0.0;
@@ -88,6 +93,13 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(std::size_t{1}, std::size_t{100000}).description("1 ... 100000"));
       sub->add_flag("--follow", invocation.follow,
                     "then print every new event until the daemon ends (or Ctrl-C)");
+    }
+    if (std::string(c.name) == "watch") {
+      sub->add_option("--interval", invocation.watch_interval_s, "redraw every this long, s")
+          ->capture_default_str()
+          ->check(CLI::Range(0.02, 10.0).description("0.02 ... 10"));
+      sub->add_flag("--once", invocation.once,
+                    "print one screen and exit (no cursor movement; exit 3 without a daemon)");
     }
     if (std::string(c.name) == "play") {
       sub->add_option("FILE", play_file,
@@ -128,6 +140,7 @@ int main(int argc, char** argv) {
                           {"--last", "N"},
                           {"--type", "TYPE"},
                           {"--interface", "IFACE"},
+                          {"--interval", "SECONDS"},
                           {"FILE", ""},
                           {"OP", "read|write"},
                           {"NODE", ""},
@@ -209,5 +222,6 @@ int main(int argc, char** argv) {
       return kCtlExitUsage;
     }
   }
+  invocation.terminal = ::isatty(STDOUT_FILENO) == 1;
   return run_ctl_command(invocation, std::cout, std::cerr);
 }

@@ -29,3 +29,7 @@ add_dependencies(test_integration_daemon_teach ctraccd)
 ctracc_add_test(test_integration_daemon_events SOURCES daemon_events_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_daemon_events ctraccd ctraccctl)
+# ctraccctl watch in a real terminal: a tmux pane read back with capture-pane.
+ctracc_add_test(test_integration_daemon_watch SOURCES daemon_watch_test.cpp
+                LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_daemon_watch ctraccd ctraccctl)

@@ -7,6 +7,8 @@ ctracc_add_test(test_ops_control_socket_mode SOURCES control_socket_mode_test.cp
                 LIBS ctracc::app nlohmann_json::nlohmann_json LABELS unit)
 ctracc_add_test(test_ops_status_text SOURCES status_text_test.cpp
                 LIBS ctracc::app nlohmann_json::nlohmann_json LABELS unit)
+ctracc_add_test(test_ops_watch_view SOURCES watch_view_test.cpp
+                LIBS ctracc::app nlohmann_json::nlohmann_json LABELS unit)
 ctracc_add_test(test_ops_control_client SOURCES control_client_test.cpp
                 LIBS ctracc::app nlohmann_json::nlohmann_json Threads::Threads LABELS unit)
 add_dependencies(test_ops_control_client ctraccctl)

@@ -77,12 +77,17 @@ struct CtlInvocation {
   bool follow = false;
   /// events --follow: how often to ask, s.
   double follow_interval_s = 0.2;
+  /// watch: how often to redraw, s; one screen without cursor movement (once); whether `out`
+  /// is a terminal (the screen then takes the terminal's alternate screen and its width).
+  double watch_interval_s = 0.1;
+  bool once = false;
+  bool terminal = false;
 };
 
 /// The commands ctraccctl knows, in the order of its help.
-inline constexpr const char* kCtlCommands[] = {"status", "enable", "move",    "track",  "play",
-                                               "hold",   "teach",  "disable", "estop",  "reset",
-                                               "reload", "stats",  "dump",    "events", "sdo"};
+inline constexpr const char* kCtlCommands[] = {
+    "status", "enable", "move",   "track", "play", "hold",   "teach", "disable",
+    "estop",  "reset",  "reload", "stats", "dump", "events", "sdo",   "watch"};
 
 /// Runs one ctraccctl command: sends {"cmd": command}, prints the reply to `out` (status and
 /// stats as text, or as JSON with `json`; dump as CSV), errors as one line on `err` prefixed
