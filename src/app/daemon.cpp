@@ -17,6 +17,7 @@
 #include "ctracc/app/vector_parsing.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/config/reference_limit_check.hpp"
+#include "ctracc/control/controller_fingerprint.hpp"
 #include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/model/urdf_loader.hpp"
@@ -173,7 +174,8 @@ Daemon::Daemon(config::Config config, DaemonOptions options)
     try {
       const ThetaStore store({config_.state_dir});
       const ThetaLoadResult restored = store.restore(*controller_);
-      theta_note_ = restored ? fmt::format("Θ restored from {}", store.path())
+      // On success the reason is the whole line, with the values capped to theta_max if any.
+      theta_note_ = restored ? restored.reason
                              : fmt::format("Θ starts at theta_initial: {}", restored.reason);
     } catch (const std::exception& e) {
       theta_note_ = fmt::format("Θ starts at theta_initial: {}", e.what());
