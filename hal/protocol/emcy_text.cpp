@@ -106,14 +106,18 @@ const char* emcy_code_class(std::uint16_t code) noexcept {
   return "reserved class";
 }
 
+std::string emcy_code_text(std::uint16_t code) {
+  const char* cls = emcy_code_class(code);
+  if (const char* meaning = emcy_code_meaning(code)) {
+    return std::string(meaning) + " (" + cls + ")";
+  }
+  return cls;
+}
+
 std::string describe_emcy_code(std::uint16_t code) {
   char hex[8];
   std::snprintf(hex, sizeof hex, "%04Xh", static_cast<unsigned>(code));
-  const char* cls = emcy_code_class(code);
-  if (const char* meaning = emcy_code_meaning(code)) {
-    return std::string(hex) + " " + meaning + " (" + cls + ")";
-  }
-  return std::string(hex) + " " + cls;
+  return std::string(hex) + " " + emcy_code_text(code);
 }
 
 std::string describe_error_register(std::uint8_t r) {

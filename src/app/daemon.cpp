@@ -19,6 +19,7 @@
 #include "ctracc/config/reference_limit_check.hpp"
 #include "ctracc/control/controller_fingerprint.hpp"
 #include "ctracc/hal/drive_fault.hpp"
+#include "ctracc/hal/protocol/emcy_text.hpp"
 #include "ctracc/hal/socketcan_bus.hpp"
 #include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/rt/monotonic_clock.hpp"
@@ -789,19 +790,18 @@ nlohmann::json Daemon::status_json() const {
   for (const std::string& line : bus_->link_report()) links.push_back(line);
   // Each drive's last EMCYs (the event log keeps them), oldest first.
   nlohmann::json emcy = nlohmann::json::array();
-  const std::vector<std::vector<EventRecord>> history = events_->emcy_history();
+  const std::vector<std::vector<EmcyRecord>> history = events_->emcy_history();
   const std::vector<std::string> names = config_.nominal.joint_names();
   for (std::size_t j = 0; j < history.size(); ++j) {
-    for (const EventRecord& r : history[j]) {
-      nlohmann::json e = {{"joint", j < names.size() ? names[j] : std::to_string(j + 1)},
-                          {"time", r.time}};
-      for (const auto& [key, value] : r.fields) {
-        if (key == "EMCY_CODE") e["code"] = value;
-        if (key == "EMCY_TEXT") e["text"] = value;
-        if (key == "ERROR_REGISTER") e["error_register"] = value;
-        if (key == "MANUFACTURER") e["manufacturer"] = value;
-      }
-      emcy.push_back(std::move(e));
+    for (const EmcyRecord& r : history[j]) {
+      std::string bytes = hal::protocol::canopen::manufacturer_bytes_text(r.manufacturer);
+      bytes.erase(std::remove(bytes.begin(), bytes.end(), ' '), bytes.end());
+      emcy.push_back({{"joint", j < names.size() ? names[j] : std::to_string(j + 1)},
+                      {"time", r.time},
+                      {"code", fmt::format("{:04X}", r.code)},
+                      {"text", hal::protocol::canopen::emcy_code_text(r.code)},
+                      {"error_register", fmt::format("{:02X}", r.error_register)},
+                      {"manufacturer", bytes}});
     }
   }
   nlohmann::json log = nullptr;

@@ -90,17 +90,17 @@ void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>
     case hal::BusEventKind::kEmcy: {
       // Code 0000h: the drive's error is reset (CiA 301 7.2.7); anything else is an error.
       r.priority = d.code == 0 ? 5 : 3;
-      const std::string code = co::describe_emcy_code(d.code);
-      r.message =
-          fmt::format("EMCY from {}: {}; error register {:02X}h ({}); manufacturer bytes {}", who,
-                      code, d.error_register, co::describe_error_register(d.error_register),
-                      co::manufacturer_bytes_text(d.manufacturer));
+      const std::string text = co::emcy_code_text(d.code);
+      const std::string bytes = co::manufacturer_bytes_text(d.manufacturer);  // "01 02 03 04 05"
+      r.message = fmt::format(
+          "EMCY from {}: {:04X}h {}; error register {:02X}h ({}); manufacturer bytes {}", who,
+          d.code, text, d.error_register, co::describe_error_register(d.error_register), bytes);
       r.fields.emplace_back("EMCY_CODE", fmt::format("{:04X}", d.code));
-      r.fields.emplace_back("EMCY_TEXT", code.substr(6));  // without "2310h "
+      r.fields.emplace_back("EMCY_TEXT", text);
       r.fields.emplace_back("ERROR_REGISTER", fmt::format("{:02X}", d.error_register));
-      std::string bytes = co::manufacturer_bytes_text(d.manufacturer);
-      bytes.erase(std::remove(bytes.begin(), bytes.end(), ' '), bytes.end());
-      r.fields.emplace_back("MANUFACTURER", bytes);
+      std::string packed = bytes;  // the journal field without the spaces: "0102030405"
+      packed.erase(std::remove(packed.begin(), packed.end(), ' '), packed.end());
+      r.fields.emplace_back("MANUFACTURER", packed);
       break;
     }
     case hal::BusEventKind::kHeartbeatLost:
@@ -252,8 +252,7 @@ void EventLog::drain() {
   while (ring_.try_pop(record)) {
     const LoopEvent e = decode_loop_event(record.data());
     const bool emcy = e.kind == LoopEventKind::kDrive && e.drive.kind == hal::BusEventKind::kEmcy;
-    emit(describe_loop_event(e, joints_, options_.interfaces),
-         emcy ? static_cast<int>(e.drive.joint) : -1);
+    emit(describe_loop_event(e, joints_, options_.interfaces), emcy ? &e.drive : nullptr);
   }
 }
 
@@ -269,16 +268,16 @@ void EventLog::record(std::string event, int priority, std::string message,
   emit(std::move(r));
 }
 
-void EventLog::emit(EventRecord r, int emcy_joint) {
+void EventLog::emit(EventRecord r, const hal::BusEvent* emcy) {
   r.time = wall_time_now();
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     r.sequence = ++sequence_;
     history_.push_back(r);
     while (history_.size() > options_.history) history_.pop_front();
-    if (emcy_joint >= 0 && static_cast<std::size_t>(emcy_joint) < emcy_.size()) {
-      std::deque<EventRecord>& h = emcy_[static_cast<std::size_t>(emcy_joint)];
-      h.push_back(r);
+    if (emcy != nullptr && emcy->joint < emcy_.size()) {
+      std::deque<EmcyRecord>& h = emcy_[emcy->joint];
+      h.push_back(EmcyRecord{r.time, emcy->code, emcy->error_register, emcy->manufacturer});
       while (h.size() > options_.emcy_history) h.pop_front();
     }
   }
@@ -301,10 +300,10 @@ void EventLog::emit(EventRecord r, int emcy_joint) {
   }
 }
 
-std::vector<std::vector<EventRecord>> EventLog::emcy_history() const {
+std::vector<std::vector<EmcyRecord>> EventLog::emcy_history() const {
   const std::lock_guard<std::mutex> lock(mutex_);
-  std::vector<std::vector<EventRecord>> out;
-  for (const std::deque<EventRecord>& h : emcy_) out.emplace_back(h.begin(), h.end());
+  std::vector<std::vector<EmcyRecord>> out;
+  for (const std::deque<EmcyRecord>& h : emcy_) out.emplace_back(h.begin(), h.end());
   return out;
 }
 

@@ -220,14 +220,19 @@ TEST(EventLog, EachDriveKeepsItsLastEmcys) {
   push(log, emcy_event(7, 0x2310));  // a joint the log does not know: only in the events
   log.start();
   log.stop();
-  const std::vector<std::vector<EventRecord>> hist = log.emcy_history();
+  const std::vector<std::vector<ctracc::app::EmcyRecord>> hist = log.emcy_history();
   ASSERT_EQ(hist.size(), 2u);
   ASSERT_EQ(hist[0].size(), 1u);
-  EXPECT_NE(hist[0][0].message.find("3210h"), std::string::npos);
+  EXPECT_EQ(hist[0][0].code, 0x3210);
   ASSERT_EQ(hist[1].size(), 2u);  // the last 2 of 3
-  EXPECT_NE(hist[1][0].message.find("0000h"), std::string::npos);
-  EXPECT_NE(hist[1][1].message.find("4310h"), std::string::npos);
-  EXPECT_EQ(log.since(0, 100).size(), 6u);
+  EXPECT_EQ(hist[1][0].code, 0x0000);
+  EXPECT_EQ(hist[1][1].code, 0x4310);
+  // Each with what the drive sent and when the log took it (the time of its event).
+  const std::vector<EventRecord> all = log.since(0, 100);
+  EXPECT_EQ(all.size(), 6u);
+  EXPECT_EQ(hist[1][1].time, all[3].time);
+  EXPECT_EQ(hist[1][1].error_register, emcy_event(1, 0x4310).drive.error_register);
+  EXPECT_EQ(hist[1][1].manufacturer, emcy_event(1, 0x4310).drive.manufacturer);
 }
 
 TEST(EventLog, HistoryKeepsTheLastInOrderAndLoopEventsComeFirst) {

@@ -3,6 +3,7 @@
 // rejected with a status.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <stdexcept>
 #include <vector>
 
@@ -155,6 +156,15 @@ TEST(Emcy, CodeTextsNameTheCodeAndItsClass) {
   EXPECT_EQ(describe_emcy_code(0x0042), "0042h error reset or no error");
   EXPECT_EQ(emcy_code_meaning(0x2399), nullptr);
   EXPECT_STREQ(emcy_code_meaning(0x2320), "short circuit or earth leakage");
+  // The text without the code (the journal's EMCY_TEXT field).
+  EXPECT_EQ(emcy_code_text(0x2310), "continuous over-current (current, device output side)");
+  EXPECT_EQ(emcy_code_text(0x2399), "current, device output side");
+  EXPECT_EQ(emcy_code_text(0x0000), "error reset or no error");
+  for (const std::uint16_t code : {0x0000, 0x1000, 0x2310, 0x8130, 0xB000, 0xFF12}) {
+    char hex[8];
+    std::snprintf(hex, sizeof hex, "%04Xh ", static_cast<unsigned>(code));
+    EXPECT_EQ(describe_emcy_code(code), hex + emcy_code_text(code)) << hex;
+  }
 }
 
 TEST(Emcy, ErrorRegisterBitsAndManufacturerBytes) {

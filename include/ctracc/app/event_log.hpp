@@ -7,6 +7,7 @@
 // ...) when stderr is the journal (systemd's JOURNAL_STREAM), else to stderr as one line; and
 // the last `history` events are kept for `ctraccctl events`.
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <deque>
@@ -30,6 +31,15 @@ struct EventRecord {
   std::string message;         ///< one line
   /// Structured fields without the CTRACC_ prefix, upper case: {"STATE", "holding"}.
   std::vector<std::pair<std::string, std::string>> fields;
+};
+
+/// One EMCY of a drive as `ctraccctl status` shows it (bus.emcy): when the event log took it,
+/// and what the drive sent (CiA 301 7.2.7).
+struct EmcyRecord {
+  std::string time;                            ///< as EventRecord::time
+  std::uint16_t code = 0;                      ///< emergency error code
+  std::uint8_t error_register = 0;             ///< 1001h at the time
+  std::array<std::uint8_t, 5> manufacturer{};  ///< the manufacturer-specific bytes
 };
 
 /// The journal fields of `record` (MESSAGE=, PRIORITY=, SYSLOG_IDENTIFIER=ctraccd,
@@ -71,7 +81,7 @@ class EventLog {
               std::vector<std::pair<std::string, std::string>> fields = {});
 
   /// Per joint, the last EMCYs (events "drive" with DRIVE_EVENT emcy), oldest first.
-  std::vector<std::vector<EventRecord>> emcy_history() const;
+  std::vector<std::vector<EmcyRecord>> emcy_history() const;
   /// Up to `max` events with a sequence after `after`, oldest first.
   std::vector<EventRecord> since(std::uint64_t after, std::size_t max) const;
   /// Loop events lost to a full ring.
@@ -80,8 +90,8 @@ class EventLog {
  private:
   void run();
   void drain();
-  /// `emcy_joint` >= 0: the record is that joint's EMCY, kept in its history too.
-  void emit(EventRecord record, int emcy_joint = -1);
+  /// `emcy` not null: the record is that drive event's EMCY, kept in its joint's history too.
+  void emit(EventRecord record, const hal::BusEvent* emcy = nullptr);
 
   Options options_;
   std::vector<std::string> joints_;
@@ -92,7 +102,7 @@ class EventLog {
   std::mutex drain_mutex_;
   mutable std::mutex mutex_;
   std::deque<EventRecord> history_;
-  std::vector<std::deque<EventRecord>> emcy_;  ///< per joint
+  std::vector<std::deque<EmcyRecord>> emcy_;  ///< per joint
   std::uint64_t sequence_ = 0;
   std::atomic<bool> stopping_{false};
   std::thread thread_;

@@ -17,8 +17,10 @@ const char* emcy_code_meaning(std::uint16_t code) noexcept;
 /// The class of `code` (CiA 301): "current, device output side" for 23xxh, "current" for 2xxxh
 /// codes without a sub-class; "error reset or no error" for 00xxh.
 const char* emcy_code_class(std::uint16_t code) noexcept;
-/// "2310h continuous over-current (current, device output side)"; "2399h current, device output
-/// side"; "0000h error reset or no error".
+/// "continuous over-current (current, device output side)" for 2310h; "current, device output
+/// side" for 2399h; "error reset or no error" for 0000h.
+std::string emcy_code_text(std::uint16_t code);
+/// The code in hex and its text: "2310h continuous over-current (current, device output side)".
 std::string describe_emcy_code(std::uint16_t code);
 /// The bits set in 1001h: "generic, current"; "none" for 0.
 std::string describe_error_register(std::uint8_t error_register);
