@@ -449,10 +449,7 @@ TEST(PlantDrivesBus, HeartbeatLostBackRestartAndNmtStateAreEventsOnce) {
 
   // The drive's heartbeats again (sent here by hand: the emulated one stays silent).
   const auto from_drive = [&](co::NmtState st) {
-    hal::can::CanFrame f = co::encode_heartbeat(2, st);
-    f.interface = 0;
-    f.stamp_ns = rig_now();
-    ASSERT_TRUE(rig.link->inject(f));
+    ASSERT_TRUE(rig.inject(co::encode_heartbeat(2, st), 0));
   };
   seen.clear();
   from_drive(co::NmtState::kOperational);
@@ -493,9 +490,7 @@ TEST(PlantDrivesBus, ControllerStateChangesAreEventsOfTheirInterface) {
     f.len = 8;
     f.flags = hal::can::kErrorFrame;
     f.data[1] = controller;
-    f.interface = 1;  // mem1 of the transport
-    f.stamp_ns = rig_now();
-    ASSERT_TRUE(rig.link->inject(f));
+    ASSERT_TRUE(rig.inject(f, 1));  // mem1 of the transport
   };
   std::array<hal::BusEvent, 8> ev{};
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(2);
@@ -528,10 +523,7 @@ TEST(PlantDrivesBus, EventsBeyondTheQueueAreCountedAsLost) {
   for (int i = 0; i < 70; ++i) {
     co::EmcyMessage m;
     m.error_code = static_cast<std::uint16_t>(0xFF00 + i);
-    hal::can::CanFrame f = co::encode_emcy(1, m);
-    f.interface = 0;
-    f.stamp_ns = rig_now();
-    ASSERT_TRUE(rig.link->inject(f));
+    ASSERT_TRUE(rig.inject(co::encode_emcy(1, m), 0));
   }
   rig.tick(Eigen::VectorXd::Zero(2));
   std::array<hal::BusEvent, 100> ev{};

@@ -143,6 +143,13 @@ struct PlantRig {
     bus->write(tau);
     return s;
   }
+  /// A frame arriving at the host from the bus on transport interface `interface`, now (what a
+  /// drive the emulator does not play, or the kernel's error frames, would send).
+  bool inject(hal::can::CanFrame f, std::uint8_t interface) {
+    f.interface = interface;
+    f.stamp_ns = rig_now();
+    return link->inject(f);
+  }
   /// Time passes without the host (it stopped ticking).
   void idle(double s) {
     for (double t = 0; t < s; t += period_s) {
