@@ -69,8 +69,14 @@ void print_metrics_table(std::ostream& out, const std::vector<std::string>& case
       out << '\n';
     }
   }
+  // Which rows: one line when every case counted the same ones (the usual compare), else one
+  // a case.
+  bool same = true;
+  for (std::size_t c = 1; c < metrics.size(); ++c)
+    same = same && counted_rows_text(metrics[c]) == counted_rows_text(metrics[0]);
   for (std::size_t c = 0; c < metrics.size(); ++c) {
-    out << fmt::format("{}{}, eq. (24)\n", metrics.size() > 1 ? case_names[c] + ": " : "",
+    if (same && c > 0) break;
+    out << fmt::format("{}{}, eq. (24)\n", same ? "" : case_names[c] + ": ",
                        counted_rows_text(metrics[c]));
   }
   if (baseline >= 0) {

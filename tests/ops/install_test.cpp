@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "../app/run_command.hpp"
@@ -65,6 +66,20 @@ TEST(Install, PutsEveryFileInItsPlace) {
   EXPECT_EQ(c.state_dir, "/var/lib/ctracc");
   EXPECT_EQ(c.telemetry.log_path, "/var/log/ctracc/telemetry.csv");
   EXPECT_EQ(c.dof(), 2u);
+  // The tuned gains (config/paper/tuned.yaml), with which the arm tracks: over 7 s of the
+  // paper's trajectory the error stays below 0.1 rad on both joints (the paper's printed gains
+  // leave it stuck, errors of about 1 rad; docs/PAPER.md).
+  EXPECT_DOUBLE_EQ(c.controller.Kp(0, 0), 40000.0);
+  EXPECT_DOUBLE_EQ(c.controller.Kv(1, 1), 400.0);
+  const CommandResult sim = run_command((prefix / "bin/ctracc").string() + " sim --config " +
+                                        yaml.string() + " --duration 7 --json");
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  const nlohmann::json metrics = nlohmann::json::parse(sim.out);
+  for (const nlohmann::json& joint : metrics["joints"]) {
+    EXPECT_LT(joint["max_abs_e"].get<double>(), 0.1) << sim.out;
+  }
+  EXPECT_NE(read_whole_file(yaml).find("# For real drives: robot.urdf is your arm's URDF"),
+            std::string::npos);
 
   // The installed daemon accepts it.
   const CommandResult check = run_command((prefix / "bin/ctraccd").string() + " --config " +
