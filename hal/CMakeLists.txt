@@ -28,5 +28,5 @@ set(CTRACC_HAL_SOURCES
 
 ctracc_module(hal
   SOURCES ${CTRACC_HAL_SOURCES}
-  PUBLIC_DEPS Eigen3::Eigen
+  PUBLIC_DEPS ctracc::common Eigen3::Eigen
   PRIVATE_DEPS PkgConfig::SOCKETCAN)

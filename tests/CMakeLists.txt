@@ -42,6 +42,12 @@ ctracc_add_test(test_allocation_counter SOURCES support/allocation_counter_test.
 # Style: every C++ file formatted by the committed .clang-format.
 add_test(NAME format_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
 set_tests_properties(format_check PROPERTIES LABELS "unit;no_sanitizer")
+# The module map: each module's includes of other modules are exactly its declared ctracc::
+# dependencies (cmake/CheckModuleDeps.cmake, docs/ARCHITECTURE.md "Modules").
+add_test(NAME module_deps_check
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P
+                 ${PROJECT_SOURCE_DIR}/cmake/CheckModuleDeps.cmake)
+set_tests_properties(module_deps_check PROPERTIES LABELS "unit;no_sanitizer")
 # Comments and build files cite only what a clone contains (no design notes kept outside it, no
 # issue numbers, no docs/ page that does not exist).
 add_test(NAME citation_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-citations)

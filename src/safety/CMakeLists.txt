@@ -1,4 +1,4 @@
 ctracc_module(safety
   SOURCES fault.cpp guard_limits.cpp guard.cpp
-  PUBLIC_DEPS Eigen3::Eigen
+  PUBLIC_DEPS ctracc::common Eigen3::Eigen
   PRIVATE_DEPS fmt::fmt)

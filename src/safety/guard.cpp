@@ -53,7 +53,7 @@ void Guard::reset() noexcept {
 }
 
 bool Guard::filter(const GuardInput& in, Eigen::Ref<Eigen::VectorXd> tau_out) noexcept {
-  const hal::JointState& s = *in.state;
+  const common::JointState& s = *in.state;
   const Eigen::VectorXd& qd = *in.qd;
   const Eigen::VectorXd& tau = *in.tau;
   const bool was_faulted = faulted();
@@ -61,7 +61,7 @@ bool Guard::filter(const GuardInput& in, Eigen::Ref<Eigen::VectorXd> tau_out) no
   const std::int64_t stale_after_ns = limits_->stale_after_ns();
 
   overrun_streak_ = in.overrun ? overrun_streak_ + 1 : 0;
-  bus_error_streak_ = in.bus_status == hal::BusStatus::kBusError ? bus_error_streak_ + 1 : 0;
+  bus_error_streak_ = in.bus_status == common::BusStatus::kBusError ? bus_error_streak_ + 1 : 0;
 
   // Checks in order of severity: the first one that fires names the fault.
   for (std::size_t j = 0; j < n_; ++j) {

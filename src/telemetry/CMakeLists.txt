@@ -11,4 +11,4 @@ ctracc_module(telemetry
     tick_record_layout.cpp
     tracking_metrics.cpp
   PUBLIC_DEPS ctracc::rt Eigen3::Eigen Threads::Threads
-  PRIVATE_DEPS fmt::fmt spdlog::spdlog)
+  PRIVATE_DEPS ctracc::common fmt::fmt spdlog::spdlog)

@@ -12,4 +12,5 @@ ctracc_module(traj
     rest_quintic.cpp
     sinusoid_reference.cpp
     stream_segment.cpp
-  PUBLIC_DEPS Eigen3::Eigen)
+  PUBLIC_DEPS Eigen3::Eigen
+  PRIVATE_DEPS ctracc::common)

@@ -44,14 +44,14 @@ struct Rig {
     return guard.filter(in, out);
   }
   Guard guard;
-  ctracc::hal::JointState state{2};
+  ctracc::common::JointState state{2};
   Eigen::VectorXd qd, tau, out = Eigen::VectorXd::Zero(2);
   Eigen::VectorXd dqd = Eigen::Vector2d(0.25, -0.75), rho = Eigen::Vector2d(0.125, 0.375);
   bool with_postmortem_extras = false;
   std::uint64_t tick_index = 0;
   bool overrun = false;
   bool controller_ok = true;
-  ctracc::hal::BusStatus bus = ctracc::hal::BusStatus::kOk;
+  ctracc::common::BusStatus bus = ctracc::common::BusStatus::kOk;
 };
 
 ctracc::safety::GuardOptions limits() {
@@ -203,7 +203,7 @@ TEST(Guard, OverrunAndBusErrorStreaks) {
   EXPECT_EQ(r.guard.fault().cause, FaultCause::kOverrunStreak);
 
   Rig b(limits());
-  b.bus = ctracc::hal::BusStatus::kBusError;
+  b.bus = ctracc::common::BusStatus::kBusError;
   EXPECT_TRUE(b.tick());
   EXPECT_TRUE(b.tick());
   EXPECT_FALSE(b.tick());

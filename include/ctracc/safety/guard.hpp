@@ -17,7 +17,7 @@
 #include <span>
 #include <vector>
 
-#include "ctracc/hal/joint_bus.hpp"
+#include "ctracc/common/joint_state.hpp"
 #include "ctracc/safety/fault.hpp"
 #include "ctracc/safety/guard_limits.hpp"
 
@@ -25,8 +25,8 @@ namespace ctracc::safety {
 
 /// Everything the guard looks at in one tick.
 struct GuardInput {
-  const hal::JointState* state = nullptr;
-  hal::BusStatus bus_status = hal::BusStatus::kOk;
+  const common::JointState* state = nullptr;
+  common::BusStatus bus_status = common::BusStatus::kOk;
   const Eigen::VectorXd* qd = nullptr;   ///< reference position
   const Eigen::VectorXd* tau = nullptr;  ///< torque the controller asks for
   // For the post-mortem record only (not checked); zeros where null.
