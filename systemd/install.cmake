@@ -2,7 +2,7 @@
 # "Installing"), included from src/app/CMakeLists.txt next to the executables' rules:
 #   lib/systemd/system/ctraccd.service   the unit (paths rewritten for a prefix other than /usr)
 #   lib/sysusers.d/ctracc.conf           the user and group ctracc
-#   <sysconfdir>/ctracc/ctracc.yaml      config/paper/two_link.yaml with absolute URDF paths and
+#   <sysconfdir>/ctracc/ctracc.yaml      config/paper/tuned.yaml with absolute URDF paths and
 #                                        the daemon's socket, state and log paths (an existing
 #                                        file is kept)
 #   share/doc/ctracc/OPERATIONS.md
