@@ -1,7 +1,8 @@
 # Whole-daemon tests: ctraccd as a process on the sim HAL, as a user drives it.
 ctracc_add_test(test_integration_daemon SOURCES daemon_integration_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 600)
-add_dependencies(test_integration_daemon ctraccd ctraccctl)
+# ctracc too: the post-mortem dump is read back with `ctracc report`.
+add_dependencies(test_integration_daemon ctraccd ctraccctl ctracc)
 ctracc_add_test(test_integration_loop_realtime SOURCES loop_realtime_test.cpp LIBS ctracc::app
                 LABELS integration)
 # The loop under random commands, reloads and faults on a free-running clock.
@@ -14,7 +15,8 @@ add_dependencies(test_integration_daemon_safety ctraccd)
 # The motion interface (enable, move, track, hold, disable) as processes on the sim HAL.
 ctracc_add_test(test_integration_daemon_motion SOURCES daemon_motion_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 900)
-add_dependencies(test_integration_daemon_motion ctraccd ctraccctl)
+# ctracc too: the log's state column is read back with `ctracc report --state moving`.
+add_dependencies(test_integration_daemon_motion ctraccd ctraccctl ctracc)
 # Setpoint streaming (docs/STREAMING.md) from the C++ and the Python client, as processes.
 ctracc_add_test(test_integration_daemon_streaming SOURCES daemon_streaming_test.cpp
                 LIBS nlohmann_json::nlohmann_json ctracc::client LABELS integration TIMEOUT 600)
