@@ -86,7 +86,9 @@ int run_sim_command(const SimCommandArgs& args, std::ostream& out, std::ostream&
   try {
     cfg = config::load_config_file(args.config);
     config::validate_controller(cfg);
-    control_case = parse_case(args.control_case);
+    // The file's controller.case unless --case names another.
+    control_case =
+        args.control_case.empty() ? cfg.controller.control_case : parse_case(args.control_case);
     check_offline_run(cfg, args.duration_s);
   } catch (const std::exception& e) {
     err << "ctracc sim: " << e.what() << '\n';

@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   CLI::App* sim =
       app.add_subcommand("sim", "Run one case on the simulated plant, faster than real time");
   sim->add_option("--config", sim_args.config, "YAML configuration")->required();
-  sim->add_option("--case", sim_args.control_case, "ct | ct_af | ctracc (default ctracc)");
+  sim->add_option("--case", sim_args.control_case,
+                  "ct | ct_af | ctracc (default: the configuration's controller.case)");
   CLI::Option* sim_duration_opt =
       sim->add_option("--duration", sim_duration, "Simulated time, s (default: run.duration_s)");
   sim->add_option("--out", sim_args.out_csv, "Telemetry CSV to write");

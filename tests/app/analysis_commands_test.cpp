@@ -78,26 +78,32 @@ TEST(SimCommand, JsonMetricsAndCsvAgreeWithReport) {
   std::filesystem::remove(csv);
 }
 
+// The paper's configuration with `from` replaced by `to`, written to the test's temporary
+// directory (its URDF paths, relative to the file, made absolute); empty when `from` is not in it.
+std::string write_paper_variant(const std::string& name, const std::string& from,
+                                const std::string& to) {
+  std::ifstream in(kPaper);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string config = text.str();
+  const auto at = config.find(from);
+  if (at == std::string::npos) return "";
+  config.replace(at, from.size(), to);
+  for (std::size_t u = config.find("../urdf/"); u != std::string::npos;
+       u = config.find("../urdf/", u))
+    config.replace(u, 3, CTRACC_SOURCE_DIR "/config/");
+  const std::string path = ::testing::TempDir() + "/ctracc_sim_" + name + ".yaml";
+  std::ofstream(path) << config;
+  return path;
+}
+
 // With a configured start position the run begins with the daemon's approach move: those rows
 // are in state moving, at t < 0, and the metrics leave them out (sim and report alike).
 TEST(SimCommand, TheApproachRowsAreMovingAndNotCounted) {
-  const std::string yaml = ::testing::TempDir() + "/ctracc_sim_approach.yaml";
-  {
-    std::ifstream in(kPaper);
-    std::stringstream text;
-    text << in.rdbuf();
-    std::string config = text.str();
-    const std::string absent =
-        "    # initial_position_rad absent: q(0) = qd(0), dq(0) = 0 as in the paper";
-    const auto at = config.find(absent);
-    ASSERT_NE(at, std::string::npos);
-    config.replace(at, absent.size(), "    initial_position_rad: [0.0, 0.0]");
-    // The copy lives elsewhere: its URDF paths, relative to the file, become absolute.
-    for (std::size_t u = config.find("../urdf/"); u != std::string::npos;
-         u = config.find("../urdf/", u))
-      config.replace(u, 3, CTRACC_SOURCE_DIR "/config/");
-    std::ofstream(yaml) << config;
-  }
+  const std::string yaml = write_paper_variant(
+      "approach", "    # initial_position_rad absent: q(0) = qd(0), dq(0) = 0 as in the paper",
+      "    initial_position_rad: [0.0, 0.0]");
+  ASSERT_FALSE(yaml.empty());
   const std::string csv = ::testing::TempDir() + "/ctracc_sim_approach.csv";
   const auto r =
       run_ctracc("sim --config " + yaml + " --case ct --duration 6.5 --out " + csv + " --json");
@@ -161,6 +167,21 @@ TEST(SimCommand, CasesDiffer) {
       run_ctracc("sim --config " + kPaper + " --case ctracc --duration 6.5 --json").out);
   EXPECT_EQ(full["case"], "ctracc");
   EXPECT_NE(ct["joints"][0]["Ep"], full["joints"][0]["Ep"]);
+}
+
+// Without --case the run is the configuration's controller.case; --case overrides it.
+TEST(SimCommand, TheCaseIsTheConfigurationsUnlessCaseIsGiven) {
+  const std::string yaml = write_paper_variant("case_ct", "  case: ctracc", "  case: ct");
+  ASSERT_FALSE(yaml.empty());
+  const auto own = run_ctracc("sim --config " + yaml + " --duration 6.5 --json");
+  ASSERT_EQ(own.status, 0) << own.err;
+  EXPECT_EQ(nlohmann::json::parse(own.out)["case"], "ct");
+  const auto given = run_ctracc("sim --config " + yaml + " --case ct_af --duration 6.5 --json");
+  ASSERT_EQ(given.status, 0) << given.err;
+  EXPECT_EQ(nlohmann::json::parse(given.out)["case"], "ct_af");
+  const auto paper = run_ctracc("sim --config " + kPaper + " --duration 6.5 --json");
+  EXPECT_EQ(nlohmann::json::parse(paper.out)["case"], "ctracc");  // the paper file's case
+  std::filesystem::remove(yaml);
 }
 
 TEST(SimCommand, BadInput) {

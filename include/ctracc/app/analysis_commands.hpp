@@ -16,7 +16,7 @@ int run_riccati_command(const RiccatiCommandArgs& args, std::ostream& out, std::
 
 struct SimCommandArgs {
   std::string config;
-  std::string control_case = "ctracc";  ///< ct, ct_af, ctracc
+  std::string control_case;  ///< ct, ct_af, ctracc; empty: the configuration's controller.case
   std::optional<double> duration_s;
   std::string out_csv;  ///< empty: no CSV
   bool json = false;
