@@ -11,17 +11,17 @@ namespace {
 
 using spatial::Vector6d;
 
-// Shared recursion. `with_velocity` = false skips the velocity-product terms (gravity only),
-// `ddq` may be null for q̈ = 0.
+// Shared recursion, gravity always included (as a base acceleration −g). `dq` may be null for
+// q̇ = 0 (no velocity-product terms: gravity only), `ddq` null for q̈ = 0.
 void recursive_newton_euler(const Chain& chain, DynamicsWorkspace& ws,
                             const Eigen::Ref<const Eigen::VectorXd>& q, const double* dq,
-                            const double* ddq, bool with_gravity, Eigen::Ref<Eigen::VectorXd> tau) {
+                            const double* ddq, Eigen::Ref<Eigen::VectorXd> tau) {
   const std::size_t n = chain.dof();
   detail::update_joint_poses(chain, ws, q);
 
   Vector6d v_parent = Vector6d::Zero();
   Vector6d a_parent = Vector6d::Zero();
-  if (with_gravity) a_parent.tail<3>() = -chain.gravity;
+  a_parent.tail<3>() = -chain.gravity;
 
   for (std::size_t i = 0; i < n; ++i) {
     const spatial::FramePose X = detail::joint_pose(ws, i);
@@ -55,18 +55,18 @@ void recursive_newton_euler(const Chain& chain, DynamicsWorkspace& ws,
 void rnea(const Chain& chain, DynamicsWorkspace& ws, const Eigen::Ref<const Eigen::VectorXd>& q,
           const Eigen::Ref<const Eigen::VectorXd>& dq, const Eigen::Ref<const Eigen::VectorXd>& ddq,
           Eigen::Ref<Eigen::VectorXd> tau) {
-  recursive_newton_euler(chain, ws, q, dq.data(), ddq.data(), true, tau);
+  recursive_newton_euler(chain, ws, q, dq.data(), ddq.data(), tau);
 }
 
 void nonlinear_effects(const Chain& chain, DynamicsWorkspace& ws,
                        const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& dq, Eigen::Ref<Eigen::VectorXd> h) {
-  recursive_newton_euler(chain, ws, q, dq.data(), nullptr, true, h);
+  recursive_newton_euler(chain, ws, q, dq.data(), nullptr, h);
 }
 
 void gravity_torque(const Chain& chain, DynamicsWorkspace& ws,
                     const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::VectorXd> g) {
-  recursive_newton_euler(chain, ws, q, nullptr, nullptr, true, g);
+  recursive_newton_euler(chain, ws, q, nullptr, nullptr, g);
 }
 
 }  // namespace ctracc::model

@@ -273,6 +273,18 @@ TEST(Guard, PostmortemRecordsTheReferenceVelocityRhoAndTheOwnersState) {
   EXPECT_DOUBLE_EQ(rec[14], 10.0);   // … as requested
 }
 
+// kFaultCauseCount sizes the per-cause counters: every cause below it has its own name, and the
+// counter of the last one (the estop) is counted.
+TEST(Guard, EveryFaultCauseHasANameAndACounter) {
+  for (std::size_t c = 1; c < ctracc::safety::kFaultCauseCount; ++c) {
+    EXPECT_STRNE(ctracc::safety::to_string(static_cast<FaultCause>(c)), "unknown") << c;
+  }
+  Rig r(limits());
+  r.tick();
+  r.guard.emergency_stop(1, 1e-3);
+  EXPECT_EQ(r.guard.fault_count(FaultCause::kEmergencyStop), 1u);
+}
+
 TEST(Guard, FilterAllocatesNothing) {
   Rig r(limits());
   ctracc::test::NoAllocationScope scope;

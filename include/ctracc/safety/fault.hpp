@@ -1,6 +1,7 @@
 #pragma once
 // What a latched fault records: its cause, the joint, the value that crossed the limit.
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -19,6 +20,10 @@ enum class FaultCause : std::uint8_t {
   kControllerError,  ///< the control law refused its inputs or produced a non-finite torque
   kEmergencyStop,    ///< requested by an operator (ctraccctl estop)
 };
+
+/// The number of FaultCause values (kEmergencyStop is the last): the size of per-cause tables.
+inline constexpr std::size_t kFaultCauseCount =
+    static_cast<std::size_t>(FaultCause::kEmergencyStop) + 1;
 
 /// "none", "non-finite value", "position limit", ...
 const char* to_string(FaultCause cause) noexcept;

@@ -117,7 +117,7 @@ class Guard {
   int overrun_streak_ = 0;
   int bus_error_streak_ = 0;
   FaultRecord fault_;
-  std::array<std::uint64_t, 11> fault_counts_{};
+  std::array<std::uint64_t, kFaultCauseCount> fault_counts_{};
   std::vector<std::uint64_t> saturations_;
   // Post-mortem ring (live) and its frozen copy.
   std::vector<double> ring_;
