@@ -15,18 +15,16 @@
 #include <cstring>
 #include <system_error>
 
+#include "ctracc/common/errno_text.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 
 namespace ctracc::hal::can {
 
 namespace {
 
-std::string errno_text(int err) {
-  return std::error_code(err, std::generic_category()).message();
-}
-
 [[noreturn]] void fail(const std::string& iface, const std::string& what, int err) {
-  std::string msg = "CAN interface '" + iface + "': " + what + " failed: " + errno_text(err);
+  std::string msg =
+      "CAN interface '" + iface + "': " + what + " failed: " + common::errno_text(err);
   if (err == EAFNOSUPPORT || err == EPROTONOSUPPORT) {
     msg +=
         " -- this kernel has no SocketCAN support (PF_CAN/CAN_RAW); load the can and can_raw "
@@ -125,7 +123,7 @@ SocketCanTransport::SocketCanTransport(Options options) : options_(std::move(opt
     if (ifindex == 0) {
       const int err = errno;
       throw HalError("CAN interface '" + cfg.name + "' does not exist (if_nametoindex: " +
-                     errno_text(err) + "); create it, e.g. 'ip link add dev " + cfg.name +
+                     common::errno_text(err) + "); create it, e.g. 'ip link add dev " + cfg.name +
                      " type vcan && ip link set " + cfg.name + " up'");
     }
 

@@ -22,15 +22,12 @@
 
 #include "ctracc/app/file_descriptor.hpp"
 #include "ctracc/app/unix_listener.hpp"
+#include "ctracc/common/errno_text.hpp"
 
 namespace ctracc::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-std::string errno_text(int error) {
-  return std::strerror(error);
-}
 
 std::string error_line(const std::string& message) {
   nlohmann::json reply = {{"ok", false}, {"error", message}};
@@ -143,7 +140,8 @@ void ControlSocketServer::start() {
     throw ControlSocketError(e.what());
   }
   auto fail = [&](const std::string& what, int error) {
-    throw ControlSocketError("control socket " + path + ": " + what + ": " + errno_text(error));
+    throw ControlSocketError("control socket " + path + ": " + what + ": " +
+                             common::errno_text(error));
   };
   FileDescriptor wake(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK));
   if (wake.get() < 0) fail("eventfd()", errno);

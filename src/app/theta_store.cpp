@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "ctracc/common/atomic_file_write.hpp"
+#include "ctracc/common/errno_text.hpp"
 #include "ctracc/telemetry/regular_file.hpp"
 
 namespace ctracc::app {
@@ -25,10 +26,6 @@ constexpr int kVersion = 1;
 // Far above any rule base layout (5^6 rules of ~25 characters is 0.4 MB); bounds what a corrupt
 // or hostile file can make the daemon read into memory.
 constexpr std::size_t kMaxThetaFileBytes = std::size_t{64} << 20;
-
-std::string errno_text(int error) {
-  return std::strerror(error);
-}
 
 std::string number_text(double v) {
   return fmt::format("{}", v);
@@ -78,7 +75,7 @@ void ThetaStore::save(const std::string& fingerprint,
     const std::string& dir = options_.directory;
     if (::mkdir(dir.c_str(), 0750) != 0 && errno != EEXIST) {
       throw ThetaStoreError(
-          fmt::format("{}: cannot create the state directory: {}", dir, errno_text(errno)));
+          fmt::format("{}: cannot create the state directory: {}", dir, common::errno_text(errno)));
     }
   }
   try {
@@ -129,7 +126,7 @@ ThetaLoadResult ThetaStore::load(const std::string& fingerprint,
     } else if (errno != EINTR) {
       const int error = errno;
       ::close(opened.fd);
-      return refuse("", fmt::format("cannot read: {}", errno_text(error)));
+      return refuse("", fmt::format("cannot read: {}", common::errno_text(error)));
     }
   }
   ::close(opened.fd);

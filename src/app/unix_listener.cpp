@@ -10,14 +10,11 @@
 #include <utility>
 
 #include "ctracc/app/file_descriptor.hpp"
+#include "ctracc/common/errno_text.hpp"
 #include "ctracc/telemetry/regular_file.hpp"
 
 namespace ctracc::app {
 namespace {
-
-std::string errno_text(int error) {
-  return std::strerror(error);
-}
 
 sockaddr_un socket_address(const std::string& path) {
   sockaddr_un address{};
@@ -32,12 +29,12 @@ void remove_stale_socket(const std::string& where, const std::string& path, int 
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) {
     if (errno == ENOENT) return;
-    throw UnixListenerError(where + ": " + errno_text(errno));
+    throw UnixListenerError(where + ": " + common::errno_text(errno));
   }
   if (!S_ISSOCK(st.st_mode))
     throw UnixListenerError(where + ": the path exists and is not a socket; not removing it");
   FileDescriptor probe(::socket(AF_UNIX, type | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-  if (probe.get() < 0) throw UnixListenerError(where + ": socket(): " + errno_text(errno));
+  if (probe.get() < 0) throw UnixListenerError(where + ": socket(): " + common::errno_text(errno));
   const sockaddr_un address = socket_address(path);
   if (::connect(probe.get(), reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0 ||
       errno == EAGAIN || errno == EINPROGRESS) {
@@ -49,13 +46,13 @@ void remove_stale_socket(const std::string& where, const std::string& path, int 
   // process that is gone too (a live one would have its own path).
   if (errno == ECONNREFUSED || errno == EPROTOTYPE) {
     if (::unlink(path.c_str()) != 0 && errno != ENOENT)
-      throw UnixListenerError(where +
-                              ": cannot remove the stale socket file: " + errno_text(errno));
+      throw UnixListenerError(
+          where + ": cannot remove the stale socket file: " + common::errno_text(errno));
     return;
   }
   if (errno == ENOENT) return;  // removed meanwhile
   throw UnixListenerError(
-      where + ": cannot check whether the existing socket is in use: " + errno_text(errno));
+      where + ": cannot check whether the existing socket is in use: " + common::errno_text(errno));
 }
 
 }  // namespace
@@ -77,7 +74,8 @@ UnixListener::UnixListener(std::string label, const std::string& path, int type,
   remove_stale_socket(where, path, type);
 
   FileDescriptor listener(::socket(AF_UNIX, type | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
-  if (listener.get() < 0) throw UnixListenerError(where + ": socket(): " + errno_text(errno));
+  if (listener.get() < 0)
+    throw UnixListenerError(where + ": socket(): " + common::errno_text(errno));
   const sockaddr_un address = socket_address(path);
   // The socket file gets its mode from bind(2) itself, which creates it with 0777 & ~umask: a
   // chmod(2) of the path afterwards would follow a symbolic link that anyone who can write to
@@ -96,14 +94,14 @@ UnixListener::UnixListener(std::string label, const std::string& path, int type,
     if (bind_error == ENOENT) throw UnixListenerError(where + ": its directory does not exist");
     if (bind_error == EADDRINUSE)
       throw UnixListenerError(where + ": the path was created by another process meanwhile");
-    throw UnixListenerError(where + ": bind(): " + errno_text(bind_error));
+    throw UnixListenerError(where + ": bind(): " + common::errno_text(bind_error));
   }
   // From here on the file is ours: remove it again if anything fails. The mode was set before
   // listen(), so nobody connects while the bits are wrong.
   struct stat st {};
   auto fail = [&](const std::string& what, int error) {
     ::unlink(path.c_str());
-    throw UnixListenerError(where + ": " + what + ": " + errno_text(error));
+    throw UnixListenerError(where + ": " + what + ": " + common::errno_text(error));
   };
   if (::lstat(path.c_str(), &st) != 0) fail("lstat()", errno);
   if (!S_ISSOCK(st.st_mode)) {

@@ -12,13 +12,10 @@
 
 #include "ctracc/control/errors.hpp"
 #include "ctracc/control/lyapunov.hpp"
+#include "matrix_size_text.hpp"
 
 namespace ctracc::control {
 namespace {
-
-std::string size_of(const Eigen::MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
 
 std::string format_complex(const std::complex<double>& z) {
   std::ostringstream out;
@@ -94,8 +91,9 @@ CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& S,
                         const Eigen::MatrixXd& Q, const CareOptions& options) {
   const Eigen::Index N = A.rows();
   if (N == 0 || A.cols() != N || S.rows() != N || S.cols() != N || Q.rows() != N || Q.cols() != N) {
-    throw RiccatiError("Riccati: A is " + size_of(A) + ", S is " + size_of(S) + ", Q is " +
-                       size_of(Q) + "; expected three non-empty square matrices of one size");
+    throw RiccatiError("Riccati: A is " + matrix_size_text(A) + ", S is " + matrix_size_text(S) +
+                       ", Q is " + matrix_size_text(Q) +
+                       "; expected three non-empty square matrices of one size");
   }
   if (!A.allFinite() || !S.allFinite() || !Q.allFinite()) {
     throw RiccatiError("Riccati: A, S or Q has a non-finite entry");

@@ -9,18 +9,15 @@
 
 #include "ctracc/control/compensation_terms.hpp"
 #include "ctracc/control/errors.hpp"
+#include "matrix_size_text.hpp"
 
 namespace ctracc::control {
 namespace {
 
-std::string size_of(const Eigen::MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
-
 void require_gain(const Eigen::MatrixXd& K, std::size_t n, const char* name) {
   const auto m = static_cast<Eigen::Index>(n);
   if (K.rows() != m || K.cols() != m) {
-    throw ControlOptionsError(std::string("controller: ") + name + " is " + size_of(K) +
+    throw ControlOptionsError(std::string("controller: ") + name + " is " + matrix_size_text(K) +
                               ", expected " + std::to_string(n) + "x" + std::to_string(n) +
                               " for the model's " + std::to_string(n) + " joints");
   }

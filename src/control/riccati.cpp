@@ -7,19 +7,16 @@
 #include <string>
 
 #include "ctracc/control/errors.hpp"
+#include "matrix_size_text.hpp"
 
 namespace ctracc::control {
 namespace {
 
-std::string size_of(const Eigen::MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
-
 void require_size(const Eigen::MatrixXd& M, Eigen::Index rows, Eigen::Index cols,
                   const char* name) {
   if (M.rows() != rows || M.cols() != cols) {
-    throw RiccatiError(std::string("Riccati (12): ") + name + " is " + size_of(M) + ", expected " +
-                       std::to_string(rows) + "x" + std::to_string(cols));
+    throw RiccatiError(std::string("Riccati (12): ") + name + " is " + matrix_size_text(M) +
+                       ", expected " + std::to_string(rows) + "x" + std::to_string(cols));
   }
   if (!M.allFinite()) {
     throw RiccatiError(std::string("Riccati (12): ") + name + " has a non-finite entry");
@@ -140,7 +137,8 @@ double riccati_relative_residual(const RiccatiProblem& problem, const Eigen::Mat
 
 Eigen::MatrixXd r_inverse_from_r(const Eigen::MatrixXd& R) {
   if (R.rows() == 0 || R.rows() != R.cols()) {
-    throw RiccatiError("Riccati (12): R is " + size_of(R) + ", expected a non-empty square matrix");
+    throw RiccatiError("Riccati (12): R is " + matrix_size_text(R) +
+                       ", expected a non-empty square matrix");
   }
   if (!R.allFinite()) throw RiccatiError("Riccati (12): R has a non-finite entry");
   require_spd(R, "R");

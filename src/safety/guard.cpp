@@ -7,11 +7,6 @@
 #include <limits>
 
 namespace ctracc::safety {
-namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
-
-}  // namespace
 
 Guard::Guard(std::size_t dof, Options options)
     : n_(dof),
@@ -77,8 +72,9 @@ bool Guard::filter(const GuardInput& in, Eigen::Ref<Eigen::VectorXd> tau_out) no
     const std::int64_t age_ns =
         s.stamp_ns[j] == 0 ? std::numeric_limits<std::int64_t>::max() : in.now_ns - stamp;
     if (age_ns > stale_after_ns) {
-      const double age_ticks =
-          s.stamp_ns[j] == 0 ? kInf : static_cast<double>(age_ns) / (o.period_s * 1e9);
+      const double age_ticks = s.stamp_ns[j] == 0
+                                   ? std::numeric_limits<double>::infinity()
+                                   : static_cast<double>(age_ns) / (o.period_s * 1e9);
       latch(FaultCause::kStaleFeedback, static_cast<int>(j), age_ticks, o.stale_feedback_ticks, 0,
             in);
     }
