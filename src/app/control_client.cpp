@@ -324,7 +324,8 @@ int run_watch(const CtlInvocation& invocation, std::ostream& out, std::ostream& 
     // ED): a redraw without the flicker of clearing first.
     std::string frame = invocation.terminal ? "\x1b[H" : "";
     for (std::size_t start = 0; start < screen.size();) {
-      const std::size_t end = screen.find('\n', start);
+      std::size_t end = screen.find('\n', start);
+      if (end == std::string::npos) end = screen.size();  // a last line without its newline
       frame.append(screen, start, end - start);
       frame += invocation.terminal ? "\x1b[K\n" : "\n";
       start = end + 1;

@@ -8,9 +8,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sched.h>
-#include <signal.h>
 #include <sys/mount.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,6 +21,7 @@
 
 #include "../app/run_command.hpp"
 #include "../ops/socket_test_support.hpp"
+#include "file_size_limit.hpp"
 
 namespace ctracc::common {
 namespace {
@@ -84,30 +83,21 @@ TEST(AtomicFileWrite, TheOldFileSurvivesAWriteThatFailsHalfWay) {
   TempDirectory dir;
   const std::string path = dir.file("state.json");
   write_file_atomically(path, "old content\n");
-  // A file-size limit makes write() fail with EFBIG after the first 4 KiB of the new file (as a
-  // full disk would), in a child process so that the limit does not outlive the test.
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    ::signal(SIGXFSZ, SIG_IGN);
-    rlimit limit{4096, 4096};
-    ::setrlimit(RLIMIT_FSIZE, &limit);
+  // write() fails with EFBIG after the first 4 KiB of the new file.
+  const int status = test::exit_status_under_file_size_limit(4096, [&] {
     try {
       write_file_atomically(path, std::string(10000, 'n'));
     } catch (const AtomicFileWriteError& e) {
       const std::string what = e.what();
-      _exit(what.rfind(path + ": not written (write of " + dir.path() + "/.state.json.", 0) == 0 &&
-                    what.find("File too large); the previous file is unchanged") !=
-                        std::string::npos
-                ? 0
-                : 2);
+      return what.rfind(path + ": not written (write of " + dir.path() + "/.state.json.", 0) == 0 &&
+                     what.find("File too large); the previous file is unchanged") !=
+                         std::string::npos
+                 ? 0
+                 : 2;
     }
-    _exit(1);  // the write went through: the limit did not bite
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: written despite the limit, 2: wrong message";
+    return 1;  // the write went through: the limit did not bite
+  });
+  EXPECT_EQ(status, 0) << "1: written despite the limit, 2: wrong message";
   EXPECT_EQ(read_whole_file(path), "old content\n");
   EXPECT_TRUE(leftovers(dir.path(), "state.json").empty()) << "the partial file is removed";
 }

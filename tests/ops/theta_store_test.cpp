@@ -6,10 +6,7 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -25,6 +22,7 @@
 #include "../app/run_command.hpp"
 #include "ctracc/control/rule_base_layout.hpp"
 #include "ctracc/model/urdf_loader.hpp"
+#include "file_size_limit.hpp"
 #include "socket_test_support.hpp"
 
 namespace ctracc::app {
@@ -288,29 +286,21 @@ TEST(ThetaStore, TheOldFileSurvivesAWriteThatFailsHalfWay) {
   store.save(f, random_theta({25}, 7));
   const std::string before = read_whole_file(store.path());
   ASSERT_LT(before.size(), 4096u);
-  // A file-size limit makes write() fail with EFBIG after the first 4 KiB of the new file (as a
-  // full disk would), in a child process so that the limit does not outlive the test.
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    ::signal(SIGXFSZ, SIG_IGN);
-    rlimit limit{4096, 4096};
-    ::setrlimit(RLIMIT_FSIZE, &limit);
+  // write() fails with EFBIG after the first 4 KiB of the new file; the store reports the
+  // atomic write's refusal as its own error (the write itself: tests/common).
+  const int status = test::exit_status_under_file_size_limit(4096, [&] {
     try {
       store.save(f, random_theta({625}, 8));
     } catch (const ThetaStoreError& e) {
       const std::string what = e.what();
-      _exit(what.find("write of") != std::string::npos &&
-                    what.find("the previous file is unchanged") != std::string::npos
-                ? 0
-                : 2);
+      return what.find("write of") != std::string::npos &&
+                     what.find("the previous file is unchanged") != std::string::npos
+                 ? 0
+                 : 2;
     }
-    _exit(1);  // the save went through: the limit did not bite
-  }
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: saved despite the limit, 2: wrong message";
+    return 1;  // the save went through: the limit did not bite
+  });
+  EXPECT_EQ(status, 0) << "1: saved despite the limit, 2: wrong message";
   EXPECT_EQ(read_whole_file(store.path()), before);
   EXPECT_TRUE(store.load(f, {25}));
   EXPECT_TRUE(leftovers(dir.path()).empty()) << "the partial temporary file is removed";
