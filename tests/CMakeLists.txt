@@ -1,13 +1,12 @@
 find_package(GTest REQUIRED)
 
-# Under ASan + UBSan the tests' own code is compiled at -O1 (after the flavour's -O2, so it
-# wins): that build is the longest stage of scripts/test, and gcc takes 40 % less time on a
-# test file at -O1 (tests/control/riccati_test.cpp: 75 s at -O2, 46 s at -O1, -g1, measured).
-# What the tests exercise (the libraries, ctraccd, ctracc-plantd) keeps -O2: the process tests'
-# 1 kHz loops need it under the sanitizers (scripts/build, "asan").
-if(CTRACC_SANITIZE)
-  add_compile_options(-O1)
-endif()
+# The tests' own code is compiled at -O1 in the optimised builds (after the build type's -O2, so
+# it wins): building is most of scripts/test, and gcc takes less time on a test file at -O1
+# (tests/control/riccati_test.cpp: 75 s at -O2, 46 s at -O1 under ASan + UBSan with -g1; 19 and
+# 17 s in Release; tests/integration/daemon_motion_test.cpp 10.2 and 8.3 s; measured). What the
+# tests exercise (the libraries, ctraccd, ctracc-plantd) keeps its flags: the process tests'
+# 1 kHz loops need -O2 under the sanitizers (scripts/build, "asan").
+add_compile_options($<$<CONFIG:Release,RelWithDebInfo>:-O1>)
 
 # Allocation counter shared by every test (tests/support/allocation_counter.hpp).
 add_library(ctracc_test_support OBJECT support/allocation_counter.cpp)
