@@ -318,10 +318,12 @@ void Daemon::loop_body() noexcept {
 }
 
 void Daemon::request_stop() noexcept {
+  stop_requested_.store(true);
   if (loop_) loop_->post(kCommandStop);
 }
 
 void Daemon::request_stop_now() noexcept {
+  stop_requested_.store(true);
   if (loop_) loop_->post(kCommandStopNow);
 }
 
@@ -679,7 +681,8 @@ nlohmann::json Daemon::reload() noexcept {
       return error_reply(message);
     };
     if (!loop_running_.load()) return refuse("the loop is not running");
-    if (snapshot_.read().exit_pending) return refuse("the daemon is stopping");
+    if (stop_requested_.load() || snapshot_.read().exit_pending)
+      return refuse("the daemon is stopping");
     config::Config next;
     try {
       next = load_daemon_config(options_);

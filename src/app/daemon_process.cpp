@@ -147,15 +147,15 @@ int run_daemon_process(const DaemonOptions& options) {
       for (int s = signals->wait(std::chrono::milliseconds(20)); s != 0; s = signals->take()) {
         const std::string name = signal_name(s);
         if (s == SIGHUP) {
+          // The reload's event is its log, the same as for ctraccctl reload (refused while
+          // stopping: then no RELOADING=1, which would follow STOPPING=1).
           if (stopping) {
-            spdlog::warn("SIGHUP: reload refused: the daemon is stopping");
+            daemon.reload();
             continue;
           }
           notifier.reloading("SIGHUP");
-          const nlohmann::json reply = daemon.reload();
+          daemon.reload();
           notifier.ready();
-          if (!reply.value("ok", false))
-            spdlog::warn("SIGHUP: reload refused: {}", reply.value("error", ""));
         } else if (!stopping) {
           spdlog::info("ctraccd: {}: stopping (a second one ends the loop at once)", name);
           notifier.stopping("ramping the torque to zero");

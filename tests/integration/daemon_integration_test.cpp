@@ -2,6 +2,7 @@
 // signals. Timing on this shared machine is loose, so the tests wait for states rather than
 // count milliseconds.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -12,6 +13,9 @@
 #include "daemon_process.hpp"
 
 namespace {
+
+using testing::HasSubstr;
+using testing::Not;
 
 using ctracc::test::DaemonProcess;
 
@@ -64,16 +68,16 @@ TEST(Daemon, StartsDisabledThenEnablesTracksAndStopsOnSigterm) {
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");
   const std::string out = d.file("stdout.txt");
-  EXPECT_NE(out.find("ctraccd stopped after"), std::string::npos) << out;
-  EXPECT_NE(out.find("0 dropped"), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("ctraccd stopped after"));
+  EXPECT_THAT(out, HasSubstr("0 dropped"));
   // The log is complete: one row per tick, every row whole.
   const std::string log = d.file("log.csv");
   const auto rows = std::count(log.begin(), log.end(), '\n') - 1;
   EXPECT_GT(rows, 200);
   EXPECT_EQ(log.back(), '\n');
-  EXPECT_NE(out.find(std::to_string(rows) + " rows written"), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr(std::to_string(rows) + " rows written"));
   // Θ was saved to the state directory, and a second start with the same controller takes it.
-  EXPECT_NE(out.find("Θ saved to "), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("Θ saved to "));
   EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));
   DaemonProcess again(kFixtures + "daemon_sim.yaml", dir);
   ASSERT_TRUE(again.wait_for_state("disabled", 20)) << again.file("stderr.txt");
@@ -108,15 +112,30 @@ TEST(Daemon, ReloadsAGoodConfigAndRejectsABadOne) {
   install("daemon_sim_reload_bad.yaml");
   reply = d.command("reload");
   ASSERT_FALSE(reply["ok"].get<bool>());
-  EXPECT_NE(reply["error"].get<std::string>().find("controller"), std::string::npos)
-      << reply.dump();
+  EXPECT_THAT(reply["error"].get<std::string>(), HasSubstr("controller")) << reply.dump();
   EXPECT_EQ(d.command("status")["state"], "tracking");  // the old configuration keeps running
 
-  // SIGHUP with the bad file: rejected, logged, still tracking.
+  // SIGHUP with the bad file: rejected, logged once as ctraccctl's reload was (its event, the
+  // same words), still tracking.
+  const auto refusals = [&] {
+    const std::string text = d.file("stderr.txt");
+    std::size_t n = 0;
+    for (std::size_t at = 0; (at = text.find("reload refused", at)) != std::string::npos; ++at) ++n;
+    return n;
+  };
+  const auto refused_before = d.command("status")["reloads"]["refused"].get<int>();
+  ASSERT_EQ(refused_before, 1);
   d.signal(SIGHUP);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  EXPECT_EQ(d.command("status")["state"], "tracking");
-  EXPECT_NE(d.file("stderr.txt").find("reload refused"), std::string::npos) << d.file("stderr.txt");
+  const auto after = d.wait_for(
+      [](const nlohmann::json& st) { return st["reloads"]["refused"].get<int>() == 2; }, 10);
+  ASSERT_EQ(after["reloads"]["refused"], 2) << "SIGHUP's reload was not counted: " << after.dump();
+  EXPECT_EQ(after["state"], "tracking");
+  // The event reaches stderr through the event log's thread (it polls every few ms).
+  for (int i = 0; i < 200 && refusals() < 2; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // a second line would be here now
+  EXPECT_EQ(refusals(), 2u) << "one line per refused reload, whatever asked for it:\n"
+                            << d.file("stderr.txt");
 
   d.signal(SIGINT);
   EXPECT_EQ(d.wait_exit(30), 0);
@@ -147,7 +166,7 @@ TEST(Daemon, StaleFeedbackLatchesAFaultWithItsReactionAndPostMortem) {
 
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(30), 0);
-  EXPECT_NE(d.file("stdout.txt").find("fault: stale feedback (joint 1"), std::string::npos)
+  EXPECT_THAT(d.file("stdout.txt"), HasSubstr("fault: stale feedback (joint 1"))
       << d.file("stdout.txt");
 }
 
@@ -179,7 +198,7 @@ TEST(Daemon, DrivenThroughCtraccctl) {
   ASSERT_TRUE(d.wait_for_state("disabled", 20)) << d.file("stderr.txt");
   auto r = ctraccctl(d, "status");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("disabled"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("disabled"));
   r = ctraccctl(d, "enable");
   EXPECT_EQ(r.status, 0) << r.err;
   r = ctraccctl(d, "track");
@@ -192,7 +211,7 @@ TEST(Daemon, DrivenThroughCtraccctl) {
   EXPECT_GT(stats["latency"]["wake_ns"]["count"].get<std::uint64_t>(), 0u);
   r = ctraccctl(d, "enable");  // refused: already tracking
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("cannot enable while tracking"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("cannot enable while tracking"));
   r = ctraccctl(d, "estop");
   EXPECT_EQ(r.status, 0) << r.err;
   r = ctraccctl(d, "dump --out " + dir + "/postmortem.csv");
@@ -208,8 +227,8 @@ TEST(Daemon, DrivenThroughCtraccctl) {
   EXPECT_GT(rows, 100);
   // Up to the estop the daemon approached the trajectory's start and tracked it.
   const std::string last_row = csv.substr(csv.rfind('\n', csv.size() - 2) + 1);
-  EXPECT_NE(last_row.find(",tracking,"), std::string::npos) << last_row;
-  EXPECT_EQ(csv.find(",faulted,"), std::string::npos);
+  EXPECT_THAT(last_row, HasSubstr(",tracking,"));
+  EXPECT_THAT(csv, Not(HasSubstr(",faulted,")));
   // `ctracc report` reads the dump as it reads a log.
   const auto report =
       ctracc::test::run_ctracc("report " + dir + "/postmortem.csv --state all --json");
@@ -232,7 +251,7 @@ TEST(Daemon, RunsForAConfiguredDurationAndExitsByItself) {
   DaemonProcess d(kFixtures + "daemon_sim.yaml", temp_dir("duration"),
                   {"--enable", "--duration", "1"});
   EXPECT_EQ(d.wait_exit(60), 0) << d.file("stderr.txt");
-  EXPECT_NE(d.file("stdout.txt").find("fault: none"), std::string::npos) << d.file("stdout.txt");
+  EXPECT_THAT(d.file("stdout.txt"), HasSubstr("fault: none"));
 }
 
 TEST(Daemon, BadConfigIsOneLineAndStatus2) {
@@ -245,10 +264,10 @@ TEST(Daemon, BadConfigIsOneLineAndStatus2) {
 TEST(Daemon, CheckConfig) {
   DaemonProcess ok(kFixtures + "daemon_sim.yaml", temp_dir("check_ok"), {"--check-config"});
   EXPECT_EQ(ok.wait_exit(30), 0);
-  EXPECT_NE(ok.file("stdout.txt").find(": OK (2 joints, case ctracc, 1000 Hz)"), std::string::npos);
+  EXPECT_THAT(ok.file("stdout.txt"), HasSubstr(": OK (2 joints, case ctracc, 1000 Hz)"));
   DaemonProcess bad(kFixtures + "bad_riccati.yaml", temp_dir("check_bad"), {"--check-config"});
   EXPECT_EQ(bad.wait_exit(30), 2);
-  EXPECT_NE(bad.file("stderr.txt").find("bad_riccati.yaml: controller: "), std::string::npos)
+  EXPECT_THAT(bad.file("stderr.txt"), HasSubstr("bad_riccati.yaml: controller: "))
       << bad.file("stderr.txt");
 }
 
@@ -262,7 +281,7 @@ TEST(Daemon, CheckConfigTakesTheFileAsItsValue) {
             std::string::npos)
       << out;
   // The bus-load estimate of hal.socketcan is part of the check.
-  EXPECT_NE(out.find("bus load: vcan0: "), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("bus load: vcan0: "));
 }
 
 TEST(Daemon, ADriveBusThatCannotStartIsAClearErrorAndStatus1) {
@@ -285,7 +304,7 @@ TEST(Daemon, ADriveBusThatCannotStartIsAClearErrorAndStatus1) {
   DaemonProcess d(config, dir + "/run");
   EXPECT_EQ(d.wait_exit(30), 1) << d.file("stderr.txt");
   const std::string err = d.file("stderr.txt");
-  EXPECT_NE(err.find("ctraccd: CAN interface 'nocan9'"), std::string::npos) << err;
+  EXPECT_THAT(err, HasSubstr("ctraccd: CAN interface 'nocan9'"));
 }
 
 }  // namespace

@@ -75,7 +75,9 @@ class Daemon final : public ControlHandler {
 
   /// Re-reads the configuration file. Every changed key is applied at the next tick
   /// (controller, safety) or at the next enable (trajectory), or the reload is refused with the
-  /// key paths that need a restart; nothing is half-applied.
+  /// key paths that need a restart; nothing is half-applied. Refused once a stop is requested.
+  /// Whatever its path (SIGHUP, ctraccctl), the outcome is one "reload" event, the daemon's
+  /// only log of it.
   nlohmann::json reload() noexcept;
 
   nlohmann::json handle(const nlohmann::json& request) noexcept override;
@@ -160,6 +162,9 @@ class Daemon final : public ControlHandler {
   std::atomic<bool> loop_running_{false};
   std::atomic<bool> started_{false};
   std::atomic<bool> stopped_{false};
+  /// request_stop() or request_stop_now() was called: a reload is refused from then on, before
+  /// the loop has published that it is stopping.
+  std::atomic<bool> stop_requested_{false};
   double period_s_;
   /// Set by start(); atomic because the control socket's thread may already ask for status.
   std::atomic<std::int64_t> start_time_ns_{0};
