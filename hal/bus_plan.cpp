@@ -13,8 +13,8 @@
 
 namespace ctracc::hal {
 
-namespace co = protocol::canopen;
-namespace ds = protocol::cia402;
+namespace canopen = protocol::canopen;
+namespace cia402 = protocol::cia402;
 namespace mit = protocol::mit;
 using detail::hex;
 
@@ -30,7 +30,7 @@ class IdClaims {
     if (inserted || (shared && it->second == owner)) return;
     std::string msg = "SocketCAN bus: CAN-ID " + hex(id, 3) + " on " + iface + " is used by " +
                       it->second + " and by " + owner;
-    if (id == co::kNmtId) {
+    if (id == canopen::kNmtId) {
       // 0x000 is also the default MIT master id.
       msg += " (an MIT reply there would be an NMT command to every CANopen drive on " + iface +
              "; give the MIT joints another master_id or their own interface)";
@@ -45,7 +45,7 @@ class IdClaims {
 void check_bus_options(const SocketCanBusOptions& o) {
   if (o.joints.empty()) throw HalError("SocketCAN bus: no joints configured");
   if (o.joints.size() > 255) throw HalError("SocketCAN bus: more than 255 joints");
-  if (!co::is_valid_node_id(o.host_node_id)) {
+  if (!canopen::is_valid_node_id(o.host_node_id)) {
     throw HalError("SocketCAN bus: host_node_id " + std::to_string(o.host_node_id) +
                    " must be 1..127");
   }
@@ -67,7 +67,7 @@ void plan_cia402(const SocketCanBusOptions& o, std::uint16_t k, JointPlan& j, In
                  IdClaims& ids, std::vector<ScheduledFrame>& schedule) {
   const std::string& at = j.where;
   const std::uint8_t n = j.options.node_id;
-  if (!co::is_valid_node_id(n)) throw HalError(at + ": CANopen node-ID must be 1..127");
+  if (!canopen::is_valid_node_id(n)) throw HalError(at + ": CANopen node-ID must be 1..127");
   if (n == o.host_node_id) {
     throw HalError(at + ": node-ID equals host_node_id " + std::to_string(o.host_node_id));
   }
@@ -86,25 +86,27 @@ void plan_cia402(const SocketCanBusOptions& o, std::uint16_t k, JointPlan& j, In
     throw HalError(at + ": at most 4 RPDOs and 4 TPDOs");
   }
   std::uint32_t rx_objects = 0, tx_objects = 0;
-  const auto objects = [](const ds::PdoMap& m) {
+  const auto objects = [](const cia402::PdoMap& m) {
     std::uint32_t set = 0;
-    for (std::size_t e = 0; e < m.count; ++e) set |= ds::ObjectValues::bit(m.entries[e].object);
+    for (std::size_t e = 0; e < m.count; ++e) set |= cia402::ObjectValues::bit(m.entries[e].object);
     return set;
   };
   try {
     for (const auto& p : c.pdo.rpdos) {
-      j.rpdos.push_back(ds::make_pdo_map(p, false, n));
+      j.rpdos.push_back(cia402::make_pdo_map(p, false, n));
       rx_objects |= objects(j.rpdos.back());
     }
     for (const auto& p : c.pdo.tpdos) {
-      j.tpdos.push_back(ds::make_pdo_map(p, true, n));
+      j.tpdos.push_back(cia402::make_pdo_map(p, true, n));
       tx_objects |= objects(j.tpdos.back());
     }
   } catch (const std::invalid_argument& e) {
     throw HalError(at + ": " + e.what());
   }
-  using O = ds::Object;
-  const auto has = [](std::uint32_t set, O obj) { return (set & ds::ObjectValues::bit(obj)) != 0; };
+  using O = cia402::Object;
+  const auto has = [](std::uint32_t set, O obj) {
+    return (set & cia402::ObjectValues::bit(obj)) != 0;
+  };
   if (!has(rx_objects, O::kControlword) || !has(rx_objects, O::kTargetTorque)) {
     throw HalError(at + ": the RPDOs must map controlword (6040h) and target torque (6071h)");
   }
@@ -118,14 +120,14 @@ void plan_cia402(const SocketCanBusOptions& o, std::uint16_t k, JointPlan& j, In
           ? (c.heartbeat_timeout_s > 0 ? c.heartbeat_timeout_s : 2.5 * c.heartbeat_period_s)
           : 0.0;
 
-  ids.claim(ifc.name, co::kNmtId, "NMT", true);
-  ids.claim(ifc.name, co::kSyncId, "SYNC", true);
-  ids.claim(ifc.name, co::kHeartbeatBase + o.host_node_id, "the host heartbeat", true);
-  ids.claim(ifc.name, co::kEmcyBase + n, at + " EMCY", false);
-  ids.claim(ifc.name, co::kSdoResponseBase + n, at + " SDO", false);
-  ids.claim(ifc.name, co::kSdoRequestBase + n, at + " SDO", false);
-  ids.claim(ifc.name, co::kHeartbeatBase + n, at + " heartbeat", false);
-  for (const ds::PdoMap& m : j.rpdos) {
+  ids.claim(ifc.name, canopen::kNmtId, "NMT", true);
+  ids.claim(ifc.name, canopen::kSyncId, "SYNC", true);
+  ids.claim(ifc.name, canopen::kHeartbeatBase + o.host_node_id, "the host heartbeat", true);
+  ids.claim(ifc.name, canopen::kEmcyBase + n, at + " EMCY", false);
+  ids.claim(ifc.name, canopen::kSdoResponseBase + n, at + " SDO", false);
+  ids.claim(ifc.name, canopen::kSdoRequestBase + n, at + " SDO", false);
+  ids.claim(ifc.name, canopen::kHeartbeatBase + n, at + " heartbeat", false);
+  for (const cia402::PdoMap& m : j.rpdos) {
     ids.claim(ifc.name, m.cob_id, at + " RPDO", false);
     schedule.push_back({m.length, false, 1.0});
   }
@@ -134,9 +136,9 @@ void plan_cia402(const SocketCanBusOptions& o, std::uint16_t k, JointPlan& j, In
     add_entry(ifc, j.tpdos[p].cob_id, {FrameKind::kTpdo, static_cast<std::uint8_t>(p), k});
     schedule.push_back({j.tpdos[p].length, false, 1.0});
   }
-  add_entry(ifc, co::kEmcyBase + n, {FrameKind::kEmcy, 0, k});
-  add_entry(ifc, co::kHeartbeatBase + n, {FrameKind::kHeartbeat, 0, k});
-  add_entry(ifc, co::kSdoResponseBase + n, {FrameKind::kSdoResponse, 0, k});
+  add_entry(ifc, canopen::kEmcyBase + n, {FrameKind::kEmcy, 0, k});
+  add_entry(ifc, canopen::kHeartbeatBase + n, {FrameKind::kHeartbeat, 0, k});
+  add_entry(ifc, canopen::kSdoResponseBase + n, {FrameKind::kSdoResponse, 0, k});
   if (c.heartbeat_period_s > 0) {
     schedule.push_back({1, false, 1.0 / (c.heartbeat_period_s * o.loop_rate_hz)});
   }

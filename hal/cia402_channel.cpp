@@ -15,8 +15,8 @@
 
 namespace ctracc::hal {
 
-namespace co = protocol::canopen;
-namespace ds = protocol::cia402;
+namespace canopen = protocol::canopen;
+namespace cia402 = protocol::cia402;
 using detail::hex;
 using detail::seconds_text;
 using detail::to_ns;
@@ -36,20 +36,20 @@ std::uint16_t heartbeat_ms(double s) {
 
 // Where "disable operation" (transition 5) leads, or the state a drive is in until it has
 // done it (605Ch = 1 slows down in Operation enabled first).
-bool leaves_operation(ds::State s) noexcept {
-  return s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled;
+bool leaves_operation(cia402::State s) noexcept {
+  return s == cia402::State::kSwitchedOn || s == cia402::State::kOperationEnabled;
 }
 
 // One step of the power state machine toward Operation enabled (powered) or toward Switched on
 // (unpowered: the drive is configured and ready, the power stage off, the brake closed).
-std::uint16_t controlword_toward(ds::State s, std::uint16_t previous, bool allow_fault_reset,
+std::uint16_t controlword_toward(cia402::State s, std::uint16_t previous, bool allow_fault_reset,
                                  bool powered) noexcept {
   if (!powered) {
-    if (s == ds::State::kSwitchedOn || s == ds::State::kOperationEnabled)
-      return ds::cw::kDisableOperation;                              // 5 (or stay)
-    if (s == ds::State::kReadyToSwitchOn) return ds::cw::kSwitchOn;  // 3, not on to 4
+    if (s == cia402::State::kSwitchedOn || s == cia402::State::kOperationEnabled)
+      return cia402::cw::kDisableOperation;                                  // 5 (or stay)
+    if (s == cia402::State::kReadyToSwitchOn) return cia402::cw::kSwitchOn;  // 3, not on to 4
   }
-  return ds::next_controlword(s, previous, allow_fault_reset);
+  return cia402::next_controlword(s, previous, allow_fault_reset);
 }
 
 }  // namespace
@@ -58,7 +58,7 @@ Cia402Channel::Cia402Channel(const JointPlan& plan, const SocketCanBusOptions& b
     : plan_(plan),
       bus_(bus),
       heartbeat_timeout_ns_(to_ns(plan.heartbeat_timeout_s)),
-      controlword_(ds::cw::kDisableVoltage) {}
+      controlword_(cia402::cw::kDisableVoltage) {}
 
 std::string DriveIdentity::describe() const {
   std::string s;
@@ -84,18 +84,18 @@ std::string DriveIdentity::describe() const {
   return s.empty() ? "no identity objects" : s;
 }
 
-void Cia402Channel::run_transfer(ChannelLink& link, co::SdoClientTransfer& t,
+void Cia402Channel::run_transfer(ChannelLink& link, canopen::SdoClientTransfer& t,
                                  const std::string& context) {
   const std::uint8_t node = plan_.options.node_id;
   // Armed before the send: an in-process peer may answer inside it.
-  const auto send = [&](const co::SdoMessage& m) {
+  const auto send = [&](const canopen::SdoMessage& m) {
     sdo_pending_ = true;
     sdo_done_ = false;
-    link.send(co::encode_sdo_request(node, m), context);
+    link.send(canopen::encode_sdo_request(node, m), context);
   };
-  const auto send_abort = [&](const co::SdoMessage& m) noexcept {
+  const auto send_abort = [&](const canopen::SdoMessage& m) noexcept {
     try {
-      link.send(co::encode_sdo_request(node, m), context);
+      link.send(canopen::encode_sdo_request(node, m), context);
     } catch (const HalError&) {
       // The transfer has failed anyway; the failure is what gets reported.
     }
@@ -109,12 +109,12 @@ void Cia402Channel::run_transfer(ChannelLink& link, co::SdoClientTransfer& t,
       throw HalError(context + ": no answer within " + seconds_text(bus_.response_timeout_s));
     }
     switch (t.on_response(sdo_reply_)) {
-      case co::SdoClientTransfer::Step::kSend:
+      case canopen::SdoClientTransfer::Step::kSend:
         send(t.request());
         break;
-      case co::SdoClientTransfer::Step::kDone:
+      case canopen::SdoClientTransfer::Step::kDone:
         return;
-      case co::SdoClientTransfer::Step::kFailed:
+      case canopen::SdoClientTransfer::Step::kFailed:
         if (t.aborted_by_server()) {
           throw HalError(context + ": aborted by the drive with " + hex(t.abort_code(), 8) + " (" +
                          t.failure() + ")");
@@ -126,14 +126,14 @@ void Cia402Channel::run_transfer(ChannelLink& link, co::SdoClientTransfer& t,
   }
 }
 
-std::uint32_t Cia402Channel::sdo(ChannelLink& link, const co::SdoMessage& request,
+std::uint32_t Cia402Channel::sdo(ChannelLink& link, const canopen::SdoMessage& request,
                                  const char* what) {
-  const bool upload = request.command == co::SdoCommand::kUploadRequest;
+  const bool upload = request.command == canopen::SdoCommand::kUploadRequest;
   const std::string context = plan_.where + ": SDO " + (upload ? "read " : "write ") +
                               object_name(request.index, request.subindex) +
                               (upload ? std::string() : " = " + std::to_string(request.value)) +
                               " (" + what + ")";
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   if (upload) {
     t.begin_upload(request.index, request.subindex);
   } else {
@@ -148,7 +148,7 @@ std::uint32_t Cia402Channel::sdo(ChannelLink& link, const co::SdoMessage& reques
 }
 
 bool Cia402Channel::read_optional(ChannelLink& link, std::uint16_t index, std::uint8_t sub,
-                                  const char* what, co::SdoClientTransfer& t) {
+                                  const char* what, canopen::SdoClientTransfer& t) {
   const std::string context =
       plan_.where + ": SDO read " + object_name(index, sub) + " (" + what + ")";
   t.begin_upload(index, sub);
@@ -156,8 +156,8 @@ bool Cia402Channel::read_optional(ChannelLink& link, std::uint16_t index, std::u
     run_transfer(link, t, context);
     return true;
   } catch (const HalError&) {
-    if (t.aborted_by_server() &&
-        (t.abort_code() == co::kAbortNoObject || t.abort_code() == co::kAbortNoSubindex)) {
+    if (t.aborted_by_server() && (t.abort_code() == canopen::kAbortNoObject ||
+                                  t.abort_code() == canopen::kAbortNoSubindex)) {
       return false;
     }
     throw;
@@ -169,7 +169,7 @@ bool Cia402Channel::read_optional(ChannelLink& link, std::uint16_t index, std::u
 // 4 serial number).
 void Cia402Channel::read_identity(ChannelLink& link) {
   identity_ = {};
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   const auto text = [&](std::uint16_t index, const char* what, std::string& out) {
     if (!read_optional(link, index, 0, what, t)) return;
     out.assign(reinterpret_cast<const char*>(t.data()), t.size());
@@ -203,31 +203,32 @@ void Cia402Channel::start(ChannelLink& link) {
   recover_until_ns_ = 0;
   service_ = nullptr;  // a transfer of an earlier run ended with its stop()
   service_phase_ = ServicePhase::kNone;
-  const auto nmt = [&](co::NmtCommand cmd) {
-    link.send(co::encode_nmt(cmd, n), at + ": NMT " + co::to_string(cmd));
+  const auto nmt = [&](canopen::NmtCommand cmd) {
+    link.send(canopen::encode_nmt(cmd, n), at + ": NMT " + canopen::to_string(cmd));
   };
 
   if (c.reset_communication) {
     boot_seen_ = false;
-    nmt(co::NmtCommand::kResetCommunication);
+    nmt(canopen::NmtCommand::kResetCommunication);
     if (!link.wait_until([this] { return boot_seen_; }, bus_.response_timeout_s))
       throw HalError(at + ": no boot-up message after NMT reset communication");
   }
-  nmt(co::NmtCommand::kEnterPreOperational);
+  nmt(canopen::NmtCommand::kEnterPreOperational);
 
   // Every node must answer: the device type is mandatory (CiA 301 1000h).
-  const std::uint32_t device_type = sdo(link, co::sdo_upload(ds::kDeviceType, 0), "device type");
-  if (c.check_device_type && (device_type & 0xFFFF) != ds::kDeviceProfile402) {
+  const std::uint32_t device_type =
+      sdo(link, canopen::sdo_upload(cia402::kDeviceType, 0), "device type");
+  if (c.check_device_type && (device_type & 0xFFFF) != cia402::kDeviceProfile402) {
     throw HalError(at + ": device type " + hex(device_type, 8) +
                    " does not name the CiA 402 drive profile (low word 0192h)");
   }
   read_identity(link);
   sdo(link,
-      co::sdo_download(ds::kModesOfOperation, 0,
-                       static_cast<std::uint8_t>(ds::kModeCyclicSynchronousTorque), 1),
+      canopen::sdo_download(cia402::kModesOfOperation, 0,
+                            static_cast<std::uint8_t>(cia402::kModeCyclicSynchronousTorque), 1),
       "modes of operation: cyclic synchronous torque");
   const std::uint32_t rated_mNm =
-      sdo(link, co::sdo_upload(ds::kMotorRatedTorque, 0), "motor rated torque, mN·m");
+      sdo(link, canopen::sdo_upload(cia402::kMotorRatedTorque, 0), "motor rated torque, mN·m");
   const protocol::JointUnits& units = plan_.options.units;
   rated_Nm_ = units.rated_torque_Nm > 0 ? units.rated_torque_Nm : rated_mNm / 1000.0;
   if (!(rated_Nm_ > 0)) {
@@ -236,19 +237,20 @@ void Cia402Channel::start(ChannelLink& link) {
   scaling_ = protocol::JointScaling(units, rated_Nm_);
 
   if (c.heartbeat_period_s > 0) {
-    sdo(link, co::sdo_download(ds::kProducerHeartbeat, 0, heartbeat_ms(c.heartbeat_period_s), 2),
+    sdo(link,
+        canopen::sdo_download(cia402::kProducerHeartbeat, 0, heartbeat_ms(c.heartbeat_period_s), 2),
         "producer heartbeat time, ms");
   }
   if (c.host_heartbeat_timeout_s > 0) {
     const std::uint32_t v =
         std::uint32_t{bus_.host_node_id} << 16 | heartbeat_ms(c.host_heartbeat_timeout_s);
-    sdo(link, co::sdo_download(ds::kConsumerHeartbeat, c.consumer_subindex, v, 4),
+    sdo(link, canopen::sdo_download(cia402::kConsumerHeartbeat, c.consumer_subindex, v, 4),
         "consumer heartbeat time of the host, node << 16 | ms");
   }
   if (c.configure_pdos) {
     for (const auto* maps : {&plan_.rpdos, &plan_.tpdos}) {
-      for (const ds::PdoMap& map : *maps) {
-        for (const co::SdoMessage& m : ds::pdo_configuration_sdos(map, 1)) {
+      for (const cia402::PdoMap& map : *maps) {
+        for (const canopen::SdoMessage& m : cia402::pdo_configuration_sdos(map, 1)) {
           sdo(link, m, "PDO mapping");
         }
       }
@@ -256,31 +258,32 @@ void Cia402Channel::start(ChannelLink& link) {
   }
   if (c.quick_stop_option_code) {
     sdo(link,
-        co::sdo_download(ds::kQuickStopOptionCode, 0,
-                         static_cast<std::uint16_t>(*c.quick_stop_option_code), 2),
+        canopen::sdo_download(cia402::kQuickStopOptionCode, 0,
+                              static_cast<std::uint16_t>(*c.quick_stop_option_code), 2),
         "quick stop option code 605Ah");
   }
   if (c.disable_operation_option_code) {
     sdo(link,
-        co::sdo_download(ds::kDisableOperationOptionCode, 0,
-                         static_cast<std::uint16_t>(*c.disable_operation_option_code), 2),
+        canopen::sdo_download(cia402::kDisableOperationOptionCode, 0,
+                              static_cast<std::uint16_t>(*c.disable_operation_option_code), 2),
         "disable operation option code 605Ch");
   }
   // No torque before the drive is enabled.
-  sdo(link, co::sdo_download(ds::kTargetTorqueIndex, 0, 0, 2), "target torque 0");
-  nmt(co::NmtCommand::kStart);
+  sdo(link, canopen::sdo_download(cia402::kTargetTorqueIndex, 0, 0, 2), "target torque 0");
+  nmt(canopen::NmtCommand::kStart);
   walk_to_operation(link);
 
-  const auto mode = static_cast<std::int8_t>(sdo(
-      link, co::sdo_upload(ds::kModesOfOperationDisplayIndex, 0), "modes of operation display"));
-  if (mode != ds::kModeCyclicSynchronousTorque) {
+  const auto mode = static_cast<std::int8_t>(
+      sdo(link, canopen::sdo_upload(cia402::kModesOfOperationDisplayIndex, 0),
+          "modes of operation display"));
+  if (mode != cia402::kModeCyclicSynchronousTorque) {
     throw HalError(at + ": modes of operation display 6061h is " + std::to_string(mode) +
                    ", not 10 (cyclic synchronous torque)");
   }
   emcy_code_ = 0;
   restarted_ = not_operational_ = false;
   heartbeat_lost_reported_ = false;
-  reported_nmt_ = static_cast<std::uint8_t>(co::NmtState::kOperational);
+  reported_nmt_ = static_cast<std::uint8_t>(canopen::NmtState::kOperational);
 }
 
 // Power state machine (CiA 402 figure of the drive states) by SDO to Operation enabled, or to
@@ -290,16 +293,16 @@ void Cia402Channel::walk_to_operation(ChannelLink& link) {
   const Cia402Options& c = plan_.options.cia402;
   const bool enable = bus_.enable_at_start;
   const std::int64_t deadline = link.now_ns() + to_ns(bus_.enable_timeout_s);
-  std::uint16_t last = ds::cw::kDisableVoltage;
+  std::uint16_t last = cia402::cw::kDisableVoltage;
   for (;;) {
     const auto sw = static_cast<std::uint16_t>(
-        sdo(link, co::sdo_upload(ds::kStatuswordIndex, 0), "statusword"));
-    const ds::State s = ds::state_from_statusword(sw);
-    if (s == (enable ? ds::State::kOperationEnabled : ds::State::kSwitchedOn)) break;
-    if (s == ds::State::kFault && !c.fault_reset) {
+        sdo(link, canopen::sdo_upload(cia402::kStatuswordIndex, 0), "statusword"));
+    const cia402::State s = cia402::state_from_statusword(sw);
+    if (s == (enable ? cia402::State::kOperationEnabled : cia402::State::kSwitchedOn)) break;
+    if (s == cia402::State::kFault && !c.fault_reset) {
       std::uint32_t code = 0;
       try {
-        code = sdo(link, co::sdo_upload(ds::kErrorCodeIndex, 0), "error code");
+        code = sdo(link, canopen::sdo_upload(cia402::kErrorCodeIndex, 0), "error code");
       } catch (const HalError&) {
       }
       throw HalError(at + ": drive is in Fault (statusword " + hex(sw, 4) +
@@ -308,17 +311,17 @@ void Cia402Channel::walk_to_operation(ChannelLink& link) {
     }
     if (link.now_ns() >= deadline) {
       throw HalError(at + ": not in " + (enable ? "Operation enabled" : "Switched on") + " after " +
-                     seconds_text(bus_.enable_timeout_s) + " (state " + ds::to_string(s) +
+                     seconds_text(bus_.enable_timeout_s) + " (state " + cia402::to_string(s) +
                      ", statusword " + hex(sw, 4) + ")");
     }
     const std::uint16_t next = controlword_toward(s, last, c.fault_reset, enable);
-    sdo(link, co::sdo_download(ds::kControlwordIndex, 0, next, 2), "controlword");
+    sdo(link, canopen::sdo_download(cia402::kControlwordIndex, 0, next, 2), "controlword");
     // The drive is busy (not ready, fault reaction): give it 2 ms before asking again.
     if (next == last) link.wait_until([] { return false; }, 0.002);
     last = next;
   }
   powered_ = enable;
-  controlword_ = powered_ ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
+  controlword_ = powered_ ? cia402::cw::kEnableOperation : cia402::cw::kDisableOperation;
 }
 
 void Cia402Channel::expect_first_feedback() noexcept {
@@ -334,7 +337,7 @@ bool Cia402Channel::has_first_feedback() const noexcept {
 std::string Cia402Channel::first_feedback_missing() const {
   for (std::size_t p = 0; p < plan_.tpdos.size(); ++p) {
     if ((tpdo_seen_ & (1u << p)) == 0) {
-      return plan_.where + ": no " + ds::describe(plan_.tpdos[p]) +
+      return plan_.where + ": no " + cia402::describe(plan_.tpdos[p]) +
              " after SYNC; check the drive's PDO mapping and NMT state";
     }
   }
@@ -350,8 +353,8 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
   std::uint8_t node = 0;
   switch (entry.kind) {
     case FrameKind::kEmcy: {
-      co::EmcyMessage m;
-      if (co::decode_emcy(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      canopen::EmcyMessage m;
+      if (canopen::decode_emcy(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
       emcy_code_ = m.error_code;  // 0000h: error reset / no error
       // A new error while recovering: the recovery has failed, report it at once.
       if (m.error_code != 0) recover_until_ns_ = 0;
@@ -365,21 +368,21 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
       return FrameUse::kUsed;
     }
     case FrameKind::kHeartbeat: {
-      co::NmtState s{};
-      if (co::decode_heartbeat(f, node, s) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      canopen::NmtState s{};
+      if (canopen::decode_heartbeat(f, node, s) != DecodeStatus::kOk) return FrameUse::kMalformed;
       last_heartbeat_ns_ = stamp;
       if (heartbeat_lost_reported_) {
         heartbeat_lost_reported_ = false;
         report(BusEvent{.kind = BusEventKind::kHeartbeatBack, .stamp_ns = stamp});
       }
-      if (s == co::NmtState::kBootUp) {
+      if (s == canopen::NmtState::kBootUp) {
         boot_seen_ = true;
         if (started) {
           if (!restarted_) report(BusEvent{.kind = BusEventKind::kRestarted, .stamp_ns = stamp});
           restarted_ = true;
         }
       } else if (started) {
-        not_operational_ = s != co::NmtState::kOperational;
+        not_operational_ = s != canopen::NmtState::kOperational;
         // Each change of the state it reports, once (a heartbeat repeats it every period).
         const auto raw = static_cast<std::uint8_t>(s);
         if (raw != reported_nmt_) {
@@ -390,17 +393,18 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
       return FrameUse::kUsed;
     }
     case FrameKind::kSdoResponse: {
-      co::SdoMessage m;
-      if (co::decode_sdo_response(f, node, m) != DecodeStatus::kOk) return FrameUse::kMalformed;
+      canopen::SdoMessage m;
+      if (canopen::decode_sdo_response(f, node, m) != DecodeStatus::kOk)
+        return FrameUse::kMalformed;
       if (service_ != nullptr && service_phase_ == ServicePhase::kWaiting) {
         switch (service_->on_response(m)) {
-          case co::SdoClientTransfer::Step::kSend:
+          case canopen::SdoClientTransfer::Step::kSend:
             service_phase_ = ServicePhase::kSendRequest;
             break;
-          case co::SdoClientTransfer::Step::kDone:
+          case canopen::SdoClientTransfer::Step::kDone:
             service_phase_ = ServicePhase::kEnded;
             break;
-          case co::SdoClientTransfer::Step::kFailed:
+          case canopen::SdoClientTransfer::Step::kFailed:
             service_phase_ =
                 service_->aborted_by_server() ? ServicePhase::kEnded : ServicePhase::kSendAbort;
             break;
@@ -414,9 +418,9 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
     }
     case FrameKind::kTpdo: {
       if (entry.pdo >= plan_.tpdos.size()) return FrameUse::kMalformed;
-      ds::ObjectValues v = values_;
+      cia402::ObjectValues v = values_;
       v.present = 0;
-      if (ds::decode_pdo(plan_.tpdos[entry.pdo], f, v) != DecodeStatus::kOk) {
+      if (cia402::decode_pdo(plan_.tpdos[entry.pdo], f, v) != DecodeStatus::kOk) {
         return FrameUse::kMalformed;
       }
       const std::uint32_t present = v.present;
@@ -424,14 +428,15 @@ FrameUse Cia402Channel::on_frame(const DispatchEntry& entry, const can::CanFrame
       values_ = v;
       tpdo_seen_ |= 1u << entry.pdo;
       FrameUse use = FrameUse::kUsed;
-      if ((present & ds::ObjectValues::bit(ds::Object::kPositionActual)) != 0) {
+      if ((present & cia402::ObjectValues::bit(cia402::Object::kPositionActual)) != 0) {
         if (position_fresh_) use = FrameUse::kLate;  // a second one before the loop read it
         position_fresh_ = true;
         position_stamp_ns_ = stamp;
       }
-      if ((present & ds::ObjectValues::bit(ds::Object::kVelocityActual)) != 0)
+      if ((present & cia402::ObjectValues::bit(cia402::Object::kVelocityActual)) != 0)
         velocity_fresh_ = true;
-      if ((present & ds::ObjectValues::bit(ds::Object::kTorqueActual)) != 0) torque_fresh_ = true;
+      if ((present & cia402::ObjectValues::bit(cia402::Object::kTorqueActual)) != 0)
+        torque_fresh_ = true;
       return use;
     }
     case FrameKind::kNone:
@@ -453,32 +458,33 @@ std::uint32_t Cia402Channel::fault_code(std::int64_t now) noexcept {
     report(e);
   }
   const std::uint16_t sw = values_.statusword;
-  const ds::State st = ds::state_from_statusword(sw);
+  const cia402::State st = cia402::state_from_statusword(sw);
   if (recover_until_ns_ != 0) {
     // Back: in Operation enabled, or (unpowered) in Switched on with the brake closed.
-    const bool back = emcy_code_ == 0 && (st == ds::State::kOperationEnabled ||
-                                          (!powered_ && st == ds::State::kSwitchedOn));
+    const bool back = emcy_code_ == 0 && (st == cia402::State::kOperationEnabled ||
+                                          (!powered_ && st == cia402::State::kSwitchedOn));
     // A reboot, a lost heartbeat or NMT state other than Operational cannot be recovered
     // through the RPDO: reported at once. A power-on (request_power) does not reset faults: a
     // drive in Fault is reported.
-    const bool unrecoverable = restarted_ || heartbeat_lost || not_operational_ ||
-                               (!reset_allowed_ && (emcy_code_ != 0 || (sw & ds::sw::kFault) != 0));
+    const bool unrecoverable =
+        restarted_ || heartbeat_lost || not_operational_ ||
+        (!reset_allowed_ && (emcy_code_ != 0 || (sw & cia402::sw::kFault) != 0));
     if (!back && !unrecoverable && now < recover_until_ns_) {
       return 0;  // on its way: the old fault is not reported again
     }
     // Back in operation, or given up (then it reports its fault again): the cyclic
     // controlword is the usual one again.
     recover_until_ns_ = 0;
-    controlword_ = powered_ ? ds::cw::kEnableOperation : ds::cw::kDisableOperation;
+    controlword_ = powered_ ? cia402::cw::kEnableOperation : cia402::cw::kDisableOperation;
   }
   if (emcy_code_ != 0) return emcy_code_;
-  if ((sw & ds::sw::kFault) != 0) return kDriveFaultStatusword;
+  if ((sw & cia402::sw::kFault) != 0) return kDriveFaultStatusword;
   if (restarted_) return kDriveFaultRestarted;
   if (heartbeat_lost) return kDriveFaultHeartbeatLost;
   if (not_operational_) return kDriveFaultNotOperational;
   // Unpowered (request_power(false)), the drive is in Switched on or still in Operation
   // enabled on its way there (605Ch = 1 slows down first): both as asked.
-  if (st != ds::State::kOperationEnabled && !(!powered_ && leaves_operation(st)))
+  if (st != cia402::State::kOperationEnabled && !(!powered_ && leaves_operation(st)))
     return kDriveFaultNotEnabled;
   return 0;
 }
@@ -513,30 +519,31 @@ std::size_t Cia402Channel::encode_command(double tau, can::CanFrame* out) noexce
     // One step of the power state machine per tick, from the last statusword: fault reset
     // (15, only after request_fault_reset), shutdown (2), switch on (3), enable operation
     // (4); no torque on the way.
-    controlword_ = controlword_toward(ds::state_from_statusword(values_.statusword), controlword_,
-                                      reset_allowed_, powered_);
+    controlword_ = controlword_toward(cia402::state_from_statusword(values_.statusword),
+                                      controlword_, reset_allowed_, powered_);
   }
-  ds::ObjectValues v;
+  cia402::ObjectValues v;
   v.controlword = controlword_;
   v.target_torque = recover_until_ns_ != 0 || !powered_ ? 0 : scaling_.torque_per_mille(tau);
   std::size_t n = 0;
-  for (const ds::PdoMap& map : plan_.rpdos) out[n++] = ds::encode_pdo(map, v);
+  for (const cia402::PdoMap& map : plan_.rpdos) out[n++] = cia402::encode_pdo(map, v);
   return n;
 }
 
 std::size_t Cia402Channel::encode_shutdown(can::CanFrame* out) noexcept {
-  controlword_ = ds::cw::kShutdown;  // Operation enabled -> Ready to switch on (8)
-  ds::ObjectValues v;
-  v.controlword = ds::cw::kShutdown;
+  controlword_ = cia402::cw::kShutdown;  // Operation enabled -> Ready to switch on (8)
+  cia402::ObjectValues v;
+  v.controlword = cia402::cw::kShutdown;
   v.target_torque = 0;
   std::size_t n = 0;
-  for (const ds::PdoMap& map : plan_.rpdos) out[n++] = ds::encode_pdo(map, v);
+  for (const cia402::PdoMap& map : plan_.rpdos) out[n++] = cia402::encode_pdo(map, v);
   return n;
 }
 
 std::size_t Cia402Channel::encode_shutdown_fallback(can::CanFrame* out) noexcept {
-  out[0] = co::encode_sdo_request(plan_.options.node_id,
-                                  co::sdo_download(ds::kControlwordIndex, 0, ds::cw::kShutdown, 2));
+  out[0] = canopen::encode_sdo_request(
+      plan_.options.node_id,
+      canopen::sdo_download(cia402::kControlwordIndex, 0, cia402::cw::kShutdown, 2));
   return 1;
 }
 
@@ -556,11 +563,11 @@ void Cia402Channel::request_power(bool on, std::int64_t until) noexcept {
     recover_until_ns_ = until;
     reset_allowed_ = false;
   } else if (recover_until_ns_ == 0) {
-    controlword_ = ds::cw::kDisableOperation;  // transition 5; 605Ch says how
+    controlword_ = cia402::cw::kDisableOperation;  // transition 5; 605Ch says how
   }  // else: a fault reset on its way now ends in Switched on (controlword_toward)
 }
 
-bool Cia402Channel::begin_service(co::SdoClientTransfer* t) noexcept {
+bool Cia402Channel::begin_service(canopen::SdoClientTransfer* t) noexcept {
   if (t == nullptr) return false;
   service_ = t;
   service_phase_ = ServicePhase::kSendRequest;
@@ -577,17 +584,17 @@ std::size_t Cia402Channel::service_frames(bool expired, can::CanFrame* out,
       end = ServiceEnd::kEnded;
       return 0;
     case ServicePhase::kSendRequest:
-      out[n++] = co::encode_sdo_request(node, service_->request());
+      out[n++] = canopen::encode_sdo_request(node, service_->request());
       service_phase_ = ServicePhase::kWaiting;
       break;
     case ServicePhase::kWaiting:
       if (expired) {
-        out[n++] = co::encode_sdo_request(node, service_->timeout_abort());
+        out[n++] = canopen::encode_sdo_request(node, service_->timeout_abort());
         end = ServiceEnd::kTimedOut;
       }
       break;
     case ServicePhase::kSendAbort:
-      out[n++] = co::encode_sdo_request(node, service_->request());  // the client's abort
+      out[n++] = canopen::encode_sdo_request(node, service_->request());  // the client's abort
       end = ServiceEnd::kEnded;
       break;
     case ServicePhase::kEnded:
@@ -605,8 +612,8 @@ std::string Cia402Channel::describe() const {
   char buf[64];
   std::snprintf(buf, sizeof buf, ", rated torque %.3f N·m", rated_Nm_);
   std::string s = plan_.where + ": cia402" + buf + "; " + identity_.describe();
-  for (const ds::PdoMap& m : plan_.rpdos) s += "; " + ds::describe(m);
-  for (const ds::PdoMap& m : plan_.tpdos) s += "; " + ds::describe(m);
+  for (const cia402::PdoMap& m : plan_.rpdos) s += "; " + cia402::describe(m);
+  for (const cia402::PdoMap& m : plan_.tpdos) s += "; " + cia402::describe(m);
   if (!plan_.velocity_mapped) s += "; velocity derived from position";
   return s;
 }

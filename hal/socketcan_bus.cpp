@@ -17,7 +17,7 @@
 
 namespace ctracc::hal {
 
-namespace co = protocol::canopen;
+namespace canopen = protocol::canopen;
 using detail::to_ns;
 
 namespace {
@@ -158,7 +158,7 @@ void SocketCanBus::maybe_send_heartbeat(std::int64_t now, can::CanFrame* out,
   last_heartbeat_ns_ = now;
   for (std::size_t i = 0; i < plan_.interfaces.size(); ++i) {
     if (!plan_.interfaces[i].has_cia402) continue;
-    can::CanFrame f = co::encode_heartbeat(o.host_node_id, co::NmtState::kOperational);
+    can::CanFrame f = canopen::encode_heartbeat(o.host_node_id, canopen::NmtState::kOperational);
     f.interface = static_cast<std::uint8_t>(transport_index_[i]);
     out[n++] = f;
   }
@@ -215,7 +215,7 @@ void SocketCanBus::wait_first_feedback() {
   std::size_t n = 0;
   for (std::size_t i = 0; i < plan_.interfaces.size(); ++i) {
     if (!plan_.interfaces[i].has_cia402) continue;
-    tx_[n] = co::encode_sync();
+    tx_[n] = canopen::encode_sync();
     tx_[n++].interface = static_cast<std::uint8_t>(transport_index_[i]);
   }
   if (n == 0) return;
@@ -366,7 +366,7 @@ BusStatus SocketCanBus::write(const Eigen::Ref<const Eigen::VectorXd>& tau) noex
   // SYNC after the RPDOs: the drives apply the set-points and sample their feedback on it.
   for (std::size_t i = 0; i < plan_.interfaces.size(); ++i) {
     if (!plan_.interfaces[i].has_cia402) continue;
-    tx_[n] = co::encode_sync();
+    tx_[n] = canopen::encode_sync();
     tx_[n++].interface = static_cast<std::uint8_t>(transport_index_[i]);
   }
   const std::int64_t now = clock_();
@@ -392,7 +392,7 @@ void SocketCanBus::shutdown_drives() noexcept {
   for (std::size_t k = 0; k < channels_.size(); ++k) add(k, &DriveChannel::encode_shutdown);
   for (std::size_t i = 0; i < plan_.interfaces.size(); ++i) {
     if (!plan_.interfaces[i].has_cia402) continue;
-    tx_[n] = co::encode_sync();
+    tx_[n] = canopen::encode_sync();
     tx_[n++].interface = static_cast<std::uint8_t>(transport_index_[i]);
   }
   // The same by SDO, in case the PDOs are not running (drive not operational, mapping failed).
@@ -462,7 +462,7 @@ std::size_t SocketCanBus::service_tick(std::int64_t now, can::CanFrame* out) noe
   return n;
 }
 
-bool SocketCanBus::submit_sdo(std::size_t joint, const co::SdoClientTransfer& transfer,
+bool SocketCanBus::submit_sdo(std::size_t joint, const canopen::SdoClientTransfer& transfer,
                               double answer_timeout_s) noexcept {
   if (joint >= channels_.size() || plan_.joints[joint].options.protocol != DriveProtocol::kCia402 ||
       !(answer_timeout_s > 0)) {
@@ -478,7 +478,7 @@ bool SocketCanBus::submit_sdo(std::size_t joint, const co::SdoClientTransfer& tr
   return true;
 }
 
-bool SocketCanBus::collect_sdo(co::SdoClientTransfer& out, bool& timed_out) noexcept {
+bool SocketCanBus::collect_sdo(canopen::SdoClientTransfer& out, bool& timed_out) noexcept {
   if (sdo_.state.load(std::memory_order_acquire) != kSdoFinished) return false;
   out = sdo_.transfer;
   timed_out = sdo_.timed_out;

@@ -10,8 +10,8 @@
 
 namespace ctracc::sim {
 
-namespace co = hal::protocol::canopen;
-namespace ds = hal::protocol::cia402;
+namespace canopen = hal::protocol::canopen;
+namespace cia402 = hal::protocol::cia402;
 using hal::protocol::DecodeStatus;
 
 namespace {
@@ -41,10 +41,10 @@ unsigned dummy_bytes(std::uint16_t index) noexcept {
 }
 
 // The process-data object a mapping entry names (index, sub-index), if any.
-bool find_object(std::uint16_t index, std::uint8_t sub, ds::Object& out) noexcept {
-  for (std::size_t i = 0; i < ds::kObjectCount; ++i) {
-    const auto o = static_cast<ds::Object>(i);
-    const ds::ObjectInfo& info = ds::object_info(o);
+bool find_object(std::uint16_t index, std::uint8_t sub, cia402::Object& out) noexcept {
+  for (std::size_t i = 0; i < cia402::kObjectCount; ++i) {
+    const auto o = static_cast<cia402::Object>(i);
+    const cia402::ObjectInfo& info = cia402::object_info(o);
     if (info.index == index && info.subindex == sub) {
       out = o;
       return true;
@@ -86,7 +86,8 @@ const char* to_string(DriveEvent event) noexcept {
 
 Cia402DriveEmulator::Cia402DriveEmulator(Options options) : options_(std::move(options)) {
   const std::string at = "emulated CiA 402 drive node " + std::to_string(options_.node_id);
-  if (!co::is_valid_node_id(options_.node_id)) throw EmulatorError(at + ": node-ID must be 1..127");
+  if (!canopen::is_valid_node_id(options_.node_id))
+    throw EmulatorError(at + ": node-ID must be 1..127");
   if (options_.rated_torque_mNm == 0) throw EmulatorError(at + ": rated torque (6076h) is 0");
   if ((options_.defects.sdo_abort_index != 0) != (options_.defects.sdo_abort_code != 0))
     throw EmulatorError(at + ": an SDO abort injection needs both an index and an abort code");
@@ -99,19 +100,19 @@ Cia402DriveEmulator::Cia402DriveEmulator(Options options) : options_(std::move(o
     void emit(const hal::can::CanFrame&, Kind) noexcept override {}
     void event(DriveEvent, std::uint32_t) noexcept override {}
   } null;
-  const auto store = [&](const std::vector<ds::PdoConfig>& list, bool transmit) {
-    for (const ds::PdoConfig& c : list) {
-      ds::PdoMap map;
+  const auto store = [&](const std::vector<cia402::PdoConfig>& list, bool transmit) {
+    for (const cia402::PdoConfig& c : list) {
+      cia402::PdoMap map;
       try {
-        map = ds::make_pdo_map(c, transmit, options_.node_id);
+        map = cia402::make_pdo_map(c, transmit, options_.node_id);
       } catch (const std::invalid_argument& e) {
         throw EmulatorError(at + ": " + e.what());
       }
       if (map.number < 1 || map.number > kPdos) throw EmulatorError(at + ": PDO numbers 1..4 only");
-      for (const co::SdoMessage& m : ds::pdo_configuration_sdos(map, 1)) {
+      for (const canopen::SdoMessage& m : cia402::pdo_configuration_sdos(map, 1)) {
         if (const std::uint32_t abort = sdo_write(m.index, m.subindex, m.value, m.size, null)) {
-          throw EmulatorError(at + ": cannot store " + ds::describe(map) + ": " +
-                              co::abort_code_text(abort));
+          throw EmulatorError(at + ": cannot store " + cia402::describe(map) + ": " +
+                              canopen::abort_code_text(abort));
         }
       }
     }
@@ -140,16 +141,16 @@ void Cia402DriveEmulator::reset_communication() noexcept {
     const auto n = static_cast<unsigned>(i + 1);
     rpdos_[i] = Pdo{};
     rpdos_[i].number = static_cast<std::uint8_t>(n);
-    rpdos_[i].cob_id = kCobInvalid | co::rpdo_id(n, options_.node_id);
+    rpdos_[i].cob_id = kCobInvalid | canopen::rpdo_id(n, options_.node_id);
     tpdos_[i] = Pdo{};
     tpdos_[i].number = static_cast<std::uint8_t>(n);
-    tpdos_[i].cob_id = kCobInvalid | co::tpdo_id(n, options_.node_id);
+    tpdos_[i].cob_id = kCobInvalid | canopen::tpdo_id(n, options_.node_id);
   }
 }
 
 void Cia402DriveEmulator::reset_application() noexcept {
   // Application objects (6000h..9FFFh) and the power drive state machine.
-  sm_ = ds::DriveStateMachine();
+  sm_ = cia402::DriveStateMachine();
   sm_.power_on();
   sm_.initialisation_done();
   last_state_ = sm_.state();
@@ -166,12 +167,12 @@ void Cia402DriveEmulator::reset_application() noexcept {
 }
 
 void Cia402DriveEmulator::boot(std::int64_t now_ns, DriveFrameSink& out) noexcept {
-  send(co::encode_heartbeat(options_.node_id, co::NmtState::kBootUp),
+  send(canopen::encode_heartbeat(options_.node_id, canopen::NmtState::kBootUp),
        DriveFrameSink::Kind::kService, out);
   out.event(DriveEvent::kBootUp, 0);
   last_heartbeat_ns_ = now_ns;
-  nmt_ = co::NmtState::kBootUp;
-  set_nmt(co::NmtState::kPreOperational, out);  // boot-up -> pre-operational by itself
+  nmt_ = canopen::NmtState::kBootUp;
+  set_nmt(canopen::NmtState::kPreOperational, out);  // boot-up -> pre-operational by itself
 }
 
 void Cia402DriveEmulator::power_on(std::int64_t now_ns, DriveFrameSink& out) noexcept {
@@ -180,7 +181,7 @@ void Cia402DriveEmulator::power_on(std::int64_t now_ns, DriveFrameSink& out) noe
   boot(now_ns, out);
 }
 
-void Cia402DriveEmulator::set_nmt(co::NmtState s, DriveFrameSink& out) noexcept {
+void Cia402DriveEmulator::set_nmt(canopen::NmtState s, DriveFrameSink& out) noexcept {
   if (s == nmt_) return;
   nmt_ = s;
   out.event(DriveEvent::kNmtState, static_cast<std::uint32_t>(s));
@@ -193,11 +194,11 @@ void Cia402DriveEmulator::send(hal::can::CanFrame f, DriveFrameSink::Kind kind,
 }
 
 void Cia402DriveEmulator::emcy(std::uint16_t code, DriveFrameSink& out) noexcept {
-  if (nmt_ == co::NmtState::kStopped) return;  // CiA 301: no EMCY in NMT stopped
-  co::EmcyMessage m;
+  if (nmt_ == canopen::NmtState::kStopped) return;  // CiA 301: no EMCY in NMT stopped
+  canopen::EmcyMessage m;
   m.error_code = code;
   m.error_register = error_register_;
-  send(co::encode_emcy(options_.node_id, m), DriveFrameSink::Kind::kService, out);
+  send(canopen::encode_emcy(options_.node_id, m), DriveFrameSink::Kind::kService, out);
   ++counters_.emcys;
 }
 
@@ -214,7 +215,7 @@ void Cia402DriveEmulator::apply_controlword(std::uint16_t controlword,
   }
   // An immediate quick stop (the emulated motor has no ramp): option codes 0..4 end in
   // Switch on disabled (transition 12).
-  if (sm_.state() == ds::State::kQuickStopActive) sm_.quick_stop_done();
+  if (sm_.state() == cia402::State::kQuickStopActive) sm_.quick_stop_done();
   if (sm_.state() != last_state_) {
     last_state_ = sm_.state();
     out.event(DriveEvent::kPowerState, static_cast<std::uint32_t>(last_state_));
@@ -236,15 +237,15 @@ void Cia402DriveEmulator::raise_fault(std::uint16_t error_code, std::uint8_t err
 }
 
 std::int16_t Cia402DriveEmulator::applied_torque_per_mille() const noexcept {
-  if (!sm_.follows_setpoints() || mode_ != ds::kModeCyclicSynchronousTorque) return 0;
+  if (!sm_.follows_setpoints() || mode_ != cia402::kModeCyclicSynchronousTorque) return 0;
   return target_torque_;
 }
 
-const ds::PdoMap* Cia402DriveEmulator::rpdo(std::size_t n) const noexcept {
+const cia402::PdoMap* Cia402DriveEmulator::rpdo(std::size_t n) const noexcept {
   return n < kPdos && rpdos_[n].active ? &rpdos_[n].map : nullptr;
 }
 
-const ds::PdoMap* Cia402DriveEmulator::tpdo(std::size_t n) const noexcept {
+const cia402::PdoMap* Cia402DriveEmulator::tpdo(std::size_t n) const noexcept {
   return n < kPdos && tpdos_[n].active ? &tpdos_[n].map : nullptr;
 }
 
@@ -252,16 +253,16 @@ void Cia402DriveEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
                                    DriveFrameSink& out) noexcept {
   if (f.is_error() || f.is_extended() || f.is_remote() || f.is_fd()) return;
   const std::uint8_t node = options_.node_id;
-  if (f.id == co::kNmtId) return handle_nmt(f, now_ns, out);
-  if (nmt_ == co::NmtState::kBootUp) return;
-  if (f.id == co::kSdoRequestBase + node) {
-    if (nmt_ != co::NmtState::kStopped) handle_sdo(f, out);
+  if (f.id == canopen::kNmtId) return handle_nmt(f, now_ns, out);
+  if (nmt_ == canopen::NmtState::kBootUp) return;
+  if (f.id == canopen::kSdoRequestBase + node) {
+    if (nmt_ != canopen::NmtState::kStopped) handle_sdo(f, out);
     return;
   }
-  if (f.id > co::kHeartbeatBase && f.id <= co::kHeartbeatBase + co::kMaxNodeId) {
+  if (f.id > canopen::kHeartbeatBase && f.id <= canopen::kHeartbeatBase + canopen::kMaxNodeId) {
     std::uint8_t from = 0;
-    co::NmtState state{};
-    if (co::decode_heartbeat(f, from, state) != DecodeStatus::kOk) return;
+    canopen::NmtState state{};
+    if (canopen::decode_heartbeat(f, from, state) != DecodeStatus::kOk) return;
     ++counters_.heartbeats_received;
     for (Consumer& c : consumers_) {
       if ((c.entry & 0xFFFF) != 0 && ((c.entry >> 16) & 0xFF) == from) {
@@ -271,11 +272,11 @@ void Cia402DriveEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
     }
     return;
   }
-  if (nmt_ != co::NmtState::kOperational) return;
+  if (nmt_ != canopen::NmtState::kOperational) return;
   for (Pdo& p : rpdos_) {
     if (!p.active || f.id != p.map.cob_id) continue;
-    ds::ObjectValues v = pending_;
-    const DecodeStatus s = ds::decode_pdo(p.map, f, v);
+    cia402::ObjectValues v = pending_;
+    const DecodeStatus s = cia402::decode_pdo(p.map, f, v);
     if (s != DecodeStatus::kOk) {
       ++counters_.malformed;
       out.event(DriveEvent::kMalformed, f.id);
@@ -288,8 +289,8 @@ void Cia402DriveEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
       has_pending_ = true;
     } else {
       // 254/255: event-driven, applied on reception.
-      if (v.has(ds::Object::kControlword)) apply_controlword(v.controlword, out);
-      if (v.has(ds::Object::kTargetTorque)) target_torque_ = v.target_torque;
+      if (v.has(cia402::Object::kControlword)) apply_controlword(v.controlword, out);
+      if (v.has(cia402::Object::kTargetTorque)) target_torque_ = v.target_torque;
     }
     return;
   }
@@ -297,26 +298,26 @@ void Cia402DriveEmulator::on_frame(const hal::can::CanFrame& f, std::int64_t now
 
 void Cia402DriveEmulator::handle_nmt(const hal::can::CanFrame& f, std::int64_t now_ns,
                                      DriveFrameSink& out) noexcept {
-  co::NmtMessage m;
-  if (co::decode_nmt(f, m) != DecodeStatus::kOk) {
+  canopen::NmtMessage m;
+  if (canopen::decode_nmt(f, m) != DecodeStatus::kOk) {
     ++counters_.malformed;
     return;
   }
   if (m.node != 0 && m.node != options_.node_id) return;
   switch (m.command) {
-    case co::NmtCommand::kStart:
-      set_nmt(co::NmtState::kOperational, out);
+    case canopen::NmtCommand::kStart:
+      set_nmt(canopen::NmtState::kOperational, out);
       break;
-    case co::NmtCommand::kStop:
-      set_nmt(co::NmtState::kStopped, out);
+    case canopen::NmtCommand::kStop:
+      set_nmt(canopen::NmtState::kStopped, out);
       break;
-    case co::NmtCommand::kEnterPreOperational:
-      set_nmt(co::NmtState::kPreOperational, out);
+    case canopen::NmtCommand::kEnterPreOperational:
+      set_nmt(canopen::NmtState::kPreOperational, out);
       break;
-    case co::NmtCommand::kResetNode:
+    case canopen::NmtCommand::kResetNode:
       power_on(now_ns, out);
       break;
-    case co::NmtCommand::kResetCommunication:
+    case canopen::NmtCommand::kResetCommunication:
       reset_communication();
       boot(now_ns, out);
       break;
@@ -325,32 +326,32 @@ void Cia402DriveEmulator::handle_nmt(const hal::can::CanFrame& f, std::int64_t n
 
 void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink& out) noexcept {
   std::uint8_t node = 0;
-  co::SdoMessage m;
+  canopen::SdoMessage m;
   ++counters_.sdo_requests;
-  const auto reply = [&](const co::SdoMessage& r) {
-    if (r.command == co::SdoCommand::kAbort) ++counters_.sdo_aborts;
-    send(co::encode_sdo_response(options_.node_id, r), DriveFrameSink::Kind::kService, out);
+  const auto reply = [&](const canopen::SdoMessage& r) {
+    if (r.command == canopen::SdoCommand::kAbort) ++counters_.sdo_aborts;
+    send(canopen::encode_sdo_response(options_.node_id, r), DriveFrameSink::Kind::kService, out);
   };
-  const DecodeStatus s = co::decode_sdo_request(f, node, m);
+  const DecodeStatus s = canopen::decode_sdo_request(f, node, m);
   if (s != DecodeStatus::kOk) {
     // Block transfers, unknown specifiers: refused.
     ++counters_.malformed;
     if (f.len == 8) {
       const auto index = static_cast<std::uint16_t>(f.data[1] | f.data[2] << 8);
-      reply(co::sdo_abort(index, f.data[3], co::kAbortCommandSpecifier));
+      reply(canopen::sdo_abort(index, f.data[3], canopen::kAbortCommandSpecifier));
     }
     return;
   }
-  co::SdoMessage r;
+  canopen::SdoMessage r;
   switch (m.command) {
-    case co::SdoCommand::kAbort:
+    case canopen::SdoCommand::kAbort:
       segmented_.active = false;  // the client ends the transfer; no answer (CiA 301 7.2.4.3.17)
       return;
-    case co::SdoCommand::kUploadSegmentRequest:
+    case canopen::SdoCommand::kUploadSegmentRequest:
       sdo_upload_segment(m, r);
       reply(r);
       return;
-    case co::SdoCommand::kDownloadSegmentRequest:
+    case canopen::SdoCommand::kDownloadSegmentRequest:
       sdo_download_segment(m, r, out);
       reply(r);
       return;
@@ -358,18 +359,18 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
       break;
   }
   segmented_.active = false;  // a new initiate ends whatever was under way
-  if (m.command == co::SdoCommand::kUploadRequest) {
+  if (m.command == canopen::SdoCommand::kUploadRequest) {
     if (const std::string* text = string_object(m.index)) {
       if (m.subindex != 0) {
-        reply(co::sdo_abort(m.index, m.subindex, co::kAbortNoSubindex));
+        reply(canopen::sdo_abort(m.index, m.subindex, canopen::kAbortNoSubindex));
         return;
       }
       const std::size_t n = std::min(text->size(), segmented_.bytes.size());
       if (n >= 1 && n <= 4) {  // fits an expedited answer
         std::uint32_t v = 0;
         for (std::size_t i = 0; i < n; ++i) v |= std::uint32_t{std::uint8_t((*text)[i])} << (8 * i);
-        reply({co::SdoCommand::kUploadResponse, m.index, m.subindex, static_cast<std::uint8_t>(n),
-               v});
+        reply({canopen::SdoCommand::kUploadResponse, m.index, m.subindex,
+               static_cast<std::uint8_t>(n), v});
         return;
       }
       segmented_ = {};
@@ -380,8 +381,8 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
       segmented_.size = n;
       for (std::size_t i = 0; i < n; ++i)
         segmented_.bytes[i] = static_cast<std::uint8_t>((*text)[i]);
-      co::SdoMessage init{co::SdoCommand::kUploadResponse, m.index, m.subindex, 0,
-                          static_cast<std::uint32_t>(n)};
+      canopen::SdoMessage init{canopen::SdoCommand::kUploadResponse, m.index, m.subindex, 0,
+                               static_cast<std::uint32_t>(n)};
       init.segmented = true;
       init.size_indicated = true;
       reply(init);
@@ -390,23 +391,23 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
     std::uint32_t value = 0;
     std::uint8_t size = 0;
     if (const std::uint32_t abort = sdo_read(m.index, m.subindex, value, size)) {
-      reply(co::sdo_abort(m.index, m.subindex, abort));
+      reply(canopen::sdo_abort(m.index, m.subindex, abort));
     } else {
-      reply({co::SdoCommand::kUploadResponse, m.index, m.subindex, size, value});
+      reply({canopen::SdoCommand::kUploadResponse, m.index, m.subindex, size, value});
     }
-  } else if (m.command == co::SdoCommand::kDownloadRequest) {
+  } else if (m.command == canopen::SdoCommand::kDownloadRequest) {
     const Cia402DriveDefects& defects = options_.defects;
     if (defects.sdo_abort_index != 0 && m.index == defects.sdo_abort_index) {
-      reply(co::sdo_abort(m.index, m.subindex, defects.sdo_abort_code));  // injected
+      reply(canopen::sdo_abort(m.index, m.subindex, defects.sdo_abort_code));  // injected
       return;
     }
     if (m.segmented) {
       // Every writable object here is a number of at most 4 bytes, so a segmented download
       // carries at most 4 (a client may segment any object).
       if (string_object(m.index) != nullptr) {
-        reply(co::sdo_abort(m.index, m.subindex, co::kAbortReadOnly));
+        reply(canopen::sdo_abort(m.index, m.subindex, canopen::kAbortReadOnly));
       } else if (m.size_indicated && m.value > 4) {
-        reply(co::sdo_abort(m.index, m.subindex, co::kAbortLengthMismatch));
+        reply(canopen::sdo_abort(m.index, m.subindex, canopen::kAbortLengthMismatch));
       } else {
         segmented_ = {};
         segmented_.active = true;
@@ -415,74 +416,75 @@ void Cia402DriveEmulator::handle_sdo(const hal::can::CanFrame& f, DriveFrameSink
         segmented_.subindex = m.subindex;
         segmented_.size_known = m.size_indicated;
         segmented_.expected = m.value;
-        reply({co::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
+        reply({canopen::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
       }
       return;
     }
     if (string_object(m.index) != nullptr) {
-      reply(co::sdo_abort(m.index, m.subindex, co::kAbortReadOnly));
+      reply(canopen::sdo_abort(m.index, m.subindex, canopen::kAbortReadOnly));
     } else if (const std::uint32_t abort = sdo_write(m.index, m.subindex, m.value, m.size, out)) {
-      reply(co::sdo_abort(m.index, m.subindex, abort));
+      reply(canopen::sdo_abort(m.index, m.subindex, abort));
     } else {
-      reply({co::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
+      reply({canopen::SdoCommand::kDownloadResponse, m.index, m.subindex, 0, 0});
     }
   }
 }
 
-bool Cia402DriveEmulator::segment_in_order(const co::SdoMessage& m, bool upload,
-                                           co::SdoMessage& r) noexcept {
+bool Cia402DriveEmulator::segment_in_order(const canopen::SdoMessage& m, bool upload,
+                                           canopen::SdoMessage& r) noexcept {
   SegmentedTransfer& t = segmented_;
   // A segment without its transfer (or of the other direction), or with the toggle bit of the
   // previous one: aborted, and the transfer with it (CiA 301 7.2.4.3).
   std::uint32_t abort = 0;
   if (!t.active || t.upload != upload) {
-    abort = co::kAbortCommandSpecifier;
+    abort = canopen::kAbortCommandSpecifier;
   } else if (m.toggle != t.toggle) {
-    abort = co::kAbortToggleBit;
+    abort = canopen::kAbortToggleBit;
   }
   if (abort == 0) return true;
-  r = co::sdo_abort(t.index, t.subindex, abort);
+  r = canopen::sdo_abort(t.index, t.subindex, abort);
   t.active = false;
   return false;
 }
 
-void Cia402DriveEmulator::sdo_upload_segment(const co::SdoMessage& m, co::SdoMessage& r) noexcept {
+void Cia402DriveEmulator::sdo_upload_segment(const canopen::SdoMessage& m,
+                                             canopen::SdoMessage& r) noexcept {
   SegmentedTransfer& t = segmented_;
   if (!segment_in_order(m, true, r)) return;
   const std::size_t n = std::min<std::size_t>(7, t.size - t.offset);
   const bool last = t.offset + n == t.size;
-  r = co::sdo_segment(co::SdoCommand::kUploadSegmentResponse, t.toggle, t.bytes.data() + t.offset,
-                      n, last);
+  r = canopen::sdo_segment(canopen::SdoCommand::kUploadSegmentResponse, t.toggle,
+                           t.bytes.data() + t.offset, n, last);
   t.offset += n;
   t.toggle = !t.toggle;
   if (last) t.active = false;
 }
 
-void Cia402DriveEmulator::sdo_download_segment(const co::SdoMessage& m, co::SdoMessage& r,
+void Cia402DriveEmulator::sdo_download_segment(const canopen::SdoMessage& m, canopen::SdoMessage& r,
                                                DriveFrameSink& out) noexcept {
   SegmentedTransfer& t = segmented_;
   if (!segment_in_order(m, false, r)) return;
   if (t.size + m.length > 4 || (t.size_known && t.size + m.length > t.expected)) {
-    r = co::sdo_abort(t.index, t.subindex, co::kAbortLengthMismatch);
+    r = canopen::sdo_abort(t.index, t.subindex, canopen::kAbortLengthMismatch);
     t.active = false;
     return;
   }
   for (std::size_t i = 0; i < m.length; ++i) t.bytes[t.size + i] = m.data[i];
   t.size += m.length;
-  r = co::sdo_segment(co::SdoCommand::kDownloadSegmentResponse, t.toggle);
+  r = canopen::sdo_segment(canopen::SdoCommand::kDownloadSegmentResponse, t.toggle);
   t.toggle = !t.toggle;
   if (!m.last) return;
   t.active = false;
   // The whole value is in: written now, or the last segment is answered with the abort.
   std::uint32_t abort = 0;
   if ((t.size_known && t.size != t.expected) || t.size == 0) {
-    abort = co::kAbortLengthMismatch;
+    abort = canopen::kAbortLengthMismatch;
   } else {
     std::uint32_t v = 0;
     for (std::size_t i = 0; i < t.size; ++i) v |= std::uint32_t{t.bytes[i]} << (8 * i);
     abort = sdo_write(t.index, t.subindex, v, static_cast<std::uint8_t>(t.size), out);
   }
-  if (abort != 0) r = co::sdo_abort(t.index, t.subindex, abort);
+  if (abort != 0) r = canopen::sdo_abort(t.index, t.subindex, abort);
 }
 
 const std::string* Cia402DriveEmulator::string_object(std::uint16_t index) const noexcept {
@@ -502,14 +504,14 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
                                             std::uint32_t& value,
                                             std::uint8_t& size) const noexcept {
   const auto var = [&](std::uint32_t v, std::uint8_t bytes) -> std::uint32_t {
-    if (sub != 0) return co::kAbortNoSubindex;
+    if (sub != 0) return canopen::kAbortNoSubindex;
     value = v;
     size = bytes;
     return 0;
   };
-  if ((index >= ds::kRpdoCommunication && index < ds::kRpdoCommunication + kPdos) ||
-      (index >= ds::kTpdoCommunication && index < ds::kTpdoCommunication + kPdos)) {
-    const bool transmit = index >= ds::kTpdoCommunication;
+  if ((index >= cia402::kRpdoCommunication && index < cia402::kRpdoCommunication + kPdos) ||
+      (index >= cia402::kTpdoCommunication && index < cia402::kTpdoCommunication + kPdos)) {
+    const bool transmit = index >= cia402::kTpdoCommunication;
     const Pdo& p = (transmit ? tpdos_ : rpdos_)[index & 0x3];
     switch (sub) {
       case 0:
@@ -525,38 +527,38 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
         size = kU8;
         return 0;
       default:
-        return co::kAbortNoSubindex;
+        return canopen::kAbortNoSubindex;
     }
   }
-  if ((index >= ds::kRpdoMapping && index < ds::kRpdoMapping + kPdos) ||
-      (index >= ds::kTpdoMapping && index < ds::kTpdoMapping + kPdos)) {
-    const Pdo& p = (index >= ds::kTpdoMapping ? tpdos_ : rpdos_)[index & 0x3];
+  if ((index >= cia402::kRpdoMapping && index < cia402::kRpdoMapping + kPdos) ||
+      (index >= cia402::kTpdoMapping && index < cia402::kTpdoMapping + kPdos)) {
+    const Pdo& p = (index >= cia402::kTpdoMapping ? tpdos_ : rpdos_)[index & 0x3];
     if (sub == 0) {
       value = p.count;
       size = kU8;
       return 0;
     }
-    if (sub > 8) return co::kAbortNoSubindex;
+    if (sub > 8) return canopen::kAbortNoSubindex;
     value = p.mapping[sub - 1];
     size = kU32;
     return 0;
   }
   switch (index) {
-    case ds::kDeviceType:
+    case cia402::kDeviceType:
       return var(options_.device_type, kU32);
-    case ds::kErrorRegister:
+    case cia402::kErrorRegister:
       return var(error_register_, kU8);
-    case ds::kConsumerHeartbeat:
+    case cia402::kConsumerHeartbeat:
       if (sub == 0) {
         value = kConsumers;
         size = kU8;
         return 0;
       }
-      if (sub > kConsumers) return co::kAbortNoSubindex;
+      if (sub > kConsumers) return canopen::kAbortNoSubindex;
       value = consumers_[sub - 1].entry;
       size = kU32;
       return 0;
-    case ds::kProducerHeartbeat:
+    case cia402::kProducerHeartbeat:
       return var(producer_ms_, kU16);
     case 0x1018:  // identity: vendor-ID, product code, revision (options), serial = node-ID
       switch (sub) {
@@ -575,34 +577,34 @@ std::uint32_t Cia402DriveEmulator::sdo_read(std::uint16_t index, std::uint8_t su
           return 0;
         }
         default:
-          return co::kAbortNoSubindex;
+          return canopen::kAbortNoSubindex;
       }
-    case ds::kErrorCodeIndex:
+    case cia402::kErrorCodeIndex:
       return var(error_code_, kU16);
-    case ds::kControlwordIndex:
+    case cia402::kControlwordIndex:
       return var(controlword_, kU16);
-    case ds::kStatuswordIndex:
+    case cia402::kStatuswordIndex:
       return var(sm_.statusword(), kU16);
-    case ds::kModesOfOperation:
+    case cia402::kModesOfOperation:
       return var(static_cast<std::uint8_t>(requested_mode_), kU8);
-    case ds::kModesOfOperationDisplayIndex:
+    case cia402::kModesOfOperationDisplayIndex:
       return var(static_cast<std::uint8_t>(mode_), kU8);
     case 0x6064:
       return var(static_cast<std::uint32_t>(position_), kU32);
     case 0x606C:
       return var(static_cast<std::uint32_t>(velocity_), kU32);
-    case ds::kTargetTorqueIndex:
+    case cia402::kTargetTorqueIndex:
       return var(static_cast<std::uint16_t>(target_torque_), kU16);
-    case ds::kMotorRatedTorque:
+    case cia402::kMotorRatedTorque:
       return var(rated_mNm_, kU32);
-    case ds::kQuickStopOptionCode:
+    case cia402::kQuickStopOptionCode:
       return var(static_cast<std::uint16_t>(quick_stop_option_), kU16);
-    case ds::kDisableOperationOptionCode:
+    case cia402::kDisableOperationOptionCode:
       return var(static_cast<std::uint16_t>(disable_operation_option_), kU16);
     case 0x6077:
       return var(static_cast<std::uint16_t>(torque_actual_), kU16);
     default:
-      return co::kAbortNoObject;
+      return canopen::kAbortNoObject;
   }
 }
 
@@ -611,99 +613,99 @@ std::uint32_t Cia402DriveEmulator::sdo_write(std::uint16_t index, std::uint8_t s
                                              DriveFrameSink& out) noexcept {
   // A download that names its size must match the object's (CiA 301 abort 06070010h).
   const auto sized = [&](std::uint8_t bytes) { return size == 0 || size == bytes; };
-  if (index >= ds::kRpdoCommunication && index < ds::kRpdoCommunication + kPdos)
+  if (index >= cia402::kRpdoCommunication && index < cia402::kRpdoCommunication + kPdos)
     return sized(sub == 1 ? kU32 : kU8) ? write_pdo_comm(rpdos_[index & 0x3], false, sub, value)
-                                        : co::kAbortLengthMismatch;
-  if (index >= ds::kTpdoCommunication && index < ds::kTpdoCommunication + kPdos)
+                                        : canopen::kAbortLengthMismatch;
+  if (index >= cia402::kTpdoCommunication && index < cia402::kTpdoCommunication + kPdos)
     return sized(sub == 1 ? kU32 : kU8) ? write_pdo_comm(tpdos_[index & 0x3], true, sub, value)
-                                        : co::kAbortLengthMismatch;
-  if (index >= ds::kRpdoMapping && index < ds::kRpdoMapping + kPdos)
+                                        : canopen::kAbortLengthMismatch;
+  if (index >= cia402::kRpdoMapping && index < cia402::kRpdoMapping + kPdos)
     return sized(sub == 0 ? kU8 : kU32) ? write_pdo_mapping(rpdos_[index & 0x3], false, sub, value)
-                                        : co::kAbortLengthMismatch;
-  if (index >= ds::kTpdoMapping && index < ds::kTpdoMapping + kPdos)
+                                        : canopen::kAbortLengthMismatch;
+  if (index >= cia402::kTpdoMapping && index < cia402::kTpdoMapping + kPdos)
     return sized(sub == 0 ? kU8 : kU32) ? write_pdo_mapping(tpdos_[index & 0x3], true, sub, value)
-                                        : co::kAbortLengthMismatch;
+                                        : canopen::kAbortLengthMismatch;
 
   std::uint32_t abort = 0;
   const auto var = [&](std::uint8_t bytes) {
     if (sub != 0) {
-      abort = co::kAbortNoSubindex;
+      abort = canopen::kAbortNoSubindex;
     } else if (!sized(bytes)) {
-      abort = co::kAbortLengthMismatch;
+      abort = canopen::kAbortLengthMismatch;
     }
     return abort == 0;
   };
   switch (index) {
-    case ds::kDeviceType:
-    case ds::kErrorRegister:
+    case cia402::kDeviceType:
+    case cia402::kErrorRegister:
     case 0x1018:
-    case ds::kErrorCodeIndex:
-    case ds::kStatuswordIndex:
-    case ds::kModesOfOperationDisplayIndex:
+    case cia402::kErrorCodeIndex:
+    case cia402::kStatuswordIndex:
+    case cia402::kModesOfOperationDisplayIndex:
     case 0x6064:
     case 0x606C:
     case 0x6077:
-      return co::kAbortReadOnly;
-    case ds::kConsumerHeartbeat: {
-      if (sub == 0) return co::kAbortReadOnly;
-      if (sub > kConsumers) return co::kAbortNoSubindex;
-      if (!sized(kU32)) return co::kAbortLengthMismatch;
+      return canopen::kAbortReadOnly;
+    case cia402::kConsumerHeartbeat: {
+      if (sub == 0) return canopen::kAbortReadOnly;
+      if (sub > kConsumers) return canopen::kAbortNoSubindex;
+      if (!sized(kU32)) return canopen::kAbortLengthMismatch;
       const std::uint32_t node = (value >> 16) & 0xFF;
       // One consumer time per node (CiA 301: else abort 06040043h).
       for (std::size_t k = 0; k < kConsumers; ++k) {
         const std::uint32_t other = consumers_[k].entry;
         if (k != sub - 1u && (value & 0xFFFF) != 0 && (other & 0xFFFF) != 0 &&
             ((other >> 16) & 0xFF) == node) {
-          return co::kAbortParameterIncompatible;
+          return canopen::kAbortParameterIncompatible;
         }
       }
       consumers_[sub - 1] = Consumer{value, false, 0};
       return 0;
     }
-    case ds::kProducerHeartbeat:
+    case cia402::kProducerHeartbeat:
       if (!var(kU16)) return abort;
       producer_ms_ = static_cast<std::uint16_t>(value);
       return 0;
-    case ds::kControlwordIndex:
+    case cia402::kControlwordIndex:
       if (!var(kU16)) return abort;
       apply_controlword(static_cast<std::uint16_t>(value), out);
       return 0;
-    case ds::kModesOfOperation: {
+    case cia402::kModesOfOperation: {
       if (!var(kU8)) return abort;
       const auto mode = static_cast<std::int8_t>(value);
       // The emulated drive knows only cyclic synchronous torque (and "no mode").
-      if (mode != kModeNone && mode != ds::kModeCyclicSynchronousTorque) {
-        return co::kAbortValueRange;
+      if (mode != kModeNone && mode != cia402::kModeCyclicSynchronousTorque) {
+        return canopen::kAbortValueRange;
       }
       requested_mode_ = mode;
       if (!options_.defects.mode_stuck) mode_ = mode;
       return 0;
     }
-    case ds::kTargetTorqueIndex:
+    case cia402::kTargetTorqueIndex:
       if (!var(kU16)) return abort;
       target_torque_ = static_cast<std::int16_t>(value);
       return 0;
-    case ds::kMotorRatedTorque:
+    case cia402::kMotorRatedTorque:
       if (!var(kU32)) return abort;
-      if (value == 0) return co::kAbortValueTooLow;
+      if (value == 0) return canopen::kAbortValueTooLow;
       rated_mNm_ = value;
       return 0;
-    case ds::kQuickStopOptionCode: {
+    case cia402::kQuickStopOptionCode: {
       if (!var(kU16)) return abort;
       const auto code = static_cast<std::int16_t>(value);
-      if (code > 8) return co::kAbortValueRange;  // 0..8 defined, negative manufacturer's
+      if (code > 8) return canopen::kAbortValueRange;  // 0..8 defined, negative manufacturer's
       quick_stop_option_ = code;
       return 0;
     }
-    case ds::kDisableOperationOptionCode: {
+    case cia402::kDisableOperationOptionCode: {
       if (!var(kU16)) return abort;
       const auto code = static_cast<std::int16_t>(value);
-      if (code > 1) return co::kAbortValueRange;  // 0..1 defined, negative manufacturer's
+      if (code > 1) return canopen::kAbortValueRange;  // 0..1 defined, negative manufacturer's
       disable_operation_option_ = code;
       return 0;
     }
     default:
-      return co::kAbortNoObject;
+      return canopen::kAbortNoObject;
   }
 }
 
@@ -711,28 +713,28 @@ std::uint32_t Cia402DriveEmulator::write_pdo_comm(Pdo& p, bool transmit, std::ui
                                                   std::uint32_t value) noexcept {
   switch (sub) {
     case 0:
-      return co::kAbortReadOnly;
+      return canopen::kAbortReadOnly;
     case 1: {
       if ((value & kCobExtended) != 0 || (value & 0x1FFFF800u) != 0)
-        return co::kAbortValueRange;  // 11-bit identifiers only
+        return canopen::kAbortValueRange;  // 11-bit identifiers only
       const bool valid_now = (p.cob_id & kCobInvalid) == 0;
       const bool valid_next = (value & kCobInvalid) == 0;
       // The identifier of an existing (valid) PDO cannot change (CiA 301 §7.5.2.35).
       if (valid_now && valid_next && (value & 0x7FF) != (p.cob_id & 0x7FF))
-        return co::kAbortValueRange;
-      if (valid_next && (value & 0x7FF) == 0) return co::kAbortValueRange;
+        return canopen::kAbortValueRange;
+      if (valid_next && (value & 0x7FF) == 0) return canopen::kAbortValueRange;
       p.cob_id = value & (kCobInvalid | 0x7FF);  // bit 30 (RTR) is not kept
       return resolve(p, transmit, p.count);
     }
     case 2:
       // RPDO: 0..240 synchronous, 254/255 event-driven. TPDO: 0..240 (the emulator has no event
       // timer and no remote frames, so 252..255 are refused).
-      if (value > 240 && (transmit || value < 254)) return co::kAbortValueRange;
+      if (value > 240 && (transmit || value < 254)) return canopen::kAbortValueRange;
       p.transmission_type = static_cast<std::uint8_t>(value);
       p.sync_count = 0;
       return 0;
     default:
-      return co::kAbortNoSubindex;
+      return canopen::kAbortNoSubindex;
   }
 }
 
@@ -740,32 +742,33 @@ std::uint32_t Cia402DriveEmulator::write_pdo_mapping(Pdo& p, bool transmit, std:
                                                      std::uint32_t value) noexcept {
   // CiA 301 mapping procedure: the PDO must be invalid (COB-ID bit 31) and the mapping disabled
   // (sub-index 0 = 0) while entries change.
-  if (sub > 8) return co::kAbortNoSubindex;
+  if (sub > 8) return canopen::kAbortNoSubindex;
   if (sub == 0) {
-    if ((p.cob_id & kCobInvalid) == 0) return co::kAbortUnsupportedAccess;
-    if (value > 8) return co::kAbortValueTooHigh;
+    if ((p.cob_id & kCobInvalid) == 0) return canopen::kAbortUnsupportedAccess;
+    if (value > 8) return canopen::kAbortValueTooHigh;
     const std::uint32_t abort = resolve(p, transmit, static_cast<std::uint8_t>(value));
     if (abort == 0) p.count = static_cast<std::uint8_t>(value);
     return abort;
   }
-  if (p.count != 0) return co::kAbortUnsupportedAccess;
+  if (p.count != 0) return canopen::kAbortUnsupportedAccess;
   const auto index = static_cast<std::uint16_t>(value >> 16);
   const auto object_sub = static_cast<std::uint8_t>(value >> 8);
   const unsigned bits = value & 0xFF;
   if (const unsigned dummy = dummy_bytes(index); dummy != 0) {
-    if (object_sub != 0 || bits != 8 * dummy) return co::kAbortNotMappable;
+    if (object_sub != 0 || bits != 8 * dummy) return canopen::kAbortNotMappable;
   } else {
-    ds::Object o{};
-    if (!find_object(index, object_sub, o)) return co::kAbortNotMappable;
-    const ds::ObjectInfo& info = ds::object_info(o);
-    if (info.host_to_drive == transmit || bits != 8u * info.bytes) return co::kAbortNotMappable;
+    cia402::Object o{};
+    if (!find_object(index, object_sub, o)) return canopen::kAbortNotMappable;
+    const cia402::ObjectInfo& info = cia402::object_info(o);
+    if (info.host_to_drive == transmit || bits != 8u * info.bytes)
+      return canopen::kAbortNotMappable;
   }
   p.mapping[sub - 1] = value;
   return 0;
 }
 
 std::uint32_t Cia402DriveEmulator::resolve(Pdo& p, bool transmit, std::uint8_t count) noexcept {
-  ds::PdoMap m;
+  cia402::PdoMap m;
   m.cob_id = p.cob_id & 0x7FF;
   m.number = p.number;
   m.transmit = transmit;
@@ -777,12 +780,12 @@ std::uint32_t Cia402DriveEmulator::resolve(Pdo& p, bool transmit, std::uint8_t c
     if (const unsigned dummy = dummy_bytes(index); dummy != 0) {
       offset += dummy;
     } else {
-      ds::Object o{};
-      if (!find_object(index, sub, o)) return co::kAbortNotMappable;
+      cia402::Object o{};
+      if (!find_object(index, sub, o)) return canopen::kAbortNotMappable;
       m.entries[m.count++] = {o, static_cast<std::uint8_t>(offset)};
-      offset += ds::object_info(o).bytes;
+      offset += cia402::object_info(o).bytes;
     }
-    if (offset > hal::can::kClassicMaxLength) return co::kAbortPdoLength;
+    if (offset > hal::can::kClassicMaxLength) return canopen::kAbortPdoLength;
   }
   m.length = static_cast<std::uint8_t>(offset);
   p.map = m;
@@ -791,11 +794,11 @@ std::uint32_t Cia402DriveEmulator::resolve(Pdo& p, bool transmit, std::uint8_t c
 }
 
 bool Cia402DriveEmulator::sync_apply(std::int64_t /*now_ns*/, DriveFrameSink& out) noexcept {
-  if (nmt_ != co::NmtState::kOperational) return false;
+  if (nmt_ != canopen::NmtState::kOperational) return false;
   ++counters_.syncs;
   if (has_pending_) {
-    if (pending_.has(ds::Object::kControlword)) apply_controlword(pending_.controlword, out);
-    if (pending_.has(ds::Object::kTargetTorque)) target_torque_ = pending_.target_torque;
+    if (pending_.has(cia402::Object::kControlword)) apply_controlword(pending_.controlword, out);
+    if (pending_.has(cia402::Object::kTargetTorque)) target_torque_ = pending_.target_torque;
     pending_.present = 0;
     has_pending_ = false;
   }
@@ -803,8 +806,8 @@ bool Cia402DriveEmulator::sync_apply(std::int64_t /*now_ns*/, DriveFrameSink& ou
 }
 
 void Cia402DriveEmulator::sync_transmit(DriveFrameSink& out) noexcept {
-  if (nmt_ != co::NmtState::kOperational) return;
-  ds::ObjectValues v;
+  if (nmt_ != canopen::NmtState::kOperational) return;
+  cia402::ObjectValues v;
   v.controlword = controlword_;
   v.statusword = sm_.statusword();
   v.position_actual = position_;
@@ -817,17 +820,17 @@ void Cia402DriveEmulator::sync_transmit(DriveFrameSink& out) noexcept {
     // Transmission type 0 (acyclic synchronous) and 1: every SYNC; n = 2..240: every n-th.
     if (++p.sync_count < (p.transmission_type == 0 ? 1 : p.transmission_type)) continue;
     p.sync_count = 0;
-    send(ds::encode_pdo(p.map, v), DriveFrameSink::Kind::kReply, out);
+    send(cia402::encode_pdo(p.map, v), DriveFrameSink::Kind::kReply, out);
     ++counters_.tpdos;
   }
 }
 
 void Cia402DriveEmulator::poll(std::int64_t now_ns, DriveFrameSink& out) noexcept {
-  if (nmt_ == co::NmtState::kBootUp) return;
+  if (nmt_ == canopen::NmtState::kBootUp) return;
   if (producer_ms_ > 0 && !heartbeat_muted_ &&
       now_ns - last_heartbeat_ns_ >= std::int64_t{producer_ms_} * 1'000'000) {
     last_heartbeat_ns_ = now_ns;
-    send(co::encode_heartbeat(options_.node_id, nmt_), DriveFrameSink::Kind::kService, out);
+    send(canopen::encode_heartbeat(options_.node_id, nmt_), DriveFrameSink::Kind::kService, out);
     ++counters_.heartbeats;
   }
   for (Consumer& c : consumers_) {
@@ -839,7 +842,7 @@ void Cia402DriveEmulator::poll(std::int64_t now_ns, DriveFrameSink& out) noexcep
     // with the next heartbeat.
     c.armed = false;
     out.event(DriveEvent::kHostHeartbeatLost, (c.entry >> 16) & 0xFF);
-    if (nmt_ == co::NmtState::kOperational) set_nmt(co::NmtState::kPreOperational, out);
+    if (nmt_ == canopen::NmtState::kOperational) set_nmt(canopen::NmtState::kPreOperational, out);
     const std::uint8_t reg = kErrorRegisterGeneric | kErrorRegisterCommunication;
     if (sm_.power_enabled()) {
       raise_fault(kConsumerHeartbeatError, reg, out);

@@ -15,8 +15,8 @@
 
 namespace ctracc::sim {
 
-namespace co = hal::protocol::canopen;
-namespace ds = hal::protocol::cia402;
+namespace canopen = hal::protocol::canopen;
+namespace cia402 = hal::protocol::cia402;
 
 namespace {
 
@@ -241,8 +241,9 @@ void PlantDrives::update_brakes(std::int64_t now_ns) noexcept {
   for (auto& jp : joints_) {
     Joint& j = *jp;
     if (!j.cia) continue;
-    const ds::State s = j.cia->power_state();
-    const bool powered = s == ds::State::kOperationEnabled || s == ds::State::kQuickStopActive;
+    const cia402::State s = j.cia->power_state();
+    const bool powered =
+        s == cia402::State::kOperationEnabled || s == cia402::State::kQuickStopActive;
     if (powered) {
       j.power_off_since_ns = 0;
       j.ever_powered = true;
@@ -288,7 +289,7 @@ void PlantDrives::hold_braked_joints() noexcept {
 void PlantDrives::refresh_torque(Joint& j) noexcept {
   const auto k = static_cast<Eigen::Index>(j.index);
   if (j.cia && options_.settings.brakes && !j.brake_closed &&
-      j.cia->power_state() == ds::State::kSwitchedOn) {
+      j.cia->power_state() == cia402::State::kSwitchedOn) {
     // "Disable operation" with a holding brake: the drive keeps its last torque while the brake
     // closes (brake_delay_s), and only then switches the power stage off (update_brakes), so
     // the arm does not drop in between.
@@ -378,9 +379,9 @@ void PlantDrives::on_frame(const hal::can::CanFrame& f, std::int64_t now_ns) noe
   ++counters_.frames_in;
   run_schedule(now_ns);
   if (f.is_error() || f.is_extended() || f.is_remote() || f.is_fd()) return;
-  if (f.id == co::kSyncId) {
+  if (f.id == canopen::kSyncId) {
     std::uint8_t counter = 0;
-    if (co::decode_sync(f, counter) == hal::protocol::DecodeStatus::kOk)
+    if (canopen::decode_sync(f, counter) == hal::protocol::DecodeStatus::kOk)
       handle_sync(f.interface, now_ns);
     return;
   }
@@ -565,9 +566,10 @@ std::string PlantDrives::describe(const Event& e) const {
   }
   switch (e.drive_event) {
     case DriveEvent::kNmtState:
-      return fmt::format("{}: NMT {}", who, co::to_string(static_cast<co::NmtState>(e.value)));
+      return fmt::format("{}: NMT {}", who,
+                         canopen::to_string(static_cast<canopen::NmtState>(e.value)));
     case DriveEvent::kPowerState:
-      return fmt::format("{}: {}", who, ds::to_string(static_cast<ds::State>(e.value)));
+      return fmt::format("{}: {}", who, cia402::to_string(static_cast<cia402::State>(e.value)));
     case DriveEvent::kFault:
       if (e.joint >= 0 && joints_[static_cast<std::size_t>(e.joint)]->mit)
         return fmt::format("{}: fault: motor mode off, no more replies (MIT has no fault message)",

@@ -18,7 +18,7 @@
 
 namespace ctracc::app {
 
-namespace co = hal::protocol::canopen;
+namespace canopen = hal::protocol::canopen;
 
 namespace {
 
@@ -100,7 +100,7 @@ nlohmann::json Daemon::sdo(const nlohmann::json& request) {
   const auto index = static_cast<std::uint16_t>(request["index"].get<long long>());
   const auto sub = static_cast<std::uint8_t>(sub_value);
   SdoValueType type = SdoValueType::kAuto;
-  co::SdoClientTransfer transfer;
+  canopen::SdoClientTransfer transfer;
   try {
     type = parse_sdo_type(request.value("type", std::string("auto")));
     if (op == "read") {
@@ -123,10 +123,10 @@ nlohmann::json Daemon::sdo(const nlohmann::json& request) {
   // Every answer is due within answer_timeout_s of its request (the bus aborts the transfer
   // otherwise); the whole transfer has at most one request per 7 bytes of the buffer and two.
   const auto limit = std::chrono::duration<double>(
-      answer_timeout_s * (3.0 + co::kMaxSdoTransferBytes / 7.0) + 1.0);
+      answer_timeout_s * (3.0 + canopen::kMaxSdoTransferBytes / 7.0) + 1.0);
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(limit);
-  co::SdoClientTransfer result;
+  canopen::SdoClientTransfer result;
   bool timed_out = false;
   bool collected = false;
   while (!(collected = service->collect_sdo(result, timed_out))) {

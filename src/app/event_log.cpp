@@ -80,7 +80,7 @@ void describe_link_event(const hal::BusEvent& d, const std::vector<std::string>&
 
 void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>& joints,
                           EventRecord& r) {
-  namespace co = hal::protocol::canopen;
+  namespace canopen = hal::protocol::canopen;
   const int j = static_cast<int>(d.joint);
   const std::string who = fmt::format("'{}' (joint {})", joint_name(joints, j), j + 1);
   r.event = "drive";
@@ -90,11 +90,13 @@ void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>
     case hal::BusEventKind::kEmcy: {
       // Code 0000h: the drive's error is reset (CiA 301 7.2.7); anything else is an error.
       r.priority = d.code == 0 ? 5 : 3;
-      const std::string text = co::emcy_code_text(d.code);
-      const std::string bytes = co::manufacturer_bytes_text(d.manufacturer);  // "01 02 03 04 05"
+      const std::string text = canopen::emcy_code_text(d.code);
+      const std::string bytes =
+          canopen::manufacturer_bytes_text(d.manufacturer);  // "01 02 03 04 05"
       r.message = fmt::format(
           "EMCY from {}: {:04X}h {}; error register {:02X}h ({}); manufacturer bytes {}", who,
-          d.code, text, d.error_register, co::describe_error_register(d.error_register), bytes);
+          d.code, text, d.error_register, canopen::describe_error_register(d.error_register),
+          bytes);
       r.fields.emplace_back("EMCY_CODE", fmt::format("{:04X}", d.code));
       r.fields.emplace_back("EMCY_TEXT", text);
       r.fields.emplace_back("ERROR_REGISTER", fmt::format("{:02X}", d.error_register));
@@ -120,10 +122,13 @@ void describe_drive_event(const hal::BusEvent& d, const std::vector<std::string>
           who);
       break;
     case hal::BusEventKind::kNmtState:
-      r.priority = d.nmt_state == static_cast<std::uint8_t>(co::NmtState::kOperational) ? 5 : 4;
-      r.message = fmt::format("drive of {} reports NMT state {} ({:02X}h)", who,
-                              co::to_string(static_cast<co::NmtState>(d.nmt_state)), d.nmt_state);
-      r.fields.emplace_back("NMT_STATE", co::to_string(static_cast<co::NmtState>(d.nmt_state)));
+      r.priority =
+          d.nmt_state == static_cast<std::uint8_t>(canopen::NmtState::kOperational) ? 5 : 4;
+      r.message =
+          fmt::format("drive of {} reports NMT state {} ({:02X}h)", who,
+                      canopen::to_string(static_cast<canopen::NmtState>(d.nmt_state)), d.nmt_state);
+      r.fields.emplace_back("NMT_STATE",
+                            canopen::to_string(static_cast<canopen::NmtState>(d.nmt_state)));
       break;
     case hal::BusEventKind::kLinkState:
       break;  // describe_link_event

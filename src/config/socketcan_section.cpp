@@ -18,21 +18,21 @@
 namespace ctracc::config::detail {
 namespace {
 
-namespace ds = hal::protocol::cia402;
+namespace cia402 = hal::protocol::cia402;
 namespace mit = hal::protocol::mit;
 
-std::optional<ds::Object> object_by_name(const std::string& name) {
-  for (std::size_t i = 0; i < ds::kObjectCount; ++i) {
-    const auto o = static_cast<ds::Object>(i);
-    if (name == ds::object_info(o).name) return o;
+std::optional<cia402::Object> object_by_name(const std::string& name) {
+  for (std::size_t i = 0; i < cia402::kObjectCount; ++i) {
+    const auto o = static_cast<cia402::Object>(i);
+    if (name == cia402::object_info(o).name) return o;
   }
   return std::nullopt;
 }
 
 std::string object_names(bool transmit) {
   std::string s;
-  for (std::size_t i = 0; i < ds::kObjectCount; ++i) {
-    const ds::ObjectInfo& info = ds::object_info(static_cast<ds::Object>(i));
+  for (std::size_t i = 0; i < cia402::kObjectCount; ++i) {
+    const cia402::ObjectInfo& info = cia402::object_info(static_cast<cia402::Object>(i));
     if (info.host_to_drive == transmit) continue;
     s += (s.empty() ? "" : ", ") + std::string(info.name);
   }
@@ -41,8 +41,8 @@ std::string object_names(bool transmit) {
 
 // One PDO: {number, cob_id, entries: [name, ...] or [{object, offset}, ...]}. Names without an
 // offset are packed one after the other.
-ds::PdoConfig read_pdo(YamlMap p, bool transmit) {
-  ds::PdoConfig c;
+cia402::PdoConfig read_pdo(YamlMap p, bool transmit) {
+  cia402::PdoConfig c;
   c.number = static_cast<std::uint8_t>(p.integer_in("number", 1, 1, 4));
   c.cob_id = static_cast<std::uint32_t>(p.integer_in("cob_id", 0, 0, 0x7FF));
   const YAML::Node entries = p.node("entries");
@@ -62,21 +62,22 @@ ds::PdoConfig read_pdo(YamlMap p, bool transmit) {
       if (e.has("offset")) at = e.integer_in("offset", 0, 0, 7);
       e.finish();
     }
-    const std::optional<ds::Object> o = object_by_name(name);
-    if (!o || ds::object_info(*o).host_to_drive == transmit) {
+    const std::optional<cia402::Object> o = object_by_name(name);
+    if (!o || cia402::object_info(*o).host_to_drive == transmit) {
       p.fail("entries", fmt::format("'{}' is not an object of a{} ({})", name,
                                     transmit ? " TPDO" : "n RPDO", object_names(transmit)));
     }
     if (at) offset = static_cast<unsigned>(*at);
     c.entries.push_back({*o, static_cast<std::uint8_t>(offset)});
-    offset += ds::object_info(*o).bytes;
+    offset += cia402::object_info(*o).bytes;
   }
   p.finish();
   return c;
 }
 
-std::vector<ds::PdoConfig> read_pdo_list(YamlMap& layout, const std::string& key, bool transmit) {
-  std::vector<ds::PdoConfig> out;
+std::vector<cia402::PdoConfig> read_pdo_list(YamlMap& layout, const std::string& key,
+                                             bool transmit) {
+  std::vector<cia402::PdoConfig> out;
   const YAML::Node list = layout.node(key);
   if (!list.IsDefined() || !list.IsSequence() || list.size() == 0) {
     layout.fail(key, "expected a non-empty list of PDOs {number, cob_id, entries}");
@@ -89,31 +90,32 @@ std::vector<ds::PdoConfig> read_pdo_list(YamlMap& layout, const std::string& key
   return out;
 }
 
-ds::PdoLayout read_pdo_layout_as_written(YamlMap& c, const ds::PdoLayout& fallback) {
+cia402::PdoLayout read_pdo_layout_as_written(YamlMap& c, const cia402::PdoLayout& fallback) {
   const YAML::Node n = c.node("pdo");
   if (!n.IsDefined() || n.IsNull()) return fallback;
   if (n.IsScalar()) {
     const std::string name = c.choice("pdo", "full", {"full", "compact", "minimal"});
-    return name == "compact"   ? ds::PdoLayout::compact()
-           : name == "minimal" ? ds::PdoLayout::minimal()
-                               : ds::PdoLayout::full();
+    return name == "compact"   ? cia402::PdoLayout::compact()
+           : name == "minimal" ? cia402::PdoLayout::minimal()
+                               : cia402::PdoLayout::full();
   }
   YamlMap layout(n, c.file(), c.key_path("pdo"));
-  ds::PdoLayout l;
+  cia402::PdoLayout l;
   l.rpdos = read_pdo_list(layout, "rpdos", false);
   l.tpdos = read_pdo_list(layout, "tpdos", true);
   layout.finish();
   return l;
 }
 
-std::string pdo_list_text(const std::vector<ds::PdoConfig>& list) {
+std::string pdo_list_text(const std::vector<cia402::PdoConfig>& list) {
   std::string s = "[";
   for (std::size_t k = 0; k < list.size(); ++k) {
     s += fmt::format("{}{{number: {}, cob_id: {}, entries: [", k == 0 ? "" : ", ", list[k].number,
                      list[k].cob_id);
     for (std::size_t e = 0; e < list[k].entries.size(); ++e) {
       s += fmt::format("{}{{object: {}, offset: {}}}", e == 0 ? "" : ", ",
-                       ds::object_info(list[k].entries[e].object).name, list[k].entries[e].offset);
+                       cia402::object_info(list[k].entries[e].object).name,
+                       list[k].entries[e].offset);
     }
     s += "]}";
   }
@@ -122,8 +124,8 @@ std::string pdo_list_text(const std::vector<ds::PdoConfig>& list) {
 
 // `pdo`: full | compact | minimal, or a mapping {rpdos: [...], tpdos: [...]}. The effective
 // layout is recorded as the custom form, whichever way it was written.
-ds::PdoLayout read_pdo_layout(YamlMap& c, const ds::PdoLayout& fallback) {
-  ds::PdoLayout layout = read_pdo_layout_as_written(c, fallback);
+cia402::PdoLayout read_pdo_layout(YamlMap& c, const cia402::PdoLayout& fallback) {
+  cia402::PdoLayout layout = read_pdo_layout_as_written(c, fallback);
   c.record("pdo", fmt::format("{{rpdos: {}, tpdos: {}}}", pdo_list_text(layout.rpdos),
                               pdo_list_text(layout.tpdos)));
   return layout;

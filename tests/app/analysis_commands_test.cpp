@@ -1,5 +1,6 @@
 // `ctracc riccati`, `sim`, `compare` and `report` as a user runs them on the paper scenario.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +14,8 @@
 #include "run_command.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::test::run_ctracc;
 
@@ -40,7 +43,7 @@ TEST(RiccatiCommand, RefusesAnInadmissibleSetting) {
   const auto r =
       run_ctracc("riccati --config " CTRACC_SOURCE_DIR "/tests/fixtures/config/bad_riccati.yaml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("bad_riccati.yaml: controller.hinf: "), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("bad_riccati.yaml: controller.hinf: "));
 }
 
 TEST(SimCommand, JsonMetricsAndCsvAgreeWithReport) {
@@ -315,9 +318,8 @@ TEST(CompareCommand, TableAndPlots) {
   const auto r =
       run_ctracc("compare --config " + kPaper + " --duration 6.5 --out-dir \"" + dir + "\"");
   ASSERT_EQ(r.status, 0) << r.err;
-  for (const char* c : {"ct ", "ct_af ", "ctracc "})
-    EXPECT_NE(r.out.find(c), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("dEp %"), std::string::npos);
+  for (const char* c : {"ct ", "ct_af ", "ctracc "}) EXPECT_THAT(r.out, HasSubstr(c));
+  EXPECT_THAT(r.out, HasSubstr("dEp %"));
   for (const char* c : {"ct", "ct_af", "ctracc"}) {
     for (const char* fig : {"position", "velocity", "torque"}) {
       const auto png = std::filesystem::path(dir) / (std::string(c) + "_" + fig + ".png");
@@ -359,7 +361,7 @@ TEST(ReportCommand, MalformedCsvNamesTheLine) {
                         "0.001,0,x,0,0,0,0,tracking\n";
   const auto r = run_ctracc("report " + csv);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find(csv + ":3:"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(csv + ":3:"));
   std::filesystem::remove(csv);
 }
 
@@ -422,7 +424,7 @@ TEST(ReportCommand, ACutShortLastRowIsLeftOutAndSaidSo) {
   }
   const auto r = run_ctracc("report " + csv + " --period 0.01");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find(": 20 rows"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr(": 20 rows"));
   // (0.009, 0.019]: 10 samples of the 20 tracking rows.
   EXPECT_NE(r.out.find("Ep, Ev over the last period of the 20 rows in state tracking of 20 (10 "
                        "samples, t = 0.0090 to 0.0190 s)"),

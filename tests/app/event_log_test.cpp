@@ -5,6 +5,7 @@
 
 #include "ctracc/app/event_log.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -14,6 +15,8 @@
 #include "ctracc/hal/can/error_frame.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::app::DaemonState;
 using ctracc::app::EventLog;
@@ -62,8 +65,8 @@ TEST(EventLog, WordsAndJournalFieldsOfEachKind) {
   const EventRecord f = ctracc::app::describe_loop_event(fault_event(), {"shoulder", "elbow"});
   EXPECT_EQ(f.event, "fault");
   EXPECT_EQ(f.priority, 3);
-  EXPECT_NE(f.message.find("fault latched: "), std::string::npos) << f.message;
-  EXPECT_NE(f.message.find(" on elbow"), std::string::npos) << f.message;
+  EXPECT_THAT(f.message, HasSubstr("fault latched: "));
+  EXPECT_THAT(f.message, HasSubstr(" on elbow"));
   EventRecord numbered = f;
   numbered.sequence = 7;
   numbered.fields.emplace_back("odd key-1", "x");

@@ -1,6 +1,7 @@
 // `ctracc model` as a user runs it: the executable, its JSON on standard output, one line on
 // standard error and exit status 2 for bad input.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,6 +15,9 @@
 #include "run_command.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 using Result = ctracc::test::CommandResult;
 
@@ -73,8 +77,8 @@ TEST(ModelCommand, GravityOption) {
 TEST(ModelCommand, HumanReadableOutputNamesTheChain) {
   const Result r = run("model --urdf " + kTwoLink + " --q 0,0");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("base_link -> link2 (2 joints)"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("tau"), std::string::npos);
+  EXPECT_THAT(r.out, HasSubstr("base_link -> link2 (2 joints)"));
+  EXPECT_THAT(r.out, HasSubstr("tau"));
 }
 
 TEST(ModelCommand, WrongVectorLengthIsOneLineAndStatus2) {
@@ -158,7 +162,7 @@ TEST(ModelCommand, DaemonConfigCheckRefusesAKinematicCycle) {
 TEST(ModelCommand, MissingRequiredOptionIsStatus2) {
   const Result r = run("model --urdf " + kTwoLink);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("--q"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--q"));
 }
 
 TEST(ModelCommand, HelpPlaceholdersSayWhatIsWanted) {
@@ -166,11 +170,11 @@ TEST(ModelCommand, HelpPlaceholdersSayWhatIsWanted) {
     const Result r = run(std::string(sub) + " --help");
     EXPECT_EQ(r.status, 0) << sub;
     for (const char* cli11 : {" TEXT", " FLOAT", " UINT", " INT"})
-      EXPECT_EQ(r.out.find(cli11), std::string::npos) << sub << " --help:\n" << r.out;
+      EXPECT_THAT(r.out, Not(HasSubstr(cli11))) << sub << " --help:\n" << r.out;
   }
   const Result sim = run("sim --help");
-  EXPECT_NE(sim.out.find("--config FILE REQUIRED"), std::string::npos) << sim.out;
-  EXPECT_NE(sim.out.find("--duration SECONDS"), std::string::npos) << sim.out;
+  EXPECT_THAT(sim.out, HasSubstr("--config FILE REQUIRED"));
+  EXPECT_THAT(sim.out, HasSubstr("--duration SECONDS"));
 }
 
 TEST(ModelCommand, AnUnknownCommandIsNamedWithTheCommandsThereAre) {
@@ -184,7 +188,7 @@ TEST(ModelCommand, AnUnknownCommandIsNamedWithTheCommandsThereAre) {
   EXPECT_EQ(r.err, "ctracc: a command is required" + commands);
   r = run("sim --config x.yaml extra");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("extra"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("extra"));
 }
 
 }  // namespace

@@ -4,12 +4,15 @@
 
 #include "ctracc/app/simulated_robot.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "ctracc/config/config.hpp"
 #include "ctracc/config/config_error.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::app::load_simulated_robot;
 using ctracc::app::simulated_start_position;
@@ -47,7 +50,7 @@ TEST(SimulatedRobot, RefusesAnotherRobotOrAFileItCannotUse) {
     FAIL() << "a missing URDF was taken";
   } catch (const ctracc::config::ConfigError& e) {
     EXPECT_EQ(e.key_path(), "hal.sim.urdf");
-    EXPECT_NE(e.reason().find("/nonexistent/robot.urdf"), std::string::npos) << e.what();
+    EXPECT_THAT(e.reason(), HasSubstr("/nonexistent/robot.urdf")) << e.what();
   }
 }
 

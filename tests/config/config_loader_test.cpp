@@ -1,6 +1,7 @@
 // The YAML configuration: defaults, the shipped files, and one precise "FILE: key.path: reason"
 // for every kind of bad input.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,8 @@
 #include "ctracc/config/config_error.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::config::ConfigError;
 using ctracc::config::load_config_file;
@@ -124,7 +127,7 @@ TEST(Config, GainMatrixOfTheWrongSize) {
 TEST(Config, InadmissibleRiccatiSetting) {
   const std::string msg = error_of(kFixtures + "bad_riccati.yaml");
   EXPECT_EQ(msg.rfind(kFixtures + "bad_riccati.yaml: controller: ", 0), 0u) << msg;
-  EXPECT_NE(msg.find("not positive definite"), std::string::npos) << msg;
+  EXPECT_THAT(msg, HasSubstr("not positive definite"));
 }
 
 TEST(Config, MissingFileAndSyntaxError) {

@@ -1,5 +1,6 @@
 #include "ctracc/control/adaptive_fuzzy_bound.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,8 @@
 
 namespace ctracc::control {
 namespace {
+
+using ::testing::HasSubstr;
 
 AdaptiveFuzzyBound::Options paper_options() {
   AdaptiveFuzzyBound::Options o;
@@ -225,16 +228,16 @@ std::string options_error(const AdaptiveFuzzyBound::Options& o) {
 TEST(AdaptiveFuzzyBound, RefusesInadmissibleOptions) {
   auto o = paper_options();
   o.lambda = -0.1;
-  EXPECT_NE(options_error(o).find("lambda must be >= 0"), std::string::npos);
+  EXPECT_THAT(options_error(o), HasSubstr("lambda must be >= 0"));
   o = paper_options();
   o.L = 0.0;
-  EXPECT_NE(options_error(o).find("L must be > 0"), std::string::npos);
+  EXPECT_THAT(options_error(o), HasSubstr("L must be > 0"));
   o = paper_options();
   o.theta_max = std::numeric_limits<double>::infinity();
-  EXPECT_NE(options_error(o).find("theta_max must be > 0"), std::string::npos);
+  EXPECT_THAT(options_error(o), HasSubstr("theta_max must be > 0"));
   o = paper_options();
   o.theta_initial = 1000.0;
-  EXPECT_NE(options_error(o).find("theta_initial must lie in [0, theta_max]"), std::string::npos);
+  EXPECT_THAT(options_error(o), HasSubstr("theta_initial must lie in [0, theta_max]"));
 }
 
 TEST(AdaptiveFuzzyBound, SetThetaValidates) {
@@ -246,7 +249,7 @@ TEST(AdaptiveFuzzyBound, SetThetaValidates) {
     bound.set_theta(theta);
     FAIL();
   } catch (const ControlOptionsError& e) {
-    EXPECT_NE(std::string(e.what()).find("Theta[7]"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("Theta[7]")) << e.what();
   }
   theta[7] = 101.0;
   EXPECT_THROW(bound.set_theta(theta), ControlOptionsError);

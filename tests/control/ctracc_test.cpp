@@ -1,5 +1,6 @@
 #include "ctracc/control/ctracc.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,6 +16,8 @@
 
 namespace ctracc::control {
 namespace {
+
+using ::testing::HasSubstr;
 
 std::string urdf(const std::string& name) {
   return std::string(CTRACC_SOURCE_DIR) + "/config/urdf/" + name;
@@ -344,15 +347,15 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       CtraccOptions o = paper_options(6);
       Ctracc c(puma(), o);  // the paper's single rule base for six joints: 5^12 rules
     });
-    EXPECT_NE(what.find("rule base 0"), std::string::npos) << what;
-    EXPECT_NE(what.find("one rule base per joint"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("rule base 0"));
+    EXPECT_THAT(what, HasSubstr("one rule base per joint"));
   }
   {
     const std::string what = error_of<ControlOptionsError>([] {
       CtraccOptions o = paper_options(3);
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("Kp is 3x3, expected 2x2"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("Kp is 3x3, expected 2x2"));
   }
   {
     const std::string what = error_of<ControlOptionsError>([] {
@@ -360,7 +363,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.Kv(1, 1) = -1.0;
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("Kv is not positive definite"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("Kv is not positive definite"));
   }
   {
     const std::string what = error_of<RiccatiError>([] {
@@ -368,7 +371,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.R_inv = 3.0 * Eigen::MatrixXd::Identity(2, 2);  // < 1/ξ = 3.33
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("R_inv - I/xi is not positive definite"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("R_inv - I/xi is not positive definite"));
   }
   {
     const std::string what = error_of<ControlOptionsError>([] {
@@ -376,7 +379,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.kappa = 0.0;
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("kappa = 0 is not positive"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("kappa = 0 is not positive"));
   }
   {
     const std::string what = error_of<ControlOptionsError>([] {
@@ -385,7 +388,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.rule_bases[1].joints = {0};
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("already covered by rule base 0"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("already covered by rule base 0"));
   }
   {
     const std::string what = error_of<ControlOptionsError>([] {
@@ -403,7 +406,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.theta_initial = -1.0;
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("theta_initial"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr("theta_initial"));
   }
 }
 

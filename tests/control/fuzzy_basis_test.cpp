@@ -1,5 +1,6 @@
 #include "ctracc/control/fuzzy_basis.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +14,8 @@
 
 namespace ctracc::control {
 namespace {
+
+using ::testing::HasSubstr;
 
 // Literal (7): numerator Π_i μ(z_i) of rule l, denominator the sum of the numerators of all
 // rules, with μ = exp(−(z − c)² / (2σ²)) and the rule index of fuzzy_basis.hpp. Numerator and
@@ -274,7 +277,7 @@ std::string options_error(const FuzzyBasis::Options& options) {
 }
 
 TEST(FuzzyBasis, RefusesInadmissibleOptions) {
-  EXPECT_NE(options_error({}).find("no inputs"), std::string::npos);
+  EXPECT_THAT(options_error({}), HasSubstr("no inputs"));
   EXPECT_NE(options_error({{MembershipOptions{{}, {0.2}}}}).find("input 0 has no labels"),
             std::string::npos);
   EXPECT_NE(options_error({{MembershipOptions{}, MembershipOptions{{0.0, 1.0}, {0.2, 0.0}}}})
@@ -297,8 +300,8 @@ TEST(FuzzyBasis, RefusesInadmissibleOptions) {
             "is too small: (z - c) / (sqrt(2) sigma) overflows for |z| <= 1000000");
   // Six joints with the paper's labels: 5^12 rules.
   const std::string too_many = options_error({std::vector<MembershipOptions>(12)});
-  EXPECT_NE(too_many.find("more than 1048576 rules"), std::string::npos) << too_many;
-  EXPECT_NE(too_many.find("one rule base per joint"), std::string::npos);
+  EXPECT_THAT(too_many, HasSubstr("more than 1048576 rules"));
+  EXPECT_THAT(too_many, HasSubstr("one rule base per joint"));
 }
 
 }  // namespace

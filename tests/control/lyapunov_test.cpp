@@ -1,5 +1,6 @@
 #include "ctracc/control/lyapunov.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -9,6 +10,8 @@
 
 namespace ctracc::control {
 namespace {
+
+using ::testing::HasSubstr;
 
 TEST(Lyapunov, ScalarClosedForm) {
   // a x + x a + c = 0  =>  x = -c / (2 a)
@@ -57,7 +60,7 @@ TEST(Lyapunov, RefusesEigenvaluesMirroredAcrossTheAxis) {
     solve_lyapunov(A, Eigen::MatrixXd::Identity(2, 2));
     FAIL() << "expected RiccatiError";
   } catch (const RiccatiError& e) {
-    EXPECT_NE(std::string(e.what()).find("no unique solution"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("no unique solution")) << e.what();
   }
 }
 

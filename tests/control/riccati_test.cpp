@@ -1,5 +1,6 @@
 #include "ctracc/control/riccati.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -13,6 +14,8 @@
 
 namespace ctracc::control {
 namespace {
+
+using ::testing::HasSubstr;
 
 // The paper's Step 1 and Step 2 numbers (Section 4).
 RiccatiProblem paper_problem() {
@@ -186,13 +189,13 @@ TEST(Riccati, RefusesRInverseMinusIOverXiNotPositiveDefinite) {
   RiccatiProblem p = paper_problem();
   p.R_inv = 2.0 * Eigen::MatrixXd::Identity(2, 2);  // 2 < 1/0.3
   const std::string what = error_of([&] { solve_riccati(p); });
-  EXPECT_NE(what.find("R_inv - I/xi is not positive definite"), std::string::npos) << what;
+  EXPECT_THAT(what, HasSubstr("R_inv - I/xi is not positive definite"));
   // Boundary: R⁻¹ = ξ⁻¹ I exactly.
   p.R_inv = Eigen::MatrixXd::Identity(2, 2) / p.xi;
-  EXPECT_NE(error_of([&] { solve_riccati(p); }).find("R_inv - I/xi"), std::string::npos);
+  EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("R_inv - I/xi"));
   // Indefinite in one direction only.
   p.R_inv << 20.0, 0.0, 0.0, 3.0;
-  EXPECT_NE(error_of([&] { solve_riccati(p); }).find("R_inv - I/xi"), std::string::npos);
+  EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("R_inv - I/xi"));
 }
 
 TEST(Riccati, RefusesInadmissibleData) {
@@ -205,7 +208,7 @@ TEST(Riccati, RefusesInadmissibleData) {
   {
     RiccatiProblem p = paper_problem();
     p.Kv(0, 1) = 3.0;  // not symmetric
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("Kv is not symmetric"), std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("Kv is not symmetric"));
   }
   {
     RiccatiProblem p = paper_problem();
@@ -225,7 +228,7 @@ TEST(Riccati, RefusesInadmissibleData) {
     EXPECT_NE(error_of([&] { solve_riccati(p); }).find("xi = 0 is not positive"),
               std::string::npos);
     p.xi = std::nan("");
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("not positive"), std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("not positive"));
   }
   {
     RiccatiProblem p = paper_problem();
@@ -235,7 +238,7 @@ TEST(Riccati, RefusesInadmissibleData) {
   }
   {
     RiccatiProblem p;
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("no joints"), std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("no joints"));
   }
 }
 
@@ -245,13 +248,13 @@ TEST(Care, RefusesHamiltonianEigenvaluesOnTheImaginaryAxis) {
   const Eigen::MatrixXd S = -Eigen::MatrixXd::Identity(1, 1);
   const Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(1, 1);
   const std::string what = error_of([&] { solve_care(A, S, Q); });
-  EXPECT_NE(what.find("eigenvalue on the imaginary axis"), std::string::npos) << what;
+  EXPECT_THAT(what, HasSubstr("eigenvalue on the imaginary axis"));
   // An undamped oscillator with no state weight: H has ±i twice.
   Eigen::MatrixXd A2(2, 2);
   A2 << 0, 1, -1, 0;
   const std::string what2 = error_of(
       [&] { solve_care(A2, Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd::Zero(2, 2)); });
-  EXPECT_NE(what2.find("imaginary axis"), std::string::npos) << what2;
+  EXPECT_THAT(what2, HasSubstr("imaginary axis"));
 }
 
 TEST(Care, RefusesAStabilizingSolutionThatIsNotPositiveDefinite) {
@@ -260,7 +263,7 @@ TEST(Care, RefusesAStabilizingSolutionThatIsNotPositiveDefinite) {
   const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(1, 1);
   const Eigen::MatrixXd Q = -0.5 * Eigen::MatrixXd::Identity(1, 1);
   const std::string what = error_of([&] { solve_care(A, S, Q); });
-  EXPECT_NE(what.find("not positive definite"), std::string::npos) << what;
+  EXPECT_THAT(what, HasSubstr("not positive definite"));
   CareOptions relaxed;
   relaxed.require_positive_definite = false;
   const CareSolution sol = solve_care(A, S, Q, relaxed);
@@ -282,7 +285,7 @@ TEST(Care, ResidualThresholdIsEnforced) {
   strict.max_newton_steps = 0;
   const RiccatiProblem p = paper_problem();
   const std::string what = error_of([&] { solve_riccati(p, strict); });
-  EXPECT_NE(what.find("relative residual"), std::string::npos) << what;
+  EXPECT_THAT(what, HasSubstr("relative residual"));
 }
 
 }  // namespace

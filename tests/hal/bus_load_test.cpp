@@ -3,12 +3,15 @@
 // 29-bit one; 47 + 8 s bits before stuffing) and the fit check for a loop rate.
 #include "ctracc/hal/bus_load.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <vector>
 
 namespace ctracc::hal {
 namespace {
+
+using ::testing::HasSubstr;
 
 TEST(FrameBits, LiteratureFigures) {
   EXPECT_EQ(classic_frame_bits_worst_case(8), 135u);
@@ -40,7 +43,7 @@ TEST(BusLoad, TwoJointsFitAtOneKilohertz) {
   EXPECT_NEAR(c.load.bus_time_s, 705e-6, 1e-12);
   EXPECT_NEAR(c.load.utilization, 0.705, 1e-12);
   EXPECT_NEAR(c.load.max_rate_hz, 0.8e6 / 705, 1e-9);
-  EXPECT_NE(c.message.find("can0"), std::string::npos);
+  EXPECT_THAT(c.message, HasSubstr("can0"));
 }
 
 TEST(BusLoad, SixJointsDoNotFitAndTheCheckSaysSo) {
@@ -48,8 +51,8 @@ TEST(BusLoad, SixJointsDoNotFitAndTheCheckSaysSo) {
   const BusLoadCheck c = check_bus_load("can1", frames, 1e6, 1000, 0.8);
   EXPECT_FALSE(c.ok);
   EXPECT_NEAR(c.load.utilization, 2.005, 1e-12);
-  EXPECT_NE(c.message.find("does not fit"), std::string::npos) << c.message;
-  EXPECT_NE(c.message.find("can1"), std::string::npos) << c.message;
+  EXPECT_THAT(c.message, HasSubstr("does not fit"));
+  EXPECT_THAT(c.message, HasSubstr("can1"));
   // At 250 Hz the same schedule fits (50 %).
   EXPECT_TRUE(check_bus_load("can1", frames, 1e6, 250, 0.8).ok);
 }
@@ -62,7 +65,7 @@ TEST(BusLoad, FractionalFramesAndBadArguments) {
   EXPECT_FALSE(check_bus_load("x", f, 0, 1000, 0.8).ok);
   EXPECT_FALSE(check_bus_load("x", f, 1e6, -1, 0.8).ok);
   EXPECT_FALSE(check_bus_load("x", f, 1e6, 1000, 1.5).ok);
-  EXPECT_NE(check_bus_load("x", f, 1e6, 1000, 1.5).message.find("utilization"), std::string::npos);
+  EXPECT_THAT(check_bus_load("x", f, 1e6, 1000, 1.5).message, HasSubstr("utilization"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // that SocketCanBus runs the very same plan.
 #include "ctracc/hal/bus_plan.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,6 +20,8 @@
 
 namespace ctracc::hal {
 namespace {
+
+using ::testing::HasSubstr;
 
 SocketCanJointOptions cia(const char* name, std::uint8_t node, const char* iface) {
   SocketCanJointOptions j;
@@ -134,7 +137,7 @@ TEST(BusPlan, BusLoadIsTheSumOfWorstCaseFrameLengths) {
   const BusPlan q = plan_bus(slow);
   EXPECT_FALSE(q.interfaces[0].load.ok);
   EXPECT_NEAR(q.interfaces[0].load.load.utilization, 2 * 0.6126, 1e-9);
-  EXPECT_NE(q.interfaces[0].load.message.find("does not fit"), std::string::npos);
+  EXPECT_THAT(q.interfaces[0].load.message, HasSubstr("does not fit"));
   EXPECT_TRUE(q.interfaces[1].load.ok);
 }
 

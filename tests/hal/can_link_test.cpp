@@ -1,6 +1,7 @@
 // The CAN link without a kernel CAN stack: error-frame decoding against literal frames, the
 // in-memory transport, and the error SocketCanTransport gives where PF_CAN or the interface is
 // missing.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -17,6 +18,8 @@
 
 namespace ctracc::hal::can {
 namespace {
+
+using ::testing::HasSubstr;
 
 CanFrame error_frame(std::uint32_t cls, std::array<std::uint8_t, 8> data) {
   CanFrame f = make_frame(cls, data);
@@ -241,13 +244,13 @@ TEST(SocketCanTransport, MissingCanSupportOrInterfaceNamesTheInterface) {
     FAIL() << "opening a nonexistent CAN interface succeeded";
   } catch (const HalError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("'ctraccnx0'"), std::string::npos) << msg;
+    EXPECT_THAT(msg, HasSubstr("'ctraccnx0'"));
     if (kernel_has_pf_can()) {
-      EXPECT_NE(msg.find("does not exist"), std::string::npos) << msg;
+      EXPECT_THAT(msg, HasSubstr("does not exist"));
     } else {
       // This machine: socket(PF_CAN) fails with EAFNOSUPPORT.
-      EXPECT_NE(msg.find("socket(PF_CAN"), std::string::npos) << msg;
-      EXPECT_NE(msg.find("no SocketCAN support"), std::string::npos) << msg;
+      EXPECT_THAT(msg, HasSubstr("socket(PF_CAN"));
+      EXPECT_THAT(msg, HasSubstr("no SocketCAN support"));
     }
   }
 }

@@ -1,6 +1,7 @@
 // CANopen (CiA 301) codecs against literal frames written out from the specification: NMT,
 // heartbeat/boot-up, SYNC, EMCY, expedited and segmented SDO, PDO with mapping; malformed frames
 // rejected with a status.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -20,6 +21,8 @@
 
 namespace ctracc::hal::protocol {
 namespace {
+
+using ::testing::HasSubstr;
 
 using namespace canopen;
 using test_support::literal;
@@ -519,8 +522,8 @@ TEST(Pdo, InvalidMappingsAreRefusedWithAReason) {
       cia402::make_pdo_map(c, transmit, 3);
       ADD_FAILURE() << "accepted: " << needle;
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("node 3"), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(needle)) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr("node 3")) << e.what();
     }
   };
   refuses(PdoConfig{1, 0, {}}, true, "no mapped objects");

@@ -2,6 +2,7 @@
 // torque of the rated torque; saturation and non-finite input.
 #include "ctracc/hal/protocol/joint_units.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,8 @@
 
 namespace ctracc::hal::protocol {
 namespace {
+
+using ::testing::HasSubstr;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -66,7 +69,7 @@ TEST(JointUnits, ValidationNamesTheField) {
       validate(u);
       ADD_FAILURE() << "accepted bad " << field;
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(field)) << e.what();
     }
   };
   JointUnits u;

@@ -6,6 +6,7 @@
 // its own behaviour (raise_fault, power_cycle).
 #include "ctracc/hal/socketcan_bus.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <time.h>
 
@@ -28,9 +29,11 @@
 namespace ctracc::hal {
 namespace {
 
+using ::testing::HasSubstr;
+
 using test_support::literal;
-namespace ds = protocol::cia402;
-namespace co = protocol::canopen;
+namespace cia402 = protocol::cia402;
+namespace canopen = protocol::canopen;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kCountsPerJointRev = 4096.0 * 10;  // cia_joint: 4096 counts, gear 10
@@ -167,8 +170,8 @@ SocketCanBus::Options two_cia_one_mit() {
   return o;
 }
 
-std::string map_text(const ds::PdoConfig& c, bool transmit, std::uint8_t node) {
-  return ds::describe(ds::make_pdo_map(c, transmit, node));
+std::string map_text(const cia402::PdoConfig& c, bool transmit, std::uint8_t node) {
+  return cia402::describe(cia402::make_pdo_map(c, transmit, node));
 }
 
 // The drives store the compact mapping; the host configures the full one (the default) through
@@ -176,16 +179,16 @@ std::string map_text(const ds::PdoConfig& c, bool transmit, std::uint8_t node) {
 TEST(SocketCanBus, StartConfiguresAndEnablesEveryDrive) {
   Rig rig(two_cia_one_mit(), [](DriveSide& d) {
     d.settings.rated_torque_Nm = {2.0, 1.5, 1.0};
-    for (std::size_t k : {0u, 1u}) d.joints[k].cia402.pdo = ds::PdoLayout::compact();
+    for (std::size_t k : {0u, 1u}) d.joints[k].cia402.pdo = cia402::PdoLayout::compact();
   });
   rig.bus->start();
 
-  const ds::PdoLayout full = ds::PdoLayout::full();
+  const cia402::PdoLayout full = cia402::PdoLayout::full();
   for (std::size_t k : {0u, 1u}) {
     const sim::Cia402DriveEmulator& d = rig.cia(k);
     const std::uint8_t node = d.node_id();
-    EXPECT_EQ(d.power_state(), ds::State::kOperationEnabled) << int(node);
-    EXPECT_EQ(d.nmt_state(), co::NmtState::kOperational);
+    EXPECT_EQ(d.power_state(), cia402::State::kOperationEnabled) << int(node);
+    EXPECT_EQ(d.nmt_state(), canopen::NmtState::kOperational);
     EXPECT_EQ(d.mode_of_operation(), 10);
     EXPECT_EQ(d.mode_display(), 10);
     EXPECT_EQ(d.producer_heartbeat_ms(), 100);
@@ -194,13 +197,13 @@ TEST(SocketCanBus, StartConfiguresAndEnablesEveryDrive) {
     for (std::size_t n = 0; n < sim::Cia402DriveEmulator::kPdos; ++n) {
       if (n < full.tpdos.size()) {
         ASSERT_NE(d.tpdo(n), nullptr) << int(node) << " TPDO" << n + 1;
-        EXPECT_EQ(ds::describe(*d.tpdo(n)), map_text(full.tpdos[n], true, node));
+        EXPECT_EQ(cia402::describe(*d.tpdo(n)), map_text(full.tpdos[n], true, node));
       } else {
         EXPECT_EQ(d.tpdo(n), nullptr) << int(node) << " TPDO" << n + 1;
       }
       if (n < full.rpdos.size()) {
         ASSERT_NE(d.rpdo(n), nullptr) << int(node) << " RPDO" << n + 1;
-        EXPECT_EQ(ds::describe(*d.rpdo(n)), map_text(full.rpdos[n], false, node));
+        EXPECT_EQ(cia402::describe(*d.rpdo(n)), map_text(full.rpdos[n], false, node));
       } else {
         EXPECT_EQ(d.rpdo(n), nullptr) << int(node) << " RPDO" << n + 1;
       }
@@ -211,8 +214,8 @@ TEST(SocketCanBus, StartConfiguresAndEnablesEveryDrive) {
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(1), 1.5);
   const auto lines = rig.bus->describe();
   ASSERT_GE(lines.size(), 5u);
-  EXPECT_NE(lines[0].find("can0"), std::string::npos);
-  EXPECT_NE(lines[2].find("TPDO2"), std::string::npos);
+  EXPECT_THAT(lines[0], HasSubstr("can0"));
+  EXPECT_THAT(lines[2], HasSubstr("TPDO2"));
 }
 
 // The feedback is the plant's state as the drives sampled it at the SYNC: the expected SI values
@@ -258,7 +261,7 @@ TEST(SocketCanBus, TicksCarryTorqueOutAndFeedbackInSIUnits) {
   EXPECT_EQ(d1.target_torque(), 200);
   EXPECT_EQ(d1.applied_torque_per_mille(), 200);
   EXPECT_EQ(d2.applied_torque_per_mille(), 150);
-  EXPECT_EQ(d1.controlword(), ds::cw::kEnableOperation);
+  EXPECT_EQ(d1.controlword(), cia402::cw::kEnableOperation);
   EXPECT_NEAR(m3.torque_Nm(), 0.5, 36.0 / 4095);
   // The drive reports the torque it applies (6077h) at the next SYNC: 250 per mille would be
   // 5 N·m; 200 per mille is the 4 N·m sent.
@@ -306,12 +309,12 @@ TEST(SocketCanBus, SilentNodeIsNamedAndTheOthersAreDisabled) {
     FAIL() << "started with a silent node";
   } catch (const HalError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("joint 'b' (node 2 on can0)"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("1000h:00"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("no answer within 0.05 s"), std::string::npos) << msg;
+    EXPECT_THAT(msg, HasSubstr("joint 'b' (node 2 on can0)"));
+    EXPECT_THAT(msg, HasSubstr("1000h:00"));
+    EXPECT_THAT(msg, HasSubstr("no answer within 0.05 s"));
   }
   // Node 1 had been enabled; the failed start took it back (shutdown: transition 8 at the SYNC).
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kReadyToSwitchOn);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kReadyToSwitchOn);
   JointState s(2);
   EXPECT_EQ(rig.bus->read(s), BusStatus::kNotStarted);
 }
@@ -329,10 +332,10 @@ TEST(SocketCanBus, SdoAbortIsReportedWithItsCode) {
     FAIL();
   } catch (const HalError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("node 4"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("6060h:00 = 10"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("06090030h"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("invalid value"), std::string::npos) << msg;
+    EXPECT_THAT(msg, HasSubstr("node 4"));
+    EXPECT_THAT(msg, HasSubstr("6060h:00 = 10"));
+    EXPECT_THAT(msg, HasSubstr("06090030h"));
+    EXPECT_THAT(msg, HasSubstr("invalid value"));
   }
   EXPECT_EQ(rig.cia(0).counters().sdo_aborts, 1u);
   EXPECT_EQ(rig.cia(0).mode_of_operation(), 0);
@@ -354,7 +357,7 @@ TEST(SocketCanBus, WrongDeviceTypeAndModeDisplay) {
       rig.bus->start();
       FAIL();
     } catch (const HalError& e) {
-      EXPECT_NE(std::string(e.what()).find("6061h"), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr("6061h")) << e.what();
     }
     EXPECT_EQ(rig.cia(0).mode_of_operation(), 10);
     EXPECT_EQ(rig.cia(0).mode_display(), 0);
@@ -374,18 +377,18 @@ TEST(SocketCanBus, FaultAtStartNeedsPermissionToReset) {
       FAIL();
     } catch (const HalError& e) {
       const std::string msg = e.what();
-      EXPECT_NE(msg.find("Fault"), std::string::npos) << msg;
-      EXPECT_NE(msg.find("3210h"), std::string::npos) << msg;
-      EXPECT_NE(msg.find("fault_reset"), std::string::npos) << msg;
+      EXPECT_THAT(msg, HasSubstr("Fault"));
+      EXPECT_THAT(msg, HasSubstr("3210h"));
+      EXPECT_THAT(msg, HasSubstr("fault_reset"));
     }
-    EXPECT_EQ(rig.cia(0).power_state(), ds::State::kFault);
+    EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kFault);
   }
   o.joints[0].cia402.fault_reset = true;
   Rig rig(o);
   rig.drives->raise_fault(0, 0x3210, fake_now());
   rig.flush();
   rig.bus->start();
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
   EXPECT_EQ(rig.cia(0).error_code(), 0u);
 }
 
@@ -394,26 +397,26 @@ TEST(SocketCanBus, MappingMismatchIsFoundAtStart) {
   o.joints = {cia_joint("a", 1)};
   o.joints[0].cia402.configure_pdos = false;  // trust the drive's stored mapping ...
   Rig rig(o, [](DriveSide& d) {
-    d.joints[0].cia402.pdo = ds::PdoLayout::compact();  // ... which is another one
+    d.joints[0].cia402.pdo = cia402::PdoLayout::compact();  // ... which is another one
   });
   try {
     rig.bus->start();
     FAIL();
   } catch (const HalError& e) {
     const std::string msg = e.what();
-    EXPECT_NE(msg.find("joint 'a' (node 1 on can0): no TPDO1 0x181"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("PDO mapping"), std::string::npos) << msg;
+    EXPECT_THAT(msg, HasSubstr("joint 'a' (node 1 on can0): no TPDO1 0x181"));
+    EXPECT_THAT(msg, HasSubstr("PDO mapping"));
   }
   EXPECT_GT(rig.bus->counters().malformed_frames, 0u);  // the 8-byte TPDO1 was rejected
   // The host did not touch the mapping: the drive still has its stored one.
-  const ds::PdoLayout compact = ds::PdoLayout::compact();
+  const cia402::PdoLayout compact = cia402::PdoLayout::compact();
   for (std::size_t n = 0; n < compact.tpdos.size(); ++n) {
     ASSERT_NE(rig.cia(0).tpdo(n), nullptr) << n;
-    EXPECT_EQ(ds::describe(*rig.cia(0).tpdo(n)), map_text(compact.tpdos[n], true, 1));
+    EXPECT_EQ(cia402::describe(*rig.cia(0).tpdo(n)), map_text(compact.tpdos[n], true, 1));
   }
   for (std::size_t n = 0; n < compact.rpdos.size(); ++n) {
     ASSERT_NE(rig.cia(0).rpdo(n), nullptr) << n;
-    EXPECT_EQ(ds::describe(*rig.cia(0).rpdo(n)), map_text(compact.rpdos[n], false, 1));
+    EXPECT_EQ(cia402::describe(*rig.cia(0).rpdo(n)), map_text(compact.rpdos[n], false, 1));
   }
 }
 
@@ -423,7 +426,7 @@ TEST(SocketCanBus, ResetCommunicationWaitsForBootUp) {
   o.joints[0].cia402.reset_communication = true;
   Rig rig(o);
   rig.bus->start();
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
   JointState s(1);
   EXPECT_EQ(rig.tick(s, Eigen::VectorXd::Zero(1)), BusStatus::kOk);  // the boot-up is not a fault
 }
@@ -447,13 +450,14 @@ TEST(SocketCanBus, EmcyAndStatuswordFaultsReachJointState) {
   EXPECT_NE(rig.cia(1).applied_torque_per_mille(), 0);
   // EMCY "error reset" (the cause is gone) clears the code; the statusword still says Fault.
   // The emulated drive sends EMCY 0000h only with a fault reset, so this one is written by hand.
-  rig.inject(co::encode_emcy(1, co::EmcyMessage{}));
+  rig.inject(canopen::encode_emcy(1, canopen::EmcyMessage{}));
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultStatusword);
   // A drive that leaves Operation enabled without a fault: a service tool on the bus writes a
   // quick stop (6040h = 0002h) into drive 2, which ends in Switch on disabled.
-  rig.from_another_node(co::encode_sdo_request(2, co::sdo_download(0x6040, 0, 0x0002, 2)));
-  EXPECT_EQ(rig.cia(1).power_state(), ds::State::kSwitchOnDisabled);
+  rig.from_another_node(
+      canopen::encode_sdo_request(2, canopen::sdo_download(0x6040, 0, 0x0002, 2)));
+  EXPECT_EQ(rig.cia(1).power_state(), cia402::State::kSwitchOnDisabled);
   rig.tick(s, tau);
   EXPECT_EQ(rig.tick(s, tau), BusStatus::kDriveFault);
   EXPECT_EQ(s.drive_fault[1], kDriveFaultNotEnabled);
@@ -487,7 +491,7 @@ TEST(SocketCanBus, FaultResetOnRequestWalksTheDriveBackAndARebootIsReportedAtOnc
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(reported, 0) << "the old fault was reported while the drive was on its way back";
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
   EXPECT_EQ(rig.cia(0).error_code(), 0u);
   EXPECT_LE(ticks, 8);
   EXPECT_EQ(st, BusStatus::kOk);
@@ -543,8 +547,8 @@ TEST(SocketCanBus, HostHeartbeatAndDriveHeartbeatMonitoring) {
   EXPECT_LE(k, 100);
   EXPECT_EQ(s.drive_fault[0], 0u);
   // Pre-operational (PDOs stop; a second NMT master commands it), shown by the next heartbeat.
-  rig.from_another_node(co::encode_nmt(co::NmtCommand::kEnterPreOperational, 1));
-  EXPECT_EQ(rig.cia(0).nmt_state(), co::NmtState::kPreOperational);
+  rig.from_another_node(canopen::encode_nmt(canopen::NmtCommand::kEnterPreOperational, 1));
+  EXPECT_EQ(rig.cia(0).nmt_state(), canopen::NmtState::kPreOperational);
   for (k = 0; k < 150 && s.drive_fault[0] != kDriveFaultNotOperational; ++k) rig.tick(s, tau);
   EXPECT_LE(k, 101);
   EXPECT_EQ(s.drive_fault[0], kDriveFaultNotOperational);
@@ -581,7 +585,7 @@ TEST(SocketCanBus, MalformedFramesAreCountedAndIgnored) {
 TEST(SocketCanBus, VelocityDerivedFromPositionWithMinimalLayout) {
   SocketCanBus::Options o;
   o.joints = {cia_joint("a", 1)};
-  o.joints[0].cia402.pdo = ds::PdoLayout::minimal();
+  o.joints[0].cia402.pdo = cia402::PdoLayout::minimal();
   Rig rig(o, [](DriveSide& d) { d.dq0[0] = 2 * kPi; });
   rig.bus->start();
   freeze_clock();
@@ -668,7 +672,7 @@ TEST(SocketCanBus, StopZeroesTorqueDisablesAndIsSafeTwice) {
   EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0);
   rig.bus->stop();
   for (std::size_t k : {0u, 1u}) {
-    EXPECT_EQ(rig.cia(k).power_state(), ds::State::kReadyToSwitchOn) << k;
+    EXPECT_EQ(rig.cia(k).power_state(), cia402::State::kReadyToSwitchOn) << k;
     EXPECT_EQ(rig.cia(k).target_torque(), 0) << k;
     EXPECT_EQ(rig.cia(k).applied_torque_per_mille(), 0) << k;
   }
@@ -680,7 +684,7 @@ TEST(SocketCanBus, StopZeroesTorqueDisablesAndIsSafeTwice) {
   EXPECT_EQ(rig.bus->write(tau), BusStatus::kNotStarted);
   // And it starts again.
   rig.bus->start();
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
 }
 
 TEST(SocketCanBus, BusAndSendErrors) {
@@ -718,7 +722,7 @@ TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
     rig.bus->start();
     FAIL();
   } catch (const HalError& e) {
-    EXPECT_NE(std::string(e.what()).find("does not fit"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("does not fit")) << e.what();
   }
   // Half the rate fits.
   o.loop_rate_hz = 250;
@@ -732,7 +736,7 @@ TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
                                          can::MemoryTransport::Options{{"can0", "can1"}, 16}));
       ADD_FAILURE() << "accepted: " << needle;
     } catch (const HalError& e) {
-      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(needle)) << e.what();
     }
   };
   SocketCanBus::Options o;
@@ -781,9 +785,9 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
   rig.bus->start();
   EXPECT_EQ(rig.cia(0).quick_stop_option_code(), 1);
   EXPECT_EQ(rig.cia(0).disable_operation_option_code(), 0);
-  EXPECT_TRUE(
-      test_support::same_frame(co::encode_sdo_request(1, co::sdo_download(0x605C, 0, 0, 2)),
-                               literal(0x601, {0x2B, 0x5C, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00})));
+  EXPECT_TRUE(test_support::same_frame(
+      canopen::encode_sdo_request(1, canopen::sdo_download(0x605C, 0, 0, 2)),
+      literal(0x601, {0x2B, 0x5C, 0x60, 0x00, 0x00, 0x00, 0x00, 0x00})));
   EXPECT_EQ(rig.cia(1).quick_stop_option_code(), 2) << "not configured";
   EXPECT_EQ(rig.cia(1).disable_operation_option_code(), 1) << "not configured";
   // The same start-up otherwise: drive 1 got exactly the two writes more.
@@ -799,8 +803,8 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
     EXPECT_EQ(s.drive_fault[0], 0u);
     EXPECT_EQ(rig.cia(0).applied_torque_per_mille(), 0) << "no torque while unpowered";
   }
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kSwitchedOn);
-  EXPECT_EQ(rig.cia(1).power_state(), ds::State::kSwitchedOn);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kSwitchedOn);
+  EXPECT_EQ(rig.cia(1).power_state(), cia402::State::kSwitchedOn);
   EXPECT_TRUE(rig.bus->request_power(true));
   int ticks = 0;
   for (; ticks < 10 && rig.cia(0).applied_torque_per_mille() == 0; ++ticks) {
@@ -808,7 +812,7 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
     EXPECT_EQ(s.drive_fault[0], 0u);
   }
   EXPECT_EQ(scope.allocations(), 0u);
-  EXPECT_EQ(rig.cia(0).power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
   EXPECT_LE(ticks, 4);
   EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0);
 

@@ -1,6 +1,7 @@
 // The real SocketCAN transport on vcan0: two sockets talking, receive filters, non-blocking drain,
 // error frames injected on the virtual bus, kernel timestamps. Skips where vcan0 does not exist;
 // with CTRACC_REQUIRE_VCAN=1 (the vcan VM harness) a missing vcan0 is a failure.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <net/if.h>
 #include <time.h>
@@ -22,6 +23,8 @@
 
 namespace ctracc::hal::can {
 namespace {
+
+using ::testing::HasSubstr;
 
 constexpr const char* kIface = "vcan0";
 
@@ -261,8 +264,7 @@ TEST(SocketCanLink, UnknownInterfaceIsAClearError) {
     SocketCanTransport t(o);
     FAIL() << "opened a nonexistent interface";
   } catch (const HalError& e) {
-    EXPECT_NE(std::string(e.what()).find("'ctraccnx0' does not exist"), std::string::npos)
-        << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("'ctraccnx0' does not exist")) << e.what();
   }
 }
 

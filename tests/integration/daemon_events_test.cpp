@@ -4,6 +4,7 @@
 // the socket (not what a client claims), and the reloads, in order; stderr carries the same
 // lines as they happen; `ctraccctl events --follow` prints new ones until the daemon ends.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,6 +17,8 @@
 #include "motion_daemon.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using Daemon = ctracc::test::MotionDaemon;
 using ctracc::test::DaemonYaml;
@@ -111,8 +114,8 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   EXPECT_EQ(std::count(last2.begin(), last2.end(), '\n'), 2) << last2;
   EXPECT_EQ(last2.substr(4, 1), "-") << last2;  // 2026-12-18T...
   const std::string all = ctraccctl(d, "events --last 1000");
-  EXPECT_NE(all.find("Z reload: reload refused"), std::string::npos) << all;
-  EXPECT_NE(all.find("Z fault: fault latched: emergency stop"), std::string::npos) << all;
+  EXPECT_THAT(all, HasSubstr("Z reload: reload refused"));
+  EXPECT_THAT(all, HasSubstr("Z fault: fault latched: emergency stop"));
 
   // --follow prints what happens next, and ends when the daemon does.
   const std::string follow_out = d.dir + "/follow.txt";
@@ -137,15 +140,15 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   d.process.signal(SIGTERM);
   ASSERT_EQ(d.process.wait_exit(60), 0);
   const std::string followed = ctracc::test::read_whole_file(follow_out);
-  EXPECT_NE(followed.find("state: state disabled -> holding"), std::string::npos) << followed;
-  EXPECT_NE(followed.find("command: enable from uid"), std::string::npos) << followed;
-  EXPECT_NE(followed.find("state: state holding -> disabling"), std::string::npos) << followed;
-  EXPECT_NE(followed.find("state: state disabling -> disabled"), std::string::npos) << followed;
-  EXPECT_NE(followed.find("command: disable from uid"), std::string::npos) << followed;
+  EXPECT_THAT(followed, HasSubstr("state: state disabled -> holding"));
+  EXPECT_THAT(followed, HasSubstr("command: enable from uid"));
+  EXPECT_THAT(followed, HasSubstr("state: state holding -> disabling"));
+  EXPECT_THAT(followed, HasSubstr("state: state disabling -> disabled"));
+  EXPECT_THAT(followed, HasSubstr("command: disable from uid"));
   // And the daemon's stderr had every event as it happened.
   const std::string err = d.process.file("stderr.txt");
-  EXPECT_NE(err.find("fault: fault latched: emergency stop"), std::string::npos) << err;
-  EXPECT_NE(err.find("command: estop from uid " + uid), std::string::npos) << err;
+  EXPECT_THAT(err, HasSubstr("fault: fault latched: emergency stop"));
+  EXPECT_THAT(err, HasSubstr("command: estop from uid " + uid));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 // moving comes to rest before the process ends, and senseless commands are refused with a
 // reason. Checked on the daemon's replies and on its telemetry log.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -19,6 +20,8 @@
 #include "motion_daemon.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::test::DaemonProcess;
 using ctracc::test::DaemonYaml;
@@ -208,7 +211,7 @@ TEST(DaemonMotion, SigtermWhileMovingComesToRestBeforeTheProcessEnds) {
   ASSERT_EQ(d.process.command("status")["state"], "moving");
   const std::vector<Row> rows = d.stop_and_read_log();
   ASSERT_GT(rows.size(), 100u);
-  EXPECT_NE(d.process.file("stdout.txt").find("fault: none"), std::string::npos)
+  EXPECT_THAT(d.process.file("stdout.txt"), HasSubstr("fault: none"))
       << d.process.file("stdout.txt");
   // It was moving, and the log ends at rest: the reference still, the arm still.
   double fastest = 0.0;
@@ -249,7 +252,7 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
       std::string(CTRACC_BINARY_DIR "/src/app/ctraccctl --socket ") + d.process.socket_path();
   auto r = ctracc::test::run_command(ctl + " move --to 0.2,0.1 --max-velocity 1");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("move: ok, state moving, "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("move: ok, state moving, "));
   r = ctracc::test::run_command(ctl + " move --to 0.2,nan");
   EXPECT_EQ(r.status, 2) << r.out << r.err;
   d.stop_and_read_log();
@@ -398,13 +401,13 @@ TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
             "play: \"file\" (the path of a CSV file of t,q1,...,qn) is required");
   EXPECT_EQ(play("relative.csv"), "play: 'relative.csv': the path must be absolute");
   const std::string missing = d.dir + "/missing.csv";
-  EXPECT_NE(play(missing).find(missing), std::string::npos) << play(missing);
+  EXPECT_THAT(play(missing), HasSubstr(missing));
   const std::string three = d.dir + "/three_joints.csv";
   std::ofstream(three) << "0,0,0,0\n1,0.1,0.1,0.1\n";
-  EXPECT_NE(play(three).find(three), std::string::npos) << play(three);
+  EXPECT_THAT(play(three), HasSubstr(three));
   const std::string back = d.dir + "/time_back.csv";
   std::ofstream(back) << "0,0,0\n1,0.1,0.1\n0.5,0.2,0.2\n";
-  EXPECT_NE(play(back).find(back + ":3"), std::string::npos) << play(back);
+  EXPECT_THAT(play(back), HasSubstr(back + ":3"));
   // The same excursion 20 times faster: 0.3 rad in 0.1 s, 148 rad/s^2 at its start (the
   // spline's), far beyond motion.max_acceleration_rad_s2 (4): refused before anything moves,
   // naming the joint, the time, the quantity and the key. (Velocity and each bound have their
@@ -418,7 +421,7 @@ TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
   std::ofstream(far) << "0,0,0\n10,0,3.3\n";
   const std::string beyond = play(far);
   EXPECT_EQ(beyond.rfind("play: the trajectory breaks a limit: joint2 at t = ", 0), 0u) << beyond;
-  EXPECT_NE(beyond.find(" s: position 3.14"), std::string::npos) << beyond;
+  EXPECT_THAT(beyond, HasSubstr(" s: position 3.14"));
   EXPECT_NE(beyond.find("rad beyond the limit 3.14 rad (safety.position_lower_rad/"
                         "position_upper_rad)"),
             std::string::npos)
@@ -432,7 +435,7 @@ TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
                           d.process.socket_path();
   const auto r = ctracc::test::run_command(ctl + " play ok.csv");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("play: ok, state moving, approach move "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("play: ok, state moving, approach move "));
   EXPECT_NE(r.out.find("then the trajectory 2.00 s, file " +
                        std::filesystem::path(file).lexically_normal().string()),
             std::string::npos)

@@ -3,6 +3,7 @@
 // feedback, half-applied and silently ignored reloads. Each runs the daemon as a process, as an
 // operator does, on the sim HAL.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,6 +17,8 @@
 #include "daemon_yaml.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::test::DaemonProcess;
 using ctracc::test::DaemonYaml;
@@ -60,8 +63,8 @@ TEST(DaemonSafety, AFaultDuringTheStopRampStillEndsTheProcess) {
   // Bounded: one ramp length (2 s) of the reaction, then the process exits.
   EXPECT_LT(seconds_since(t0), 4.0);
   const std::string out = d.file("stdout.txt");
-  EXPECT_NE(out.find("fault: emergency stop"), std::string::npos) << out;
-  EXPECT_NE(out.find("Θ saved to "), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("fault: emergency stop"));
+  EXPECT_THAT(out, HasSubstr("Θ saved to "));
 }
 
 TEST(DaemonSafety, StaleFeedbackDuringTheStopRampStillEndsTheProcess) {
@@ -88,8 +91,7 @@ TEST(DaemonSafety, StaleFeedbackDuringTheStopRampStillEndsTheProcess) {
   EXPECT_EQ(d.wait_exit(40), 0) << d.file("stderr.txt");
   // The ramp, cut short by the fault, and one ramp length (10 s) of the reaction at most.
   EXPECT_LT(seconds_since(t0), 2 * 10.0 + 3.0);
-  EXPECT_NE(d.file("stdout.txt").find("fault: stale feedback"), std::string::npos)
-      << d.file("stdout.txt");
+  EXPECT_THAT(d.file("stdout.txt"), HasSubstr("fault: stale feedback")) << d.file("stdout.txt");
 }
 
 TEST(DaemonSafety, ASecondStopSignalEndsTheStopAtOnce) {
@@ -118,7 +120,7 @@ TEST(DaemonSafety, ASecondStopSignalEndsTheStopAtOnce) {
     EXPECT_NE(d.file("stderr.txt").find("second " + name + ": ending the loop now"),
               std::string::npos)
         << d.file("stderr.txt");
-    EXPECT_NE(d.file("stdout.txt").find("Θ saved to "), std::string::npos);
+    EXPECT_THAT(d.file("stdout.txt"), HasSubstr("Θ saved to "));
   }
 }
 
@@ -312,8 +314,8 @@ TEST(DaemonSafety, CheckConfigRefusesWhatStartWouldRefuse) {
       ctracc::test::run_command(std::string(CTRACC_BINARY_DIR "/src/app/ctraccd") +
                                 " --check-config " + dir + "/ctracc.yaml --socket " + long_path);
   EXPECT_EQ(r.status, 2) << r.out << r.err;
-  EXPECT_NE(r.err.find("--socket: '" + long_path + "' has "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("a Unix socket path has at most 107"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--socket: '" + long_path + "' has "));
+  EXPECT_THAT(r.err, HasSubstr("a Unix socket path has at most 107"));
 }
 
 TEST(DaemonSafety, ABrokenPipeOnItsOutputDoesNotKillTheDaemon) {

@@ -7,6 +7,7 @@
 // statistics snapshot is consistent. CTRACC_SOAK_TICKS sets the length (CI: 2e5; docs/TESTING.md:
 // the 1e6 run).
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -19,6 +20,8 @@
 #include "daemon_yaml.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 using ctracc::test::DaemonYaml;
 using nlohmann::json;
@@ -145,7 +148,7 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   EXPECT_GT(tracks, 5);
   EXPECT_GT(teaches, 5);
   EXPECT_GT(faults_seen, 5);
-  EXPECT_NE(summary.find("ctraccd stopped after"), std::string::npos) << summary;
+  EXPECT_THAT(summary, HasSubstr("ctraccd stopped after"));
   std::cout << "soak: " << ticks << " ticks, " << enables << " enables, " << moves << " moves, "
             << tracks << " tracks, " << teaches << " teaches, " << disables << " disables, "
             << estops << " estops, " << resets << " resets, " << reloads << " reloads, "

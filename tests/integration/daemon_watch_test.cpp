@@ -3,6 +3,7 @@
 // daemon from disabled to tracking to an estop's fault banner, says when the daemon is gone,
 // and Ctrl-C ends watch and gives the terminal back (tmux's session then ends with it).
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,6 +17,9 @@
 #include "daemon_process.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 using ctracc::test::DaemonProcess;
 using ctracc::test::run_command;
@@ -79,9 +83,9 @@ TEST(DaemonWatch, FollowsTheDaemonInATerminalAndEndsOnCtrlC) {
 
   // Disabled: the banner, the header, one row per joint with zero torque (an empty bar).
   std::string screen = pane.wait_for(std::regex("ctraccd  DISABLED"), 10);
-  ASSERT_NE(screen.find("ctraccd  DISABLED   t = "), std::string::npos) << screen;
-  EXPECT_NE(screen.find("fault: none"), std::string::npos) << screen;
-  EXPECT_NE(screen.find("joint       q rad     qd rad"), std::string::npos) << screen;
+  ASSERT_THAT(screen, HasSubstr("ctraccd  DISABLED   t = "));
+  EXPECT_THAT(screen, HasSubstr("fault: none"));
+  EXPECT_THAT(screen, HasSubstr("joint       q rad     qd rad"));
   EXPECT_TRUE(std::regex_search(screen, std::regex(R"(\njoint1 +-?\d+\.\d{6} .*\[ {10}\| {10}\])")))
       << screen;
 
@@ -90,7 +94,7 @@ TEST(DaemonWatch, FollowsTheDaemonInATerminalAndEndsOnCtrlC) {
   ASSERT_EQ(run_command(kCtl + " --socket " + d.socket_path() + " track").status, 0);
   ASSERT_TRUE(d.wait_for_state("tracking", 20));
   screen = pane.wait_for(std::regex("ctraccd  TRACKING"), 10);
-  ASSERT_NE(screen.find("ctraccd  TRACKING"), std::string::npos) << screen;
+  ASSERT_THAT(screen, HasSubstr("ctraccd  TRACKING"));
   EXPECT_TRUE(std::regex_search(screen, std::regex(R"(\njoint\d .*\[ *#*\|#* *\] +-?\d+ )")))
       << screen;
   EXPECT_TRUE(std::regex_search(screen, std::regex(R"(#+\|| \|#+)"))) << screen;
@@ -108,16 +112,16 @@ TEST(DaemonWatch, FollowsTheDaemonInATerminalAndEndsOnCtrlC) {
   // An estop: the fault banner.
   ASSERT_EQ(run_command(kCtl + " --socket " + d.socket_path() + " estop").status, 0);
   screen = pane.wait_for(std::regex("FAULT: emergency stop"), 10);
-  EXPECT_NE(screen.find("ctraccd  FAULTED"), std::string::npos) << screen;
-  EXPECT_NE(screen.find("FAULT: emergency stop"), std::string::npos) << screen;
+  EXPECT_THAT(screen, HasSubstr("ctraccd  FAULTED"));
+  EXPECT_THAT(screen, HasSubstr("FAULT: emergency stop"));
 
   // The daemon ends: watch says so and keeps trying.
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(60), 0) << d.file("stderr.txt");
   // (The open connection's end may show first: "closed the connection"; then the socket is gone.)
   screen = pane.wait_for(std::regex("ctraccd is not running"), 10);
-  EXPECT_NE(screen.find("ctraccd  NOT REACHABLE"), std::string::npos) << screen;
-  EXPECT_NE(screen.find("ctraccd is not running"), std::string::npos) << screen;
+  EXPECT_THAT(screen, HasSubstr("ctraccd  NOT REACHABLE"));
+  EXPECT_THAT(screen, HasSubstr("ctraccd is not running"));
   EXPECT_TRUE(pane.alive());
 
   // Ctrl-C ends watch (and with it the pane's only program, so the session).
@@ -141,11 +145,11 @@ TEST(DaemonWatch, OncePrintsOnePlainScreen) {
   r = run_command(kCtl + " --socket " + d.socket_path() + " watch --once");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.out.rfind("ctraccd  DISABLED   t = ", 0), 0u) << r.out;
-  EXPECT_EQ(r.out.find('\x1b'), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("\njoint2 "), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, Not(HasSubstr("\x1b")));
+  EXPECT_THAT(r.out, HasSubstr("\njoint2 "));
   r = run_command(kCtl + " --socket " + d.socket_path() + " watch --interval 0.001");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("--interval"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("--interval"));
   d.signal(SIGTERM);
   EXPECT_EQ(d.wait_exit(60), 0);
 }

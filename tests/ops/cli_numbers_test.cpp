@@ -2,6 +2,7 @@
 // overflowing and trailing junk are usage errors (exit 2, the option named), never "run forever"
 // or "daemon not running".
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <string>
@@ -10,6 +11,8 @@
 #include "socket_test_support.hpp"
 
 namespace {
+
+using ::testing::HasSubstr;
 
 const std::string kCtraccd = CTRACC_BINARY_DIR "/src/app/ctraccd";
 const std::string kCtl = CTRACC_BINARY_DIR "/src/app/ctraccctl";
@@ -34,7 +37,7 @@ TEST(CliNumbers, CtraccdDurationMustBeAFiniteNumberOfSecondsAtLeastZero) {
     const auto r =
         ctracc::test::run_command(kCtraccd + " --check-config " + kConfig + " --duration " + value);
     EXPECT_EQ(r.status, 2) << value << ": " << r.out << r.err;
-    EXPECT_NE(r.err.find(message), std::string::npos) << value << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(message)) << value << ": " << r.err;
   }
   for (const char* good : {"0", "2.5", "+3", "1e3"}) {
     const auto r =
@@ -60,7 +63,7 @@ TEST(CliNumbers, CtraccctlTimeoutMustBeAFinitePositiveNumberOfSeconds) {
   for (const auto& [value, message] : bad) {
     const auto r = ctracc::test::run_command(kCtl + socket + " --timeout " + value + " status");
     EXPECT_EQ(r.status, 2) << value << ": " << r.err;
-    EXPECT_NE(r.err.find(message), std::string::npos) << value << ": " << r.err;
+    EXPECT_THAT(r.err, HasSubstr(message)) << value << ": " << r.err;
   }
   // A good timeout reaches the connect: no daemon there is exit 3.
   const auto r = ctracc::test::run_command(kCtl + socket + " --timeout 0.5 status");

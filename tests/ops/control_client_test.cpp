@@ -3,6 +3,7 @@
 
 #include "ctracc/app/control_client.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -24,6 +25,9 @@
 
 namespace ctracc::app {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 using nlohmann::json;
 using test::TempDirectory;
@@ -120,11 +124,11 @@ TEST_F(ControlClientTest, StatusIsPrintedAsText) {
   const Run r = run(invocation("status"));
   EXPECT_EQ(r.code, kCtlExitOk);
   EXPECT_EQ(r.err, "");
-  EXPECT_NE(r.out.find("state:        tracking\n"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("state:        tracking\n"));
   EXPECT_NE(r.out.find("wake latency: p50 5.0 us  p99 9.0 us  p99.9 12.0 us  max 20.0 us"),
             std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("fault:        none\n"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("fault:        none\n"));
   EXPECT_EQ(daemon.last_cmd(), "status");
 }
 
@@ -187,7 +191,7 @@ TEST_F(ControlClientTest, DumpWritesCsvToStdoutOrAFile) {
   i.out_file = dir.file("missing/postmortem.csv");
   r = run(i);
   EXPECT_EQ(r.code, kCtlExitFailed);
-  EXPECT_NE(r.err.find("cannot write " + i.out_file), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("cannot write " + i.out_file));
 }
 
 TEST_F(ControlClientTest, UsageErrors) {
@@ -219,7 +223,7 @@ TEST(ControlClient, NoDaemonIsExitCode3WithOneClearLine) {
   ::close(fd);
   std::ostringstream err2;
   EXPECT_EQ(run_ctl_command(i, out, err2), kCtlExitNoDaemon);
-  EXPECT_NE(err2.str().find("nobody is listening on " + i.client.socket_path), std::string::npos)
+  EXPECT_THAT(err2.str(), HasSubstr("nobody is listening on " + i.client.socket_path))
       << err2.str();
   EXPECT_THROW(ControlClient({i.client.socket_path, 1.0}), ControlConnectError);
 }
@@ -269,7 +273,7 @@ TEST(ControlClient, ExchangeFailuresAreControlClientErrors) {
       client.request({{"cmd", "status"}});
       ADD_FAILURE() << "accepted a malformed reply";
     } catch (const ControlClientError& e) {
-      EXPECT_NE(std::string(e.what()).find("malformed reply"), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr("malformed reply")) << e.what();
     }
     t.join();
     EXPECT_EQ(raw.received, "{\"cmd\":\"status\"}\n") << "the request on the wire";
@@ -287,7 +291,7 @@ TEST(ControlClient, ExchangeFailuresAreControlClientErrors) {
     } catch (const ControlConnectError& e) {
       ADD_FAILURE() << "not a connect error: " << e.what();
     } catch (const ControlClientError& e) {
-      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(expected)) << e.what();
     }
     t.join();
   }
@@ -317,7 +321,7 @@ TEST(ControlClient, ASilentDaemonTimesOut) {
   i.client = {path, 0.2};
   std::ostringstream out, err;
   EXPECT_EQ(run_ctl_command(i, out, err), kCtlExitFailed);
-  EXPECT_NE(err.str().find("ctraccctl: status: no reply"), std::string::npos) << err.str();
+  EXPECT_THAT(err.str(), HasSubstr("ctraccctl: status: no reply"));
 }
 
 // The operator's estop gets through while max_clients (16) connections sit idle or hold half a
@@ -393,13 +397,13 @@ TEST_F(ControlClientTest, TheBinary) {
   const std::string socket = " --socket " + server->options().path;
   auto r = test::run_command(kCtl + socket + " status");
   EXPECT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("state:        tracking\n"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("state:        tracking\n"));
   r = test::run_command(kCtl + socket + " stats --json");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(json::parse(r.out)["ticks"], 1000);
   r = test::run_command(kCtl + socket + " --timeout 2 reload");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("controller.kp: must be positive definite"), std::string::npos) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("controller.kp: must be positive definite"));
   const std::string csv = dir.file("dump.csv");
   r = test::run_command(kCtl + socket + " dump --out " + csv);
   EXPECT_EQ(r.status, 0) << r.err;
@@ -415,7 +419,7 @@ TEST_F(ControlClientTest, TheBinary) {
 TEST(ControlClient, TheBinaryExitCodes) {
   auto r = test::run_command(kCtl + " --help");
   EXPECT_EQ(r.status, 0);
-  EXPECT_NE(r.out.find("/run/ctracc/ctracc.sock"), std::string::npos) << "the default socket";
+  EXPECT_THAT(r.out, HasSubstr("/run/ctracc/ctracc.sock")) << "the default socket";
   for (const char* bad : {"", "bogus", "status extra", "status --out x.csv", "--timeout 0 status",
                           "--socket", "stats --jsn", "--bogus status", "status --bogus"}) {
     r = test::run_command(kCtl + " " + bad);
@@ -427,11 +431,11 @@ TEST(ControlClient, TheBinaryExitCodes) {
     r = test::run_command(kCtl + " " + sub + " --help");
     EXPECT_EQ(r.status, 0) << sub;
     for (const char* cli11 : {" TEXT", " FLOAT", " UINT", " INT"})
-      EXPECT_EQ(r.out.find(cli11), std::string::npos) << sub << " --help:\n" << r.out;
+      EXPECT_THAT(r.out, Not(HasSubstr(cli11))) << sub << " --help:\n" << r.out;
   }
   r = test::run_command(kCtl + " move --help");
-  EXPECT_NE(r.out.find("--duration SECONDS"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("--to Q1,Q2,... REQUIRED"), std::string::npos) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("--duration SECONDS"));
+  EXPECT_THAT(r.out, HasSubstr("--to Q1,Q2,... REQUIRED"));
   // An unknown word is named, with the commands there are (not CLI11's "A subcommand is
   // required").
   const std::string commands =

@@ -3,6 +3,7 @@
 
 #include "ctracc/app/control_socket_server.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -26,6 +27,9 @@
 
 namespace ctracc::app {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 using nlohmann::json;
 using test::RawClient;
@@ -119,7 +123,7 @@ TEST_F(ControlSocketServerTest, MalformedRequestsGetAnErrorAndTheConnectionStays
   for (const auto& [request, expected] : cases) {
     const json reply = reply_of(client, request);
     EXPECT_EQ(reply["ok"], false) << request;
-    EXPECT_NE(reply["error"].get<std::string>().find(expected), std::string::npos)
+    EXPECT_THAT(reply["error"].get<std::string>(), HasSubstr(expected))
         << request << " -> " << reply.dump();
   }
   EXPECT_EQ(handler.calls.load(), 0);
@@ -365,7 +369,7 @@ TEST_F(ControlSocketServerTest, AClientThatNeverFinishesALineTimesOut) {
   });
   const auto line = silent.read_line(3s);
   ASSERT_TRUE(line);
-  EXPECT_NE(json::parse(*line)["error"].get<std::string>().find("idle timeout"), std::string::npos);
+  EXPECT_THAT(json::parse(*line)["error"].get<std::string>(), HasSubstr("idle timeout"));
   EXPECT_TRUE(silent.wait_eof());
   const double waited_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -422,7 +426,7 @@ TEST_F(ControlSocketServerTest, HandlerRepliesAreCheckedAndSerialisedSafely) {
   RawClient client(server.options().path);
   json reply = reply_of(client, "{\"cmd\":\"no_ok\"}\n");
   EXPECT_EQ(reply["ok"], false);
-  EXPECT_NE(reply["error"].get<std::string>().find("no boolean \"ok\""), std::string::npos);
+  EXPECT_THAT(reply["error"].get<std::string>(), HasSubstr("no boolean \"ok\""));
   EXPECT_EQ(reply_of(client, "{\"cmd\":\"array\"}\n")["ok"], false);
   reply = reply_of(client, "{\"cmd\":\"bad_utf8\"}\n");
   EXPECT_EQ(reply["text"],
@@ -500,9 +504,8 @@ TEST_F(ControlSocketServerTest, ALiveSocketIsRefusedAndKeepsWorking) {
     second.start();
     FAIL() << "a second server took over a live socket";
   } catch (const ControlSocketError& e) {
-    EXPECT_NE(std::string(e.what()).find("another process is listening"), std::string::npos)
-        << e.what();
-    EXPECT_NE(std::string(e.what()).find(options().path), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("another process is listening")) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr(options().path)) << e.what();
   }
   EXPECT_FALSE(second.running());
   second.stop();  // must not remove the first server's socket
@@ -519,7 +522,7 @@ void expect_start_error(ControlHandler& handler, const ControlSocketServer::Opti
     server.start();
     ADD_FAILURE() << "started at " << o.path;
   } catch (const ControlSocketError& e) {
-    EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr(expected)) << e.what();
   }
 }
 
@@ -665,7 +668,7 @@ TEST(ControlReplyLine, ParsesAndValidatesWithoutASocket) {
   EXPECT_FALSE(malformed);
   const std::string error = control_reply_line(handler, "nonsense", malformed);
   EXPECT_TRUE(malformed);
-  EXPECT_EQ(error.find('\n'), std::string::npos);
+  EXPECT_THAT(error, Not(HasSubstr("\n")));
   EXPECT_EQ(json::parse(error)["ok"], false);
 }
 

@@ -2,6 +2,7 @@
 // its place, the unit pointing at the installed daemon and configuration, and the installed
 // default configuration loadable as it is.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -17,6 +18,9 @@
 
 namespace ctracc::test {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 namespace fs = std::filesystem;
 
@@ -90,15 +94,15 @@ TEST(Install, PutsEveryFileInItsPlace) {
   if (run_command("command -v systemd-analyze >/dev/null").status == 0) {
     const CommandResult v = run_command("systemd-analyze verify --man=no " + unit.string());
     EXPECT_EQ(v.status, 0) << v.out << v.err;
-    EXPECT_EQ((v.out + v.err).find("ctraccd.service"), std::string::npos) << v.out << v.err;
+    EXPECT_THAT((v.out + v.err), Not(HasSubstr("ctraccd.service"))) << v.out << v.err;
   }
 
   // Installing again keeps an edited configuration.
   { std::ofstream(yaml, std::ios::app) << "# edited by the operator\n"; }
   const CommandResult again = install(prefix);
   ASSERT_EQ(again.status, 0) << again.out << again.err;
-  EXPECT_NE(read_whole_file(yaml).find("# edited by the operator"), std::string::npos);
-  EXPECT_NE(again.out.find("Keeping the existing"), std::string::npos) << again.out;
+  EXPECT_THAT(read_whole_file(yaml), HasSubstr("# edited by the operator"));
+  EXPECT_THAT(again.out, HasSubstr("Keeping the existing"));
 }
 
 TEST(Install, ThePrefixUsrWithDestdirIsWhatAPackageShips) {

@@ -3,6 +3,7 @@
 
 #include "ctracc/app/status_text.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,9 @@
 
 namespace ctracc::app {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 using nlohmann::json;
 
@@ -66,21 +70,17 @@ TEST(StatusText, ShowsFieldsItDoesNotKnowAndToleratesMissingOnes) {
                 {"bus", {{"frames_sent", 3}, {"retries", 1}}},
                 {"log", nullptr}};
   const std::string text = render_status(reply);
-  EXPECT_NE(text.find("state:             tracking\n"), std::string::npos) << text;
+  EXPECT_THAT(text, HasSubstr("state:             tracking\n"));
   // Without "joints" the columns are numbered; any per-joint vector joins the table.
-  EXPECT_NE(text.find("joints:                     1          2          3\n"), std::string::npos)
-      << text;
-  EXPECT_NE(text.find("  rho:                    0.5       0.25      0.125\n"), std::string::npos)
-      << text;
-  EXPECT_NE(text.find("  saturated_ticks:          0          4          0\n"), std::string::npos)
-      << text;
-  EXPECT_NE(text.find("theta.file:        /var/lib/ctracc/theta.json\n"), std::string::npos)
-      << text;
-  EXPECT_NE(text.find("theta.restored:    yes\n"), std::string::npos) << text;
-  EXPECT_NE(text.find("version:           0.1.0\n"), std::string::npos) << text;
-  EXPECT_NE(text.find("bus:               frames sent 3, retries 1\n"), std::string::npos) << text;
-  EXPECT_NE(text.find("log:               off\n"), std::string::npos) << text;
-  EXPECT_EQ(text.find("ok"), std::string::npos);
+  EXPECT_THAT(text, HasSubstr("joints:                     1          2          3\n")) << text;
+  EXPECT_THAT(text, HasSubstr("  rho:                    0.5       0.25      0.125\n")) << text;
+  EXPECT_THAT(text, HasSubstr("  saturated_ticks:          0          4          0\n")) << text;
+  EXPECT_THAT(text, HasSubstr("theta.file:        /var/lib/ctracc/theta.json\n")) << text;
+  EXPECT_THAT(text, HasSubstr("theta.restored:    yes\n"));
+  EXPECT_THAT(text, HasSubstr("version:           0.1.0\n"));
+  EXPECT_THAT(text, HasSubstr("bus:               frames sent 3, retries 1\n"));
+  EXPECT_THAT(text, HasSubstr("log:               off\n"));
+  EXPECT_THAT(text, Not(HasSubstr("ok")));
 
   EXPECT_EQ(render_status(json{{"ok", true}}), "");
   EXPECT_EQ(render_status(json{{"ok", true}, {"fault", nullptr}}), "fault: none\n");

@@ -2,6 +2,7 @@
 // (systemd-analyze verify and security, systemd-sysusers), and against the hardening that
 // docs/OPERATIONS.md describes.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -16,6 +17,9 @@
 
 namespace ctracc::test {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kUnit = CTRACC_SOURCE_DIR "/systemd/ctraccd.service";
 const std::string kSysusers = CTRACC_SOURCE_DIR "/systemd/ctracc.sysusers.conf";
@@ -79,12 +83,12 @@ TEST(SystemdUnit, SystemdAnalyzeVerifyHasNoWarnings) {
   std::istringstream lines(r.out + r.err);
   std::string line;
   while (std::getline(lines, line)) {
-    EXPECT_EQ(line.find("ctraccd.service"), std::string::npos) << line;
+    EXPECT_THAT(line, Not(HasSubstr("ctraccd.service")));
   }
   // A broken copy is reported: the check can fail.
   std::ofstream(unit, std::ios::app) << "\n[Service]\nProtectSytem=strict\n";
   const CommandResult bad = run_command("systemd-analyze verify --man=no " + unit);
-  EXPECT_NE((bad.out + bad.err).find("ProtectSytem"), std::string::npos) << bad.out << bad.err;
+  EXPECT_THAT((bad.out + bad.err), HasSubstr("ProtectSytem")) << bad.out << bad.err;
 }
 
 TEST(SystemdUnit, ExposureStaysLow) {
@@ -122,9 +126,9 @@ TEST(SystemdSysusers, CreatesTheUserAndGroup) {
   EXPECT_EQ(fields[0], "ctracc");
   EXPECT_EQ(fields[4], "ctracc real-time controller daemon");
   EXPECT_EQ(fields[5], "/var/lib/ctracc");
-  EXPECT_NE(fields[6].find("nologin"), std::string::npos) << fields[6];
+  EXPECT_THAT(fields[6], HasSubstr("nologin"));
   EXPECT_LT(std::stoi(fields[2]), 1000) << "a system user";
-  EXPECT_NE(group.find("ctracc:x:" + fields[3] + ":"), std::string::npos) << group;
+  EXPECT_THAT(group, HasSubstr("ctracc:x:" + fields[3] + ":"));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include "ctracc/app/theta_store.hpp"
 
 #include <fcntl.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -27,6 +28,8 @@
 
 namespace ctracc::app {
 namespace {
+
+using ::testing::HasSubstr;
 
 namespace fs = std::filesystem;
 using test::read_whole_file;
@@ -77,7 +80,7 @@ TEST(ThetaStore, RoundTripIsExact) {
       EXPECT_EQ((*loaded.theta)[b][l], theta[b][l]) << b << " " << l;  // bit for bit
     }
   }
-  EXPECT_NE(loaded.reason.find("3 rule bases, 651 values"), std::string::npos) << loaded.reason;
+  EXPECT_THAT(loaded.reason, HasSubstr("3 rule bases, 651 values"));
   EXPECT_EQ(test::file_mode(store.path()), 0640u);
   EXPECT_TRUE(leftovers(dir.path()).empty());
   // Saving again replaces it.
@@ -223,7 +226,7 @@ TEST(ThetaStore, EveryFieldOfTheWrongTypeIsAFieldError) {
       EXPECT_EQ(r.reason.rfind(store.path() + ": ", 0), 0u) << r.reason;
       // The field (or, for a whole rule base or list replaced, the field inside it that is now
       // missing or of another size) is named.
-      EXPECT_NE(r.reason.find(": " + field), std::string::npos)
+      EXPECT_THAT(r.reason, HasSubstr(": " + field))
           << field << " = " << replacement << " -> " << r.reason;
     }
   }
@@ -387,7 +390,7 @@ TEST_F(ThetaStoreController, AnotherLayoutStartsFromThetaInitial) {
   control::Ctracc other = make(per_joint);
   const ThetaLoadResult r = store.restore(other);
   EXPECT_FALSE(r);
-  EXPECT_NE(r.reason.find("another controller layout"), std::string::npos) << r.reason;
+  EXPECT_THAT(r.reason, HasSubstr("another controller layout"));
   for (const auto& t : controller_theta(other)) EXPECT_EQ(t.maxCoeff(), options.theta_initial);
 
   control::CtraccOptions computed_torque = options;

@@ -9,7 +9,7 @@ ctracc_add_test(test_plant_drives_bus SOURCES plant_drives_bus_test.cpp
 if(NOT CTRACC_SANITIZE)
   add_executable(test_plantd_vcan plantd_vcan_test.cpp)
   target_link_libraries(test_plantd_vcan PRIVATE ctracc::config ctracc::hal
-                        nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main
+                        nlohmann_json::nlohmann_json GTest::gmock GTest::gtest GTest::gtest_main
                         ctracc_build_flags)
   target_include_directories(test_plantd_vcan PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(test_plantd_vcan PRIVATE

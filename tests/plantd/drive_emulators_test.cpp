@@ -3,6 +3,7 @@
 // (bgkatz/motorcontrol can.c): what a real drive would answer, including the aborts; and the
 // fault injections of the emulation (drive defects, PlantDrives' InjectedFaults) frame by frame.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <array>
@@ -23,10 +24,12 @@
 namespace ctracc::sim {
 namespace {
 
+using ::testing::HasSubstr;
+
 using hal::test_support::hex;
 using hal::test_support::literal;
-namespace ds = hal::protocol::cia402;
-namespace co = hal::protocol::canopen;
+namespace cia402 = hal::protocol::cia402;
+namespace canopen = hal::protocol::canopen;
 
 struct Recorder final : DriveFrameSink {
   std::vector<hal::can::CanFrame> frames;
@@ -68,7 +71,7 @@ struct Drive {
     d.on_frame(literal(0x000, {0x01, 0x01}), kT0, out);  // NMT start node 1
     ask({0x2F, 0x60, 0x60, 0x00, 0x0A, 0, 0, 0});        // 6060h = 10
     for (int cw : {0x06, 0x07, 0x0F}) ask({0x2B, 0x40, 0x60, 0x00, cw, 0x00, 0, 0});
-    ASSERT_EQ(d.power_state(), ds::State::kOperationEnabled);
+    ASSERT_EQ(d.power_state(), cia402::State::kOperationEnabled);
     out.take();
   }
 };
@@ -134,8 +137,8 @@ TEST(Cia402DriveEmulator, SegmentedDownloadOfANumber) {
 TEST(Cia402DriveEmulator, BootsWithABootUpMessageIntoPreOperational) {
   Drive drive;
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#00"});
-  EXPECT_EQ(drive.d.nmt_state(), co::NmtState::kPreOperational);
-  EXPECT_EQ(drive.d.power_state(), ds::State::kSwitchOnDisabled);
+  EXPECT_EQ(drive.d.nmt_state(), canopen::NmtState::kPreOperational);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kSwitchOnDisabled);
 }
 
 TEST(Cia402DriveEmulator, ExpeditedSdoUploadsAndDownloads) {
@@ -214,7 +217,7 @@ TEST(Cia402DriveEmulator, PdoMappingFollowsTheCiA301Procedure) {
   EXPECT_EQ(drive.ask({0x23, 0x00, 0x18, 0x01, 0x81, 0x01, 0x00, 0x00}),
             "581#60 00 18 01 00 00 00 00");
   ASSERT_NE(drive.d.tpdo(0), nullptr);
-  EXPECT_EQ(ds::describe(*drive.d.tpdo(0)), "TPDO1 0x181: position_actual@0 (4 bytes)");
+  EXPECT_EQ(cia402::describe(*drive.d.tpdo(0)), "TPDO1 0x181: position_actual@0 (4 bytes)");
   // Transmission type 255 (event-driven) is not available for TPDOs here: 06090030h.
   EXPECT_EQ(drive.ask({0x2F, 0x00, 0x18, 0x02, 0xFF, 0, 0, 0}), "581#80 00 18 02 30 00 09 06");
 }
@@ -256,23 +259,23 @@ TEST(Cia402DriveEmulator, HeartbeatProducerAndConsumer) {
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#05"});
   // No host heartbeat yet: the consumer is not armed, nothing happens.
   drive.d.poll(kT0 + 900'000'000, drive.out);
-  EXPECT_EQ(drive.d.power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kOperationEnabled);
   drive.out.take();
   // Armed by the first host heartbeat, fired 300 ms after the last one: EMCY 8130h with the
   // error register's generic and communication bits (11h), pre-operational, Fault.
   drive.d.on_frame(literal(0x77F, {0x05}), kT0 + 1'000'000'000, drive.out);
   drive.d.poll(kT0 + 1'250'000'000, drive.out);
-  EXPECT_EQ(drive.d.power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kOperationEnabled);
   drive.out.take();
   drive.d.poll(kT0 + 1'301'000'000, drive.out);
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"081#30 81 11 00 00 00 00 00"});
-  EXPECT_EQ(drive.d.power_state(), ds::State::kFault);
-  EXPECT_EQ(drive.d.nmt_state(), co::NmtState::kPreOperational);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kFault);
+  EXPECT_EQ(drive.d.nmt_state(), canopen::NmtState::kPreOperational);
   EXPECT_EQ(drive.d.error_code(), 0x8130);
   EXPECT_TRUE(drive.out.saw(DriveEvent::kHostHeartbeatLost, 127));
   // Fault reset (rising edge of controlword bit 7): EMCY 0000h "error reset".
   EXPECT_EQ(drive.ask({0x2B, 0x40, 0x60, 0x00, 0x80, 0x00, 0, 0}), "<2 frames>");
-  EXPECT_EQ(drive.d.power_state(), ds::State::kSwitchOnDisabled);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kSwitchOnDisabled);
   EXPECT_EQ(drive.d.error_code(), 0);
 }
 
@@ -295,11 +298,11 @@ TEST(Cia402DriveEmulator, NmtResetsRestoreThePowerOnValues) {
   drive.ask({0x2B, 0x17, 0x10, 0x00, 0x64, 0x00, 0, 0});
   drive.d.on_frame(literal(0x000, {0x82, 0x01}), kT0, drive.out);  // reset communication
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#00"});
-  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 0);                   // communication object
-  EXPECT_EQ(drive.d.power_state(), ds::State::kOperationEnabled);  // application untouched
-  drive.d.on_frame(literal(0x000, {0x81, 0x00}), kT0, drive.out);  // reset node (all nodes)
+  EXPECT_EQ(drive.d.producer_heartbeat_ms(), 0);                       // communication object
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kOperationEnabled);  // application untouched
+  drive.d.on_frame(literal(0x000, {0x81, 0x00}), kT0, drive.out);      // reset node (all nodes)
   EXPECT_EQ(drive.out.take(), std::vector<std::string>{"701#00"});
-  EXPECT_EQ(drive.d.power_state(), ds::State::kSwitchOnDisabled);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kSwitchOnDisabled);
   EXPECT_EQ(drive.d.mode_display(), 0);
 }
 
@@ -378,7 +381,7 @@ TEST(Cia402DriveEmulator, StuckModeDisplayStaysZero) {
   EXPECT_EQ(drive.ask({0x40, 0x61, 0x60, 0x00, 0, 0, 0, 0}), "581#4F 61 60 00 00 00 00 00");
   EXPECT_EQ(drive.d.mode_of_operation(), 10);
   EXPECT_EQ(drive.d.mode_display(), 0);
-  EXPECT_EQ(drive.d.power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(drive.d.power_state(), cia402::State::kOperationEnabled);
   EXPECT_EQ(drive.ask({0x2B, 0x71, 0x60, 0x00, 0x28, 0x00, 0, 0}), "581#60 71 60 00 00 00 00 00");
   EXPECT_EQ(drive.d.target_torque(), 40);
   EXPECT_EQ(drive.d.applied_torque_per_mille(), 0);
@@ -559,7 +562,7 @@ TEST(PlantDrivesFaults, SilenceFromPowerOnSuppressesEvenTheBootUp) {
   e.send(literal(0x601, {0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0}), kT0);
   EXPECT_EQ(e.take(kT0), std::vector<std::string>{"581#43 00 10 00 92 01 02 00"});
   e.send(literal(0x000, {0x01, 0x02}), kT0);  // NMT start node 2
-  EXPECT_EQ(e.drives.cia402(1)->nmt_state(), co::NmtState::kOperational);
+  EXPECT_EQ(e.drives.cia402(1)->nmt_state(), canopen::NmtState::kOperational);
   EXPECT_EQ(e.drives.counters().frames_suppressed, 2u);  // its boot-up and its SDO answer
 }
 
@@ -639,11 +642,11 @@ TEST(PlantDrivesFaults, RaiseFaultAndPowerCycleAJoint) {
   e.take(kT0);
   e.drives.raise_fault(0, 0x3210, kT0 + 1000);
   EXPECT_EQ(e.take(kT0 + 1000), std::vector<std::string>{"081#10 32 01 00 00 00 00 00"});
-  EXPECT_EQ(e.drives.cia402(0)->power_state(), ds::State::kFault);
+  EXPECT_EQ(e.drives.cia402(0)->power_state(), cia402::State::kFault);
   EXPECT_EQ(e.drives.cia402(0)->error_code(), 0x3210);
   EXPECT_TRUE(e.drives.power_cycle(0, kT0 + 2000));
   EXPECT_EQ(e.take(kT0 + 2000), std::vector<std::string>{"701#00"});
-  EXPECT_EQ(e.drives.cia402(0)->power_state(), ds::State::kSwitchOnDisabled);
+  EXPECT_EQ(e.drives.cia402(0)->power_state(), cia402::State::kSwitchOnDisabled);
   EXPECT_EQ(e.drives.cia402(0)->error_code(), 0);
   EXPECT_FALSE(e.drives.power_cycle(1, kT0 + 3000));  // MIT: no such thing in the protocol
   e.drives.raise_fault(1, 0, kT0 + 3000);
@@ -656,7 +659,7 @@ TEST(PlantDrivesFaults, RefusesInjectionsNoDriveCouldTake) {
       Emulation e(f, {hal::DriveProtocol::kCia402, hal::DriveProtocol::kMit});
       ADD_FAILURE() << "accepted: " << needle;
     } catch (const EmulatorError& err) {
-      EXPECT_NE(std::string(err.what()).find(needle), std::string::npos) << err.what();
+      EXPECT_THAT(std::string(err.what()), HasSubstr(needle)) << err.what();
     }
   };
   InjectedFaults f;

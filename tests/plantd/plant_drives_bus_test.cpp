@@ -21,8 +21,8 @@
 namespace ctracc::test {
 namespace {
 
-namespace ds = hal::protocol::cia402;
-namespace co = hal::protocol::canopen;
+namespace cia402 = hal::protocol::cia402;
+namespace canopen = hal::protocol::canopen;
 using hal::BusStatus;
 
 constexpr double kPi = std::numbers::pi;
@@ -70,14 +70,15 @@ TEST(PlantDrivesBus, CiA402StartUpConfiguresAndEnablesTheEmulatedDrives) {
   rig.start_and_freeze();
   for (std::size_t k = 0; k < 2; ++k) {
     const sim::Cia402DriveEmulator& d = *rig.drives->cia402(k);
-    EXPECT_EQ(d.power_state(), ds::State::kOperationEnabled) << k;
-    EXPECT_EQ(d.nmt_state(), co::NmtState::kOperational) << k;
-    EXPECT_EQ(d.mode_display(), ds::kModeCyclicSynchronousTorque) << k;
+    EXPECT_EQ(d.power_state(), cia402::State::kOperationEnabled) << k;
+    EXPECT_EQ(d.nmt_state(), canopen::NmtState::kOperational) << k;
+    EXPECT_EQ(d.mode_display(), cia402::kModeCyclicSynchronousTorque) << k;
     EXPECT_EQ(d.producer_heartbeat_ms(), 100) << k;        // 1017h from heartbeat_period_s
     EXPECT_EQ(d.consumer_heartbeat(1), 0x007F012Cu) << k;  // host node 127, 300 ms
     ASSERT_NE(d.tpdo(1), nullptr);
-    EXPECT_EQ(ds::describe(*d.tpdo(0)),
-              ds::describe(ds::make_pdo_map(ds::PdoLayout::full().tpdos[0], true, d.node_id())));
+    EXPECT_EQ(cia402::describe(*d.tpdo(0)),
+              cia402::describe(
+                  cia402::make_pdo_map(cia402::PdoLayout::full().tpdos[0], true, d.node_id())));
   }
   // 6076h of the emulated drives, read by the host at start.
   EXPECT_DOUBLE_EQ(rig.bus->rated_torque_Nm(0), 2.5);
@@ -193,10 +194,10 @@ TEST(PlantDrivesBus, MitStartUpTorqueAndUnwrappedPosition) {
 TEST(PlantDrivesBus, CustomPdoLayoutConfiguredOrStoredReachesTheHost) {
   // TPDO1 statusword + position, TPDO3 on COB-ID 3A5h with torque actual after a 2-byte gap
   // (dummy-mapped when configured); velocity derived by the host.
-  ds::PdoLayout layout;
-  layout.rpdos = {{1, 0, {{ds::Object::kControlword, 0}, {ds::Object::kTargetTorque, 2}}}};
-  layout.tpdos = {{1, 0, {{ds::Object::kStatusword, 0}, {ds::Object::kPositionActual, 2}}},
-                  {3, 0x3A5, {{ds::Object::kTorqueActual, 2}}}};
+  cia402::PdoLayout layout;
+  layout.rpdos = {{1, 0, {{cia402::Object::kControlword, 0}, {cia402::Object::kTargetTorque, 2}}}};
+  layout.tpdos = {{1, 0, {{cia402::Object::kStatusword, 0}, {cia402::Object::kPositionActual, 2}}},
+                  {3, 0x3A5, {{cia402::Object::kTorqueActual, 2}}}};
   for (const bool configure : {true, false}) {
     auto joints = two_cia402();
     for (auto& j : joints) {
@@ -219,7 +220,7 @@ TEST(PlantDrivesBus, CustomPdoLayoutConfiguredOrStoredReachesTheHost) {
     // count) over the 4 ms between their SYNCs.
     EXPECT_NEAR(rig.state.dq[0], (q1[18] - q1[17]) / 0.004, 2 * kCountRad / 0.004) << configure;
     ASSERT_NE(rig.drives->cia402(1)->tpdo(2), nullptr);
-    EXPECT_EQ(ds::describe(*rig.drives->cia402(1)->tpdo(2)),
+    EXPECT_EQ(cia402::describe(*rig.drives->cia402(1)->tpdo(2)),
               "TPDO3 0x3A6: torque_actual@2 (4 bytes)");
   }
 }
@@ -252,10 +253,10 @@ TEST(PlantDrivesBus, InjectedDriveFaultIsTheHostsDriveFaultWithTheEmcyCode) {
   EXPECT_EQ(guard.fault().joint, 1);
   EXPECT_EQ(guard.fault().code, 0x3210u);
   // The drive itself: Fault, power stage off, 603Fh holds the code.
-  EXPECT_EQ(rig.drives->cia402(1)->power_state(), ds::State::kFault);
+  EXPECT_EQ(rig.drives->cia402(1)->power_state(), cia402::State::kFault);
   EXPECT_EQ(rig.drives->cia402(1)->error_code(), 0x3210);
   EXPECT_EQ(rig.drives->torque_Nm()[1], 0.0);
-  EXPECT_EQ(rig.drives->cia402(0)->power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.drives->cia402(0)->power_state(), cia402::State::kOperationEnabled);
 }
 
 // `ctraccctl reset` after a drive fault: the host resets the drive through the cyclic RPDO
@@ -278,7 +279,7 @@ TEST(PlantDrivesBus, FaultResetOnRequestBringsTheDriveBackThroughTheRpdo) {
   }
   ASSERT_NE(torque_before, 0.0);
   ASSERT_TRUE(guard.faulted());
-  ASSERT_EQ(rig.drives->cia402(1)->power_state(), ds::State::kFault);
+  ASSERT_EQ(rig.drives->cia402(1)->power_state(), cia402::State::kFault);
   EXPECT_EQ(rig.state.drive_fault[1], 0x3210u);
 
   // The daemon's reset: the bus first, then the guard.
@@ -290,7 +291,7 @@ TEST(PlantDrivesBus, FaultResetOnRequestBringsTheDriveBackThroughTheRpdo) {
     EXPECT_TRUE(guard_ok(guard, rig, st, k)) << "tick " << t << ": " << hal::to_string(st);
     EXPECT_EQ(rig.state.drive_fault[1], 0u) << "tick " << t;
     if (ticks_to_operation < 0 &&
-        rig.drives->cia402(1)->power_state() == ds::State::kOperationEnabled) {
+        rig.drives->cia402(1)->power_state() == cia402::State::kOperationEnabled) {
       ticks_to_operation = t;
     }
     if (ticks_to_operation < 0) {
@@ -302,7 +303,7 @@ TEST(PlantDrivesBus, FaultResetOnRequestBringsTheDriveBackThroughTheRpdo) {
   EXPECT_GE(ticks_to_operation, 3);
   EXPECT_LE(ticks_to_operation, 10);
   EXPECT_EQ(rig.drives->cia402(1)->error_code(), 0);
-  EXPECT_EQ(rig.drives->cia402(0)->power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.drives->cia402(0)->power_state(), cia402::State::kOperationEnabled);
   // Torque flows again, as before the fault.
   EXPECT_EQ(rig.drives->torque_Nm()[1], torque_before);
   EXPECT_FALSE(guard.faulted());
@@ -448,29 +449,29 @@ TEST(PlantDrivesBus, HeartbeatLostBackRestartAndNmtStateAreEventsOnce) {
   EXPECT_LE(seen[0].value, 250u + 8u);
 
   // The drive's heartbeats again (sent here by hand: the emulated one stays silent).
-  const auto from_drive = [&](co::NmtState st) {
-    ASSERT_TRUE(rig.inject(co::encode_heartbeat(2, st), 0));
+  const auto from_drive = [&](canopen::NmtState st) {
+    ASSERT_TRUE(rig.inject(canopen::encode_heartbeat(2, st), 0));
   };
   seen.clear();
-  from_drive(co::NmtState::kOperational);
+  from_drive(canopen::NmtState::kOperational);
   run(1);
   ASSERT_EQ(seen.size(), 1u);
   EXPECT_EQ(seen[0].kind, hal::BusEventKind::kHeartbeatBack);
   EXPECT_EQ(seen[0].joint, 1u);
 
   seen.clear();
-  from_drive(co::NmtState::kPreOperational);
+  from_drive(canopen::NmtState::kPreOperational);
   run(1);
-  from_drive(co::NmtState::kPreOperational);  // the same state again: no second event
+  from_drive(canopen::NmtState::kPreOperational);  // the same state again: no second event
   run(1);
   ASSERT_EQ(seen.size(), 1u);
   EXPECT_EQ(seen[0].kind, hal::BusEventKind::kNmtState);
   EXPECT_EQ(seen[0].nmt_state, 0x7F);
 
   seen.clear();
-  from_drive(co::NmtState::kBootUp);
+  from_drive(canopen::NmtState::kBootUp);
   run(1);
-  from_drive(co::NmtState::kBootUp);
+  from_drive(canopen::NmtState::kBootUp);
   run(1);
   ASSERT_EQ(seen.size(), 1u);
   EXPECT_EQ(seen[0].kind, hal::BusEventKind::kRestarted);
@@ -521,9 +522,9 @@ TEST(PlantDrivesBus, EventsBeyondTheQueueAreCountedAsLost) {
   PlantRig rig(two_cia402(), settings_with_rated(), paper_plant({0.1, 0.1}, false));
   rig.start_and_freeze();
   for (int i = 0; i < 70; ++i) {
-    co::EmcyMessage m;
+    canopen::EmcyMessage m;
     m.error_code = static_cast<std::uint16_t>(0xFF00 + i);
-    ASSERT_TRUE(rig.inject(co::encode_emcy(1, m), 0));
+    ASSERT_TRUE(rig.inject(canopen::encode_emcy(1, m), 0));
   }
   rig.tick(Eigen::VectorXd::Zero(2));
   std::array<hal::BusEvent, 100> ev{};
@@ -555,7 +556,7 @@ TEST(PlantDrivesBus, StopSilencesEveryDrive) {
 
 TEST(PlantDrivesBus, DroppedRepliesAreExactlyTheTicksWithoutFeedback) {
   auto joints = two_cia402();
-  for (auto& j : joints) j.cia402.pdo = ds::PdoLayout::minimal();  // one TPDO per drive
+  for (auto& j : joints) j.cia402.pdo = cia402::PdoLayout::minimal();  // one TPDO per drive
   sim::DriveEmulatorSettings s = settings_with_rated();
   s.faults.drop_fraction = 0.3;
   s.faults.seed = 7;
@@ -622,13 +623,13 @@ TEST(PlantDrivesBus, DrivesStopWhenTheHostHeartbeatStopsAndARestartResetsThem) {
   Eigen::VectorXd tau(2);
   tau << 5.0, 0.0;
   for (int k = 0; k < 100; ++k) ASSERT_EQ(rig.tick(tau), BusStatus::kOk);  // 0.4 s: no timeout
-  EXPECT_EQ(rig.drives->cia402(0)->power_state(), ds::State::kOperationEnabled);
+  EXPECT_EQ(rig.drives->cia402(0)->power_state(), cia402::State::kOperationEnabled);
   // The host stops producing (as if ctraccd died): after 300 ms the consumers fire.
   rig.idle(0.4);
   for (std::size_t j = 0; j < 2; ++j) {
-    EXPECT_EQ(rig.drives->cia402(j)->power_state(), ds::State::kFault) << j;
+    EXPECT_EQ(rig.drives->cia402(j)->power_state(), cia402::State::kFault) << j;
     EXPECT_EQ(rig.drives->cia402(j)->error_code(), 0x8130) << j;
-    EXPECT_EQ(rig.drives->cia402(j)->nmt_state(), co::NmtState::kPreOperational) << j;
+    EXPECT_EQ(rig.drives->cia402(j)->nmt_state(), canopen::NmtState::kPreOperational) << j;
   }
   EXPECT_EQ(rig.drives->torque_Nm()[0], 0.0);
   // The host, back, reads the EMCY.
@@ -641,7 +642,7 @@ TEST(PlantDrivesBus, DrivesStopWhenTheHostHeartbeatStopsAndARestartResetsThem) {
   rig.bus->start();
   EXPECT_EQ(rig.bus->read(rig.state), BusStatus::kOk);
   for (std::size_t j = 0; j < 2; ++j) {
-    EXPECT_EQ(rig.drives->cia402(j)->power_state(), ds::State::kOperationEnabled) << j;
+    EXPECT_EQ(rig.drives->cia402(j)->power_state(), cia402::State::kOperationEnabled) << j;
     EXPECT_EQ(rig.drives->cia402(j)->error_code(), 0) << j;
     EXPECT_EQ(rig.state.drive_fault[j], 0u) << j;
   }
@@ -656,7 +657,7 @@ TEST(PlantDrivesBus, CleanStopDisablesTheDrivesWithoutAFault) {
   rig.idle(0.5);
   for (std::size_t j = 0; j < 2; ++j) {
     // Shutdown first, so the heartbeat loss only reports (EMCY 8130h) without a Fault.
-    EXPECT_EQ(rig.drives->cia402(j)->power_state(), ds::State::kReadyToSwitchOn) << j;
+    EXPECT_EQ(rig.drives->cia402(j)->power_state(), cia402::State::kReadyToSwitchOn) << j;
     EXPECT_EQ(rig.drives->torque_Nm()[static_cast<Eigen::Index>(j)], 0.0);
   }
 }
@@ -735,7 +736,7 @@ double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
     EXPECT_EQ(rig->state.drive_fault[0], 0u);
     EXPECT_EQ(rig->state.drive_fault[1], 0u);
     if (k >= 2) {
-      EXPECT_EQ(rig->drives->cia402(0)->power_state(), ds::State::kSwitchedOn) << k;
+      EXPECT_EQ(rig->drives->cia402(0)->power_state(), cia402::State::kSwitchedOn) << k;
     }
     // With brakes the drive keeps its torque until the brake is closed (20 ms), then none;
     // without, the power stage is off at once.
@@ -765,8 +766,8 @@ TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
   for (int t = 0; t < 20; ++t) {
     EXPECT_EQ(rig->tick(tau), BusStatus::kOk) << t;
     if (ticks_to_operation < 0 &&
-        rig->drives->cia402(0)->power_state() == ds::State::kOperationEnabled &&
-        rig->drives->cia402(1)->power_state() == ds::State::kOperationEnabled) {
+        rig->drives->cia402(0)->power_state() == cia402::State::kOperationEnabled &&
+        rig->drives->cia402(1)->power_state() == cia402::State::kOperationEnabled) {
       ticks_to_operation = t;
     }
   }

@@ -5,6 +5,7 @@
 
 #include "ctracc/app/plantd_setup.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -17,7 +18,9 @@
 namespace ctracc::app {
 namespace {
 
-namespace ds = hal::protocol::cia402;
+using ::testing::HasSubstr;
+
+namespace cia402 = hal::protocol::cia402;
 
 const std::string kDir = CTRACC_SOURCE_DIR "/tests/fixtures/config/";
 
@@ -36,8 +39,7 @@ TEST(PlantdSetup, EmulatesTheConfiguredDrivesAroundThePlantAtTheTrajectoryStart)
   EXPECT_EQ(s.drives->options().joints[1].name, "joint2");
   EXPECT_EQ(s.drives->cia402(0)->rated_torque_mNm(), 2500u);  // hal.plantd.rated_torque_Nm
   EXPECT_EQ(s.drives->cia402(1)->rated_torque_mNm(), 1500u);
-  EXPECT_NE(s.description.find("joint1: cia402 node 1 on vcan0"), std::string::npos)
-      << s.description;
+  EXPECT_THAT(s.description, HasSubstr("joint1: cia402 node 1 on vcan0")) << s.description;
 }
 
 TEST(PlantdSetup, InterfacesAreRenamedInOrderAndStoredMappingsKept) {
@@ -50,7 +52,8 @@ TEST(PlantdSetup, InterfacesAreRenamedInOrderAndStoredMappingsKept) {
   EXPECT_EQ(s.drives->options().joints[1].interface, "vcan0");
   // The stored TPDO3 with a gap (dummy mapping) and its explicit COB-ID; 6076h from the units.
   ASSERT_NE(s.drives->cia402(0)->tpdo(2), nullptr);
-  EXPECT_EQ(ds::describe(*s.drives->cia402(0)->tpdo(2)), "TPDO3 0x3A5: torque_actual@2 (4 bytes)");
+  EXPECT_EQ(cia402::describe(*s.drives->cia402(0)->tpdo(2)),
+            "TPDO3 0x3A5: torque_actual@2 (4 bytes)");
   EXPECT_EQ(s.drives->cia402(0)->rated_torque_mNm(), 3200u);
   ASSERT_NE(s.drives->mit(1), nullptr);
   EXPECT_EQ(s.drives->mit(1)->options().master_id, 0x100u);
@@ -60,8 +63,7 @@ TEST(PlantdSetup, InterfacesAreRenamedInOrderAndStoredMappingsKept) {
     make_plantd(c, o);
     FAIL() << "one --interface for two interfaces";
   } catch (const PlantdUsageError& e) {
-    EXPECT_NE(std::string(e.what()).find("uses 2 interface(s) (can0, can1)"), std::string::npos)
-        << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("uses 2 interface(s) (can0, can1)")) << e.what();
   }
 }
 
@@ -118,7 +120,7 @@ TEST(PlantdSetup, FaultOptionSyntax) {
       apply_fault_option(f, b.option, b.value, 2);
       ADD_FAILURE() << b.option << " " << b.value << " accepted";
     } catch (const PlantdUsageError& e) {
-      EXPECT_NE(std::string(e.what()).find(b.error), std::string::npos) << e.what();
+      EXPECT_THAT(std::string(e.what()), HasSubstr(b.error)) << e.what();
     }
   }
 }
@@ -390,7 +392,7 @@ TEST(PlantdSetup, BadDriveFaultInjectionsAreConfigErrors) {
       ADD_FAILURE() << b.faults << " accepted";
     } catch (const config::ConfigError& e) {
       EXPECT_EQ(e.key_path(), b.key) << b.faults << ": " << e.what();
-      EXPECT_NE(e.reason().find(b.reason), std::string::npos) << b.faults << ": " << e.what();
+      EXPECT_THAT(e.reason(), HasSubstr(b.reason)) << b.faults << ": " << e.what();
     }
   }
 }
@@ -420,17 +422,17 @@ TEST(PlantdExecutable, ExitStatusesForBadInput) {
   {
     const auto [status, out] = run_plantd("--config " + kDir + "socketcan_bad_unknown_key.yaml");
     EXPECT_EQ(status, 2) << out;
-    EXPECT_NE(out.find("heartbeat_ms: unknown key"), std::string::npos) << out;
+    EXPECT_THAT(out, HasSubstr("heartbeat_ms: unknown key"));
   }
   {
     const auto [status, out] = run_plantd(cfg + " --silence 3");
     EXPECT_EQ(status, 2) << out;
-    EXPECT_NE(out.find("--silence 3: 3 is outside [1, 2]"), std::string::npos) << out;
+    EXPECT_THAT(out, HasSubstr("--silence 3: 3 is outside [1, 2]"));
   }
   {
     const auto [status, out] = run_plantd(cfg + " --duration 0.2 --interface nosuchcan0");
     EXPECT_EQ(status, 1) << out;
-    EXPECT_NE(out.find("CAN interface 'nosuchcan0'"), std::string::npos) << out;
+    EXPECT_THAT(out, HasSubstr("CAN interface 'nosuchcan0'"));
   }
   // The injections' options: the same exit status and message as apply_fault_option's.
   const struct {
@@ -459,9 +461,9 @@ TEST(PlantdExecutable, ExitStatusesForBadInput) {
     EXPECT_EQ(status, 0);
     for (const char* option :
          {"--drive-fault", "--mute-heartbeat", "--mode-stuck", "--sdo-abort", "--device-type"})
-      EXPECT_NE(out.find(option), std::string::npos) << option << "\n" << out;
-    EXPECT_NE(out.find("--silence JOINT[@T|@power-on]"), std::string::npos) << out;
-    EXPECT_NE(out.find("--sdo-abort JOINT:INDEX[:CODE]"), std::string::npos) << out;
+      EXPECT_THAT(out, HasSubstr(option)) << option << "\n" << out;
+    EXPECT_THAT(out, HasSubstr("--silence JOINT[@T|@power-on]"));
+    EXPECT_THAT(out, HasSubstr("--sdo-abort JOINT:INDEX[:CODE]"));
   }
 }
 

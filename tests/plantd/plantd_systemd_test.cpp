@@ -1,6 +1,7 @@
 // systemd/ctracc-plantd.service checked by systemd's own tool (systemd-analyze verify and its
 // exposure score), and the systemd-networkd files of vcan0 for what they must say.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,6 +14,9 @@
 
 namespace ctracc::test {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kSystemd = CTRACC_SOURCE_DIR "/systemd/";
 const std::string kPlantd = CTRACC_BINARY_DIR "/src/app/ctracc-plantd";
@@ -39,13 +43,13 @@ TEST(PlantdSystemd, SystemdAnalyzeVerifiesTheUnit) {
   std::filesystem::create_directories(dir);
   std::string text = read_whole_file(kSystemd + "ctracc-plantd.service");
   const std::string from = "\nExecStart=/usr/bin/ctracc-plantd ";  // the setting, not a comment
-  ASSERT_NE(text.find(from), std::string::npos);
+  ASSERT_THAT(text, HasSubstr(from));
   text.replace(text.find(from), from.size(), "\nExecStart=" + kPlantd + " ");
   const std::string unit = dir + "/ctracc-plantd.service";
   std::ofstream(unit) << text;
   const CommandResult v = run_command("cd " + dir + " && systemd-analyze verify --man=no " + unit);
   EXPECT_EQ(v.status, 0) << v.out << v.err;
-  EXPECT_EQ((v.out + v.err).find("ctracc-plantd.service"), std::string::npos) << v.out << v.err;
+  EXPECT_THAT((v.out + v.err), Not(HasSubstr("ctracc-plantd.service"))) << v.out << v.err;
   const CommandResult sec = run_command("systemd-analyze security --offline=true " + unit);
   const std::string sec_text = sec.out + sec.err;
   const auto at = sec_text.find("Overall exposure level for ctracc-plantd.service: ");
@@ -55,7 +59,7 @@ TEST(PlantdSystemd, SystemdAnalyzeVerifiesTheUnit) {
   // The check can fail: a misspelt setting is reported.
   std::ofstream(unit, std::ios::app) << "\n[Service]\nProtectSytem=strict\n";
   const CommandResult bad = run_command("systemd-analyze verify --man=no " + unit);
-  EXPECT_NE((bad.out + bad.err).find("ProtectSytem"), std::string::npos) << bad.out << bad.err;
+  EXPECT_THAT((bad.out + bad.err), HasSubstr("ProtectSytem")) << bad.out << bad.err;
   std::filesystem::remove_all(dir);
 }
 

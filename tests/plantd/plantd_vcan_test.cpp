@@ -6,6 +6,7 @@
 // exists, else in the QEMU VM, one vCPU, where timing is poor: 250 Hz, staleness limits of
 // tens of ticks, timeouts everywhere.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -32,6 +33,9 @@
 
 namespace ctracc::test {
 namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
 
 const std::string kApp = CTRACC_BINARY_DIR "/src/app/";
 const std::string kFixtures = CTRACC_SOURCE_DIR "/tests/fixtures/config/";
@@ -221,7 +225,7 @@ void tracks(const std::string& config, const std::string& name, double seconds) 
   const int code = d.wait_exit(seconds + 30.0);
   EXPECT_EQ(code, 0) << d.err();
   const std::string summary = d.out();
-  EXPECT_NE(summary.find("fault: none"), std::string::npos) << summary;
+  EXPECT_THAT(summary, HasSubstr("fault: none"));
   std::size_t rows = 0;
   const std::vector<double> worst = max_tracking_error(pair.dir() + "/log.csv", 0.0, &rows);
   EXPECT_GT(rows, static_cast<std::size_t>(250 * seconds * 0.8)) << "rows of the log";
@@ -240,8 +244,8 @@ void tracks(const std::string& config, const std::string& name, double seconds) 
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   const std::string plantd_out = pair.plantd().out();
   std::cout << plantd_out;
-  EXPECT_NE(plantd_out.find("ctracc-plantd stopped (SIGTERM)"), std::string::npos) << plantd_out;
-  EXPECT_NE(plantd_out.find("replies dropped 0, delayed 0"), std::string::npos) << plantd_out;
+  EXPECT_THAT(plantd_out, HasSubstr("ctracc-plantd stopped (SIGTERM)"));
+  EXPECT_THAT(plantd_out, HasSubstr("replies dropped 0, delayed 0"));
 }
 
 // A fault injected `fault_args` makes the daemon latch `cause` on `joint` (1-based, 0 = any)
@@ -268,7 +272,7 @@ void latches(const std::string& config, const std::string& name,
   EXPECT_GT(later.value("ticks", 0), s.value("ticks", 0)) << later.dump();
   // SIGTERM: a clean stop with exit 0, and the summary names the fault.
   EXPECT_EQ(d.terminate(15.0), 0) << d.err();
-  EXPECT_NE(d.out().find("fault: " + cause), std::string::npos) << d.out();
+  EXPECT_THAT(d.out(), HasSubstr("fault: " + cause));
   std::cout << name << ": " << s["fault"].dump() << "\n" << d.out();
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   std::cout << pair.plantd().err();
@@ -349,7 +353,7 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   const std::string events = pair.plantd().err() + pair.plantd().out();
   std::cout << d.out() << events;
-  EXPECT_NE(events.find("(node 2 on vcan0): fault reset"), std::string::npos) << events;
+  EXPECT_THAT(events, HasSubstr("(node 2 on vcan0): fault reset"));
   // The daemon logged the EMCY as it came, in words (an event "drive").
   EXPECT_NE(d.err().find("drive: EMCY from '" + s["joints"][1].get<std::string>() +
                          "' (joint 2): 3210h DC link over-voltage (voltage inside the device); "
@@ -387,11 +391,11 @@ TEST(PlantdVcan, Cia402DroppedRepliesAreRiddenThrough) {
   nlohmann::json s;
   ASSERT_TRUE(pair.wait_enabled(30.0, &s)) << s.dump();
   EXPECT_EQ(d.wait_exit(40.0), 0) << d.err();
-  EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
+  EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   const std::string out = pair.plantd().out();
   std::cout << d.out() << out;
-  EXPECT_EQ(out.find("replies dropped 0,"), std::string::npos) << out;
+  EXPECT_THAT(out, Not(HasSubstr("replies dropped 0,")));
 }
 
 // A drive that fails the host's start-up from power-on (an injection of hal.plantd.faults, here
@@ -402,10 +406,10 @@ void start_fails(const std::string& name, std::vector<std::string> fault_args,
                  const std::string& injected, const std::string& error) {
   Pair pair(name);
   ChildProcess& p = pair.start_plantd(kCia402, std::move(fault_args));
-  EXPECT_NE(p.err().find(injected), std::string::npos) << p.err();
+  EXPECT_THAT(p.err(), HasSubstr(injected));
   ChildProcess& d = pair.start_daemon(kCia402, {"--enable"});
   EXPECT_EQ(d.wait_exit(30.0), 1) << d.err();
-  EXPECT_NE(d.err().find(error), std::string::npos) << d.err();
+  EXPECT_THAT(d.err(), HasSubstr(error));
   std::cout << name << ": " << d.err();
   EXPECT_TRUE(p.running());
   EXPECT_EQ(p.terminate(5.0), 0);
@@ -519,7 +523,7 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
   EXPECT_TRUE(p.wait_for_err("joint2 (node 2 on vcan0): brake closed", 10.0, before_disable))
       << p.err();
   const std::string after = p.err().substr(before_disable);
-  EXPECT_NE(after.find("joint1 (node 1 on vcan0): Switched on"), std::string::npos) << after;
+  EXPECT_THAT(after, HasSubstr("joint1 (node 1 on vcan0): Switched on"));
   // The drives held their torque until the brakes were closed: the brakes hold the arm near
   // where the law held it (plantd logs where each closed). Measured in the VM: within 12 mrad
   // (the drives keep the last torque of the tick before "disable operation" for the 50 ms the
@@ -540,7 +544,7 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
     EXPECT_NEAR(later["q"][j].get<double>(), braked["q"][j].get<double>(), 1e-3) << later.dump();
   }
   EXPECT_EQ(d.terminate(15.0), 0) << d.err();
-  EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
+  EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   std::cout << d.out() << p.err();
 }
@@ -579,7 +583,7 @@ void capture(const std::string& config, const std::string& name) {
   // ticks on the bus.
   EXPECT_TRUE(pair.wait_enabled(30.0, &s)) << s.dump();
   EXPECT_EQ(d.wait_exit(40.0), 0) << d.err();
-  EXPECT_NE(d.out().find("fault: none"), std::string::npos) << d.out();
+  EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   dump.signal(SIGINT);
   EXPECT_EQ(dump.wait_exit(5.0), 0) << dump.err();
@@ -680,7 +684,7 @@ TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
       << out;
   EXPECT_EQ(pair.ctl("sdo write 2 1017 250 --type u16"), 0);
   out = pair.ctl_text("sdo read 2 1017:0 --type u16");
-  EXPECT_NE(out.find("1017h:00h = 250"), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("1017h:00h = 250"));
   out = pair.ctl_text("sdo read 1 2345");
   EXPECT_NE(out.find("aborted by the drive with 06020000h (object does not exist in the object "
                      "dictionary)"),
@@ -692,9 +696,9 @@ TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
   EXPECT_EQ(pair.ctl("enable"), 0);
   ASSERT_TRUE(pair.wait_state("holding", 10.0, &s)) << s.dump();
   out = pair.ctl_text("sdo write 2 1017 100 --type u16");
-  EXPECT_NE(out.find("cannot sdo write while holding (disable first"), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("cannot sdo write while holding (disable first"));
   out = pair.ctl_text("sdo read 2 1017 --type u16");
-  EXPECT_NE(out.find("cannot sdo read while holding"), std::string::npos) << out;
+  EXPECT_THAT(out, HasSubstr("cannot sdo read while holding"));
   // The cyclic exchange was not disturbed: no fault at any point.
   s = pair.status();
   EXPECT_TRUE(s["fault"].is_null()) << s.dump();

@@ -21,7 +21,7 @@
 namespace ctracc::test {
 namespace {
 
-namespace co = hal::protocol::canopen;
+namespace canopen = hal::protocol::canopen;
 
 std::int64_t now_ns() noexcept {
   timespec ts{};
@@ -41,7 +41,7 @@ struct EmulatorPeer final : hal::can::MemoryTransport::Peer, sim::DriveFrameSink
   void on_frame(const hal::can::CanFrame& f, hal::can::MemoryTransport& l) noexcept override {
     link = &l;
     const std::int64_t now = now_ns();
-    if (f.id == co::kSyncId) {
+    if (f.id == canopen::kSyncId) {
       if (drive.sync_apply(now, *this)) drive.sync_transmit(*this);
     } else {
       drive.on_frame(f, now, *this);
@@ -87,7 +87,7 @@ TEST(SdoServiceThreads, ControlThreadAndLoopThreadHandTransfersOver) {
   });
 
   hal::SdoService& service = *bus.sdo_service();
-  const auto run = [&](const co::SdoClientTransfer& t, co::SdoClientTransfer& result) {
+  const auto run = [&](const canopen::SdoClientTransfer& t, canopen::SdoClientTransfer& result) {
     if (!service.submit_sdo(0, t, 0.5)) return false;
     bool timed_out = false;
     while (!service.collect_sdo(result, timed_out)) std::this_thread::yield();
@@ -95,7 +95,7 @@ TEST(SdoServiceThreads, ControlThreadAndLoopThreadHandTransfersOver) {
   };
   int done = 0, cancelled = 0;
   for (int k = 0; k < 150; ++k) {
-    co::SdoClientTransfer t, result;
+    canopen::SdoClientTransfer t, result;
     t.begin_upload(0x1008, 0);
     ASSERT_TRUE(run(t, result)) << k;
     ASSERT_EQ(std::string(reinterpret_cast<const char*>(result.data()), result.size()),

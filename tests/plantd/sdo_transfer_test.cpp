@@ -17,10 +17,10 @@
 namespace ctracc::sim {
 namespace {
 
-namespace co = hal::protocol::canopen;
+namespace canopen = hal::protocol::canopen;
 using hal::test_support::hex;
 using hal::test_support::literal;
-using Step = co::SdoClientTransfer::Step;
+using Step = canopen::SdoClientTransfer::Step;
 
 struct Sink final : DriveFrameSink {
   std::vector<hal::can::CanFrame> frames;
@@ -42,15 +42,16 @@ struct Session {
     o.node_id = 3;
     return o;
   }
-  Step run(co::SdoClientTransfer& t) {
+  Step run(canopen::SdoClientTransfer& t) {
     for (;;) {
       ++requests;
       sink.frames.clear();
-      drive.on_frame(co::encode_sdo_request(3, t.request()), 0, sink);
+      drive.on_frame(canopen::encode_sdo_request(3, t.request()), 0, sink);
       if (sink.frames.size() != 1) return Step::kFailed;
       std::uint8_t node = 0;
-      co::SdoMessage answer;
-      if (co::decode_sdo_response(sink.frames[0], node, answer) != hal::protocol::DecodeStatus::kOk)
+      canopen::SdoMessage answer;
+      if (canopen::decode_sdo_response(sink.frames[0], node, answer) !=
+          hal::protocol::DecodeStatus::kOk)
         return Step::kFailed;
       const Step s = t.on_response(answer);
       if (s != Step::kSend) return s;
@@ -58,13 +59,13 @@ struct Session {
   }
 };
 
-std::string text(const co::SdoClientTransfer& t) {
+std::string text(const canopen::SdoClientTransfer& t) {
   return {reinterpret_cast<const char*>(t.data()), t.size()};
 }
 
 TEST(SdoClientTransfer, UploadsTheIdentityStringsInSegments) {
   Session s;
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(s.run(t), Step::kDone) << t.failure();
   EXPECT_TRUE(t.segmented());
@@ -85,20 +86,20 @@ TEST(SdoClientTransfer, UploadsTheIdentityStringsInSegments) {
   t.begin_upload(0x2345, 0);
   ASSERT_EQ(s.run(t), Step::kFailed);
   EXPECT_TRUE(t.aborted_by_server());
-  EXPECT_EQ(t.abort_code(), co::kAbortNoObject);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortNoObject);
 }
 
 TEST(SdoClientTransfer, DownloadsExpeditedOrInSegments) {
   Session s;
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   const std::uint8_t ms[2] = {0x2C, 0x01};  // 300
   ASSERT_TRUE(t.begin_download(0x1017, 0, ms, 2));
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#2B 17 10 00 2C 01 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#2B 17 10 00 2C 01 00 00");
   ASSERT_EQ(s.run(t), Step::kDone);
   EXPECT_EQ(s.drive.producer_heartbeat_ms(), 300u);
   const std::uint8_t ms2[2] = {0xF4, 0x01};  // 500
   ASSERT_TRUE(t.begin_download(0x1017, 0, ms2, 2, true));
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#21 17 10 00 02 00 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#21 17 10 00 02 00 00 00");
   s.requests = 0;
   ASSERT_EQ(s.run(t), Step::kDone) << t.failure();
   EXPECT_EQ(s.requests, 2);
@@ -108,49 +109,49 @@ TEST(SdoClientTransfer, DownloadsExpeditedOrInSegments) {
   ASSERT_TRUE(
       t.begin_download(0x1008, 0, reinterpret_cast<const std::uint8_t*>(name.data()), name.size()));
   ASSERT_EQ(s.run(t), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortReadOnly);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortReadOnly);
   // Beyond the buffer: refused before anything is sent.
-  std::vector<std::uint8_t> big(co::kMaxSdoTransferBytes + 1);
+  std::vector<std::uint8_t> big(canopen::kMaxSdoTransferBytes + 1);
   EXPECT_FALSE(t.begin_download(0x2000, 0, big.data(), big.size()));
 }
 
-co::SdoMessage answer(std::initializer_list<int> bytes) {
+canopen::SdoMessage answer(std::initializer_list<int> bytes) {
   std::uint8_t node = 0;
-  co::SdoMessage m;
-  EXPECT_EQ(co::decode_sdo_response(literal(0x583, bytes), node, m),
+  canopen::SdoMessage m;
+  EXPECT_EQ(canopen::decode_sdo_response(literal(0x583, bytes), node, m),
             hal::protocol::DecodeStatus::kOk);
   return m;
 }
 
 TEST(SdoClientTransfer, ScriptedServerErrorsFailWithTheirAbortCodes) {
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   // Toggle bit not alternated: the first segment comes with t = 1.
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(t.on_response(answer({0x41, 0x08, 0x10, 0x00, 0x0E, 0, 0, 0})), Step::kSend);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#60 00 00 00 00 00 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#60 00 00 00 00 00 00 00");
   ASSERT_EQ(t.on_response(answer({0x10, 'a', 'b', 'c', 'd', 'e', 'f', 'g'})), Step::kFailed);
   EXPECT_FALSE(t.aborted_by_server());
-  EXPECT_EQ(t.abort_code(), co::kAbortToggleBit);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#80 08 10 00 00 00 03 05");
+  EXPECT_EQ(t.abort_code(), canopen::kAbortToggleBit);
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#80 08 10 00 00 00 03 05");
 
   // Announced 14 bytes, delivered 7 with c = 1.
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(t.on_response(answer({0x41, 0x08, 0x10, 0x00, 0x0E, 0, 0, 0})), Step::kSend);
   ASSERT_EQ(t.on_response(answer({0x01, 'a', 'b', 'c', 'd', 'e', 'f', 'g'})), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortLengthMismatch);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortLengthMismatch);
   // Announced 8, delivered 7 + 7.
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(t.on_response(answer({0x41, 0x08, 0x10, 0x00, 0x08, 0, 0, 0})), Step::kSend);
   ASSERT_EQ(t.on_response(answer({0x00, 'a', 'b', 'c', 'd', 'e', 'f', 'g'})), Step::kSend);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#70 00 00 00 00 00 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#70 00 00 00 00 00 00 00");
   ASSERT_EQ(t.on_response(answer({0x11, 'a', 'b', 'c', 'd', 'e', 'f', 'g'})), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortLengthMismatch);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortLengthMismatch);
 
   // Larger than the buffer: out of memory (05040005h), at the initiate.
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(t.on_response(answer({0x41, 0x08, 0x10, 0x00, 0x01, 0x01, 0, 0})), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortOutOfMemory);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#80 08 10 00 05 00 04 05");
+  EXPECT_EQ(t.abort_code(), canopen::kAbortOutOfMemory);
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#80 08 10 00 05 00 04 05");
 
   // The server aborts in the middle.
   t.begin_upload(0x1008, 0);
@@ -165,29 +166,29 @@ TEST(SdoClientTransfer, ScriptedServerErrorsFailWithTheirAbortCodes) {
   EXPECT_EQ(t.on_response(answer({0x4B, 0x09, 0x10, 0x00, 1, 2, 0, 0})), Step::kFailed);
   t.begin_upload(0x1008, 0);
   EXPECT_EQ(t.on_response(answer({0x60, 0x08, 0x10, 0x00, 0, 0, 0, 0})), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortCommandSpecifier);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortCommandSpecifier);
 
   // What goes out when the server stays silent (05040000h).
   t.begin_upload(0x1018, 2);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.timeout_abort())), "603#80 18 10 02 00 00 04 05");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.timeout_abort())), "603#80 18 10 02 00 00 04 05");
 }
 
 TEST(SdoClientTransfer, SegmentedDownloadSplitsIntoSevenByteSegmentsWithAlternatingToggle) {
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   const std::string data = "0123456789ABCDEF";  // 16 bytes: 7 + 7 + 2
   ASSERT_TRUE(
       t.begin_download(0x2000, 1, reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#21 00 20 01 10 00 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#21 00 20 01 10 00 00 00");
   ASSERT_EQ(t.on_response(answer({0x60, 0x00, 0x20, 0x01, 0, 0, 0, 0})), Step::kSend);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#00 30 31 32 33 34 35 36");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#00 30 31 32 33 34 35 36");
   ASSERT_EQ(t.on_response(answer({0x20, 0, 0, 0, 0, 0, 0, 0})), Step::kSend);
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#10 37 38 39 41 42 43 44");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#10 37 38 39 41 42 43 44");
   ASSERT_EQ(t.on_response(answer({0x30, 0, 0, 0, 0, 0, 0, 0})), Step::kSend);
   // Last: 2 bytes, n = 5, c = 1, t = 0.
-  EXPECT_EQ(hex(co::encode_sdo_request(3, t.request())), "603#0B 45 46 00 00 00 00 00");
+  EXPECT_EQ(hex(canopen::encode_sdo_request(3, t.request())), "603#0B 45 46 00 00 00 00 00");
   // The server answers the last one with the wrong toggle.
   EXPECT_EQ(t.on_response(answer({0x30, 0, 0, 0, 0, 0, 0, 0})), Step::kFailed);
-  EXPECT_EQ(t.abort_code(), co::kAbortToggleBit);
+  EXPECT_EQ(t.abort_code(), canopen::kAbortToggleBit);
 }
 
 // 50 000 random SDO requests (mostly segment and initiate specifiers, random toggles and
@@ -212,7 +213,7 @@ TEST(SdoClientTransfer, RandomFramesOnBothSides) {
     s.drive.on_frame(f, 0, s.sink);
     ASSERT_LE(s.sink.frames.size(), 1u) << k;
   }
-  co::SdoClientTransfer t;
+  canopen::SdoClientTransfer t;
   t.begin_upload(0x1008, 0);
   ASSERT_EQ(s.run(t), Step::kDone) << t.failure();
   EXPECT_EQ(text(t), "ctracc-plantd CiA 402 drive");
@@ -232,10 +233,10 @@ TEST(SdoClientTransfer, RandomFramesOnBothSides) {
         f.data[0] &= 0x1F;  // an upload segment, random toggle, n and c
       }
       std::uint8_t node = 0;
-      co::SdoMessage m;
-      if (co::decode_sdo_response(f, node, m) != hal::protocol::DecodeStatus::kOk) continue;
+      canopen::SdoMessage m;
+      if (canopen::decode_sdo_response(f, node, m) != hal::protocol::DecodeStatus::kOk) continue;
       const Step st = t.on_response(m);
-      ASSERT_LE(t.size(), co::kMaxSdoTransferBytes);
+      ASSERT_LE(t.size(), canopen::kMaxSdoTransferBytes);
       if (st != Step::kSend) break;
     }
   }

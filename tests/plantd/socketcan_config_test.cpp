@@ -2,6 +2,7 @@
 // options; each bad fixture (and each bad variant below) is refused with FILE: key.path: reason;
 // `ctraccd --check-config` refuses a loop rate the bus cannot carry.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -17,7 +18,9 @@
 namespace ctracc::config {
 namespace {
 
-namespace ds = hal::protocol::cia402;
+using ::testing::HasSubstr;
+
+namespace cia402 = hal::protocol::cia402;
 
 const std::string kDir = CTRACC_SOURCE_DIR "/tests/fixtures/config/";
 
@@ -98,7 +101,7 @@ TEST(SocketCanConfig, TheEndToEndFixtureArrivesAsBusOptions) {
   ASSERT_EQ(c.hal.socketcan_bus_load.size(), 1u);
   EXPECT_TRUE(c.hal.socketcan_bus_load[0].ok);
   EXPECT_NEAR(c.hal.socketcan_bus_load[0].load.bits_per_tick, 715.4, 0.1);
-  EXPECT_NE(c.hal.socketcan_bus_load[0].message.find("vcan0"), std::string::npos);
+  EXPECT_THAT(c.hal.socketcan_bus_load[0].message, HasSubstr("vcan0"));
 }
 
 TEST(SocketCanConfig, EveryKeyOfTheFullFixture) {
@@ -134,9 +137,9 @@ TEST(SocketCanConfig, EveryKeyOfTheFullFixture) {
   EXPECT_DOUBLE_EQ(a.cia402.host_heartbeat_timeout_s, 0.1);
   EXPECT_EQ(a.cia402.consumer_subindex, 2);
   ASSERT_EQ(a.cia402.pdo.tpdos.size(), 2u);
-  EXPECT_EQ(ds::describe(ds::make_pdo_map(a.cia402.pdo.tpdos[0], true, 5)),
+  EXPECT_EQ(cia402::describe(cia402::make_pdo_map(a.cia402.pdo.tpdos[0], true, 5)),
             "TPDO1 0x185: statusword@0 position_actual@2 (6 bytes)");
-  EXPECT_EQ(ds::describe(ds::make_pdo_map(a.cia402.pdo.tpdos[1], true, 5)),
+  EXPECT_EQ(cia402::describe(cia402::make_pdo_map(a.cia402.pdo.tpdos[1], true, 5)),
             "TPDO3 0x3A5: torque_actual@2 (4 bytes)");
 
   const hal::SocketCanJointOptions& b = o.joints[1];
@@ -173,7 +176,7 @@ TEST(SocketCanConfig, EveryKeyOfTheFullFixture) {
 TEST(SocketCanConfig, BadFixturesNameTheKey) {
   const auto expect = [](const std::string& file, const std::string& part) {
     const std::string e = error_of(kDir + file);
-    EXPECT_NE(e.find(part), std::string::npos) << file << ": " << e;
+    EXPECT_THAT(e, HasSubstr(part)) << file << ": " << e;
     EXPECT_EQ(e.rfind(kDir + file + ": ", 0), 0u) << e;  // FILE: first
   };
   expect("socketcan_bad_bus_load.yaml", ": hal.socketcan: can0: ");
@@ -233,7 +236,7 @@ TEST(SocketCanConfig, BadValuesAreRefusedWithTheirKeyPath) {
   for (const auto& c : cases) {
     const Variant v(c.from, c.to);
     const std::string e = v.error();
-    EXPECT_NE(e.find(c.error), std::string::npos) << c.to << "\n -> " << e;
+    EXPECT_THAT(e, HasSubstr(c.error)) << c.to << "\n -> " << e;
     EXPECT_EQ(e.rfind(v.path() + ": ", 0), 0u) << e;
   }
 }
@@ -259,7 +262,7 @@ TEST(SocketCanConfig, CustomPdoLayoutErrors) {
   for (const auto& c : cases) {
     const Variant v("pdo: full,", c.to);
     const std::string e = v.error();
-    EXPECT_NE(e.find(c.error), std::string::npos) << c.to << "\n -> " << e;
+    EXPECT_THAT(e, HasSubstr(c.error)) << c.to << "\n -> " << e;
   }
 }
 
@@ -276,8 +279,7 @@ TEST(SocketCanConfig, CheckConfigRefusesARateTheBusCannotCarry) {
   };
   const auto [bad_status, bad] = run("socketcan_bad_bus_load.yaml");
   EXPECT_EQ(bad_status, 2) << bad;
-  EXPECT_NE(bad.find("141.3 % of the bus (limit 80 %, fits up to 1133 Hz)"), std::string::npos)
-      << bad;
+  EXPECT_THAT(bad, HasSubstr("141.3 % of the bus (limit 80 %, fits up to 1133 Hz)")) << bad;
   const auto [good_status, good] = run("socketcan_cia402.yaml");
   EXPECT_EQ(good_status, 0) << good;
 }

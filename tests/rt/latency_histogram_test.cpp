@@ -1,5 +1,6 @@
 #include "ctracc/rt/latency_histogram.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,6 +15,8 @@
 namespace ctracc::rt {
 namespace {
 
+using ::testing::HasSubstr;
+
 TEST(LatencyHistogram, RejectsInvalidOptions) {
   EXPECT_THROW(LatencyHistogram(LatencyHistogramOptions{0, 1000}), RtError);
   EXPECT_THROW(LatencyHistogram(LatencyHistogramOptions{-1, 1000}), RtError);
@@ -22,7 +25,7 @@ TEST(LatencyHistogram, RejectsInvalidOptions) {
     LatencyHistogram h(LatencyHistogramOptions{1, 1'000'000'000});
     FAIL() << "a billion bins accepted";
   } catch (const RtError& e) {
-    EXPECT_NE(std::string(e.what()).find("bins"), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("bins")) << e.what();
   }
   // A range that is not a multiple of the width gets a partial last bin.
   LatencyHistogram h(LatencyHistogramOptions{300, 1000});

@@ -1,5 +1,6 @@
 #include "ctracc/rt/periodic_timer.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,8 @@
 namespace ctracc::rt {
 namespace {
 
+using ::testing::HasSubstr;
+
 TEST(PeriodicTimer, AcceptsOnly250HzTo8kHz) {
   for (double rate : {249.9, 8000.1, 0.0, -1000.0, std::numeric_limits<double>::quiet_NaN(),
                       std::numeric_limits<double>::infinity()}) {
@@ -20,8 +23,8 @@ TEST(PeriodicTimer, AcceptsOnly250HzTo8kHz) {
       ADD_FAILURE() << "rate " << rate << " accepted";
     } catch (const RtError& e) {
       const std::string what = e.what();
-      EXPECT_NE(what.find("rate_hz"), std::string::npos) << what;
-      EXPECT_NE(what.find("250 Hz to 8000 Hz"), std::string::npos) << what;
+      EXPECT_THAT(what, HasSubstr("rate_hz"));
+      EXPECT_THAT(what, HasSubstr("250 Hz to 8000 Hz"));
     }
   }
   EXPECT_EQ(PeriodicTimer(PeriodicTimerOptions{250.0}).period_ns(), 4'000'000);

@@ -1,5 +1,6 @@
 #include "ctracc/telemetry/csv_log_file.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
@@ -20,6 +21,8 @@
 
 namespace ctracc::telemetry {
 namespace {
+
+using ::testing::HasSubstr;
 
 using testing::read_text;
 using testing::temp_path;
@@ -114,8 +117,8 @@ TEST(CsvLogFile, UnopenablePathNamesTheFileAndTheReason) {
     FAIL() << "opened " << path;
   } catch (const TelemetryError& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find(path), std::string::npos) << what;
-    EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
+    EXPECT_THAT(what, HasSubstr(path));
+    EXPECT_THAT(what, HasSubstr("No such file or directory"));
   }
 }
 
@@ -227,7 +230,7 @@ TEST(CsvLogFile, APipeThatIsNotReadTimesOutInsteadOfBlocking) {
 // the daemon would): append() reports it, the first error is kept, nothing crashes.
 TEST(CsvLogFile, WriteErrorWhileLoggingIsKeptAndReported) {
   const std::string path = temp_path("too-large.csv");
-  testing::FileSizeLimit limit(4096);
+  test::FileSizeLimit limit(4096);
   ASSERT_TRUE(limit.active());
   bool failed = false;
   std::string message;

@@ -1,5 +1,6 @@
 #include "ctracc/telemetry/log_writer.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sched.h>
 #include <spdlog/sinks/base_sink.h>
@@ -28,6 +29,8 @@
 
 namespace ctracc::telemetry {
 namespace {
+
+using ::testing::HasSubstr;
 
 using testing::complete_lines;
 using testing::read_text;
@@ -217,14 +220,14 @@ TEST(LogWriter, InvalidOptionsAndPathsAreRefusedAtSetUp) {
     writer.start();
     FAIL() << "started on " << options.path;
   } catch (const TelemetryError& e) {
-    EXPECT_NE(std::string(e.what()).find(options.path), std::string::npos) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr(options.path)) << e.what();
   }
 }
 
 // Disk full while running (here: a file-size limit): the loop keeps pushing, the summary carries
 // the error and the count of records that could not be written.
 TEST(LogWriter, IoErrorWhileRunningIsReportedAtStop) {
-  testing::FileSizeLimit limit(8192);
+  test::FileSizeLimit limit(8192);
   ASSERT_TRUE(limit.active());
   LogWriterOptions options;
   options.path = temp_path("full.csv");
@@ -302,7 +305,7 @@ bool eventually(Condition condition) {
 // writer thread logs it at once, then at most one summary per loss_report_period_s.
 TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   CapturedLog log;
-  testing::FileSizeLimit limit(8192);
+  test::FileSizeLimit limit(8192);
   ASSERT_TRUE(limit.active());
   LogWriterOptions options;
   options.path = temp_path("full-live.csv");
@@ -345,7 +348,7 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   const std::vector<std::string> lines = log.lines();
   for (std::size_t i = 1; i < lines.size(); ++i) {
     EXPECT_TRUE(starts_with(lines[i], "telemetry log " + options.path + ": "));
-    EXPECT_NE(lines[i].find(" more records lost in the last "), std::string::npos) << lines[i];
+    EXPECT_THAT(lines[i], HasSubstr(" more records lost in the last "));
   }
   EXPECT_NE(lines.back().find(std::to_string(summary.counters.lost) + " in all: "),
             std::string::npos)
@@ -375,7 +378,7 @@ TEST(LogWriter, RingFullLossIsLoggedWhileRunning) {
   ASSERT_FALSE(log.lines().empty());
   EXPECT_TRUE(starts_with(log.lines()[0], "telemetry log " + options.path + ": records lost: "))
       << log.lines()[0];
-  EXPECT_NE(log.lines()[0].find(" dropped at the ring (full or not running)"), std::string::npos)
+  EXPECT_THAT(log.lines()[0], HasSubstr(" dropped at the ring (full or not running)"))
       << log.lines()[0];
   writer.stop();
 }
@@ -409,7 +412,7 @@ TEST(LogWriter, APipeWhoseReaderExitsIsCountedLoss) {
   EXPECT_EQ(summary.counters.write_failed, summary.counters.queued);
   EXPECT_EQ(summary.counters.lost, 500u);
   ASSERT_FALSE(log.lines().empty());
-  EXPECT_NE(log.lines()[0].find("write: Broken pipe"), std::string::npos) << log.lines()[0];
+  EXPECT_THAT(log.lines()[0], HasSubstr("write: Broken pipe"));
 }
 
 // ENOSPC for real, as root: a 64 KiB tmpfs mounted in a private mount namespace of a child
@@ -486,11 +489,11 @@ TEST(LogWriter, AFullTmpfsIsCountedLossAndTheLogReadsBack) {
   EXPECT_EQ(lost, failed);
   EXPECT_EQ(rows, written) << "the reader reads exactly the rows counted written";
   EXPECT_EQ(lines, written + 1);
-  EXPECT_NE(error.find("/log.csv: write: No space left on device"), std::string::npos) << error;
+  EXPECT_THAT(error, HasSubstr("/log.csv: write: No space left on device"));
   EXPECT_EQ(bytes, 64u * 1024u) << "the disk is full to the last byte";
   // The write that filled the disk cut a row: the reader leaves it out and says so.
   EXPECT_EQ(warnings, 1u);
-  EXPECT_NE(warning.find(": the last row is cut short"), std::string::npos) << warning;
+  EXPECT_THAT(warning, HasSubstr(": the last row is cut short"));
 }
 
 // Logs of previous runs are kept (PATH.1 newest ... PATH.keep oldest); a log with no data row

@@ -1,5 +1,6 @@
 #include "ctracc/traj/quintic_move.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +11,8 @@
 
 namespace ctracc::traj {
 namespace {
+
+using ::testing::HasSubstr;
 
 Eigen::VectorXd vec(std::initializer_list<double> values) {
   Eigen::VectorXd v(static_cast<Eigen::Index>(values.size()));
@@ -203,16 +206,14 @@ TEST(QuinticMove, InvalidRequestsAreRefusedNamingTheJoint) {
     QuinticMove move(start, MoveBoundary::at_rest(vec({10.0, 0.0})), options);
     FAIL();
   } catch (const TrajectoryError& e) {
-    EXPECT_NE(std::string(e.what()).find("beyond max_duration_s 1 s"), std::string::npos)
-        << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("beyond max_duration_s 1 s")) << e.what();
   }
   try {  // the same with a moving goal: the search finds 34.6 s, beyond the maximum
     QuinticMove move(start, MoveBoundary{vec({10.0, 0.0}), vec({0.1, 0.0}), vec({0.0, 0.0})},
                      options);
     FAIL();
   } catch (const TrajectoryError& e) {
-    EXPECT_NE(std::string(e.what()).find("beyond max_duration_s 1 s"), std::string::npos)
-        << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr("beyond max_duration_s 1 s")) << e.what();
   }
   options.max_acceleration_rad_s2 = {0.2};
   try {  // already there but moving at 0.45 rad/s: accelerating to it at 0.2 rad/s² takes > 1 s
