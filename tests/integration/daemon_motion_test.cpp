@@ -127,8 +127,16 @@ TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
   EXPECT_EQ(m["short_window"], true);  // 1.5 s, less than the default period 2π s
 }
 
+// The moves below plan up to motion.max_velocity_rad_s, by default the URDF's 4 rad/s, which is
+// also the guard's default velocity limit: under the sanitizers a run of overruns (tens of
+// missed periods in a second) lets the simulated arm overshoot it, and the guard latches a
+// velocity fault (seen once: 4.42 rad/s on joint 2 during the move of the disable test). These
+// tests are about the reference and the disable, not the guard, so its limit is set above.
+constexpr const char* kGuardVelocityAboveTheMoves = "[8.0, 8.0]";
+
 TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
   DaemonYaml y;
+  y.velocity_limit_rad_s = kGuardVelocityAboveTheMoves;
   Daemon d("blend", y);
   ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
   ASSERT_EQ(d.process.command("enable")["state"], "holding");
@@ -140,7 +148,7 @@ TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
   ASSERT_TRUE(again.value("ok", false)) << again.dump();
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_TRUE(d.process.command("hold").value("ok", false));  // and a stop into that one
-  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10)) << d.process.file("stderr.txt");
   // Up to here; after the stop, disabled, the logged reference is the measured position.
   const double t_end = d.loop_time();
   const std::vector<Row> rows = d.stop_and_read_log();
@@ -174,11 +182,12 @@ TEST(DaemonMotion, DisableBrakesTheArmAndZeroTorqueDropsIt) {
     DaemonYaml y;
     y.disable_action = action;
     y.friction_and_disturbance = false;
+    y.velocity_limit_rad_s = kGuardVelocityAboveTheMoves;
     Daemon d("disable_" + action, y);
     ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
     d.process.command("enable");
-    ASSERT_TRUE(d.move({0.6, 0.5}).value("ok", false));
-    ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+    ASSERT_TRUE(d.move({0.6, 0.5}, 2.0).value("ok", false));  // a quintic: 2 rad/s at most
+    ASSERT_TRUE(d.process.wait_for_state("holding", 10)) << d.process.file("stderr.txt");
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const json at_rest = d.process.command("status");
     ASSERT_TRUE(d.process.command("disable").value("ok", false));
