@@ -208,23 +208,26 @@ std::string control_socket_path_problem(const std::string& path) {
 }
 
 // The approach to a trajectory's start is a reference like every other: within the motion
-// limits (docs/CONFIG.md, `motion`).
-static void check_approach_within_motion(const Config& c) {
-  const auto check = [&](const std::vector<double>& approach, const Eigen::VectorXd& motion,
-                         const char* key, const char* motion_key) {
+// limits (docs/CONFIG.md, `motion`). A limit the file gave must be; a default follows them down.
+static void fit_approach_within_motion(Config& c) {
+  const auto fit = [&](std::vector<double>& approach, bool given, const Eigen::VectorXd& motion,
+                       const char* key) {
     for (Eigen::Index i = 0; i < motion.size(); ++i) {
-      const double a = approach.size() == 1 ? approach[0] : approach[static_cast<std::size_t>(i)];
-      if (a > motion[i]) {
-        throw ConfigError(c.file, std::string("trajectory.approach.") + key,
-                          fmt::format("joint {}: {:g} is above motion.{} ({:g})", i + 1, a,
-                                      motion_key, motion[i]));
+      double& a = approach.size() == 1 ? approach[0] : approach[static_cast<std::size_t>(i)];
+      if (a <= motion[i]) continue;
+      if (given) {
+        throw ConfigError(
+            c.file, std::string("trajectory.approach.") + key,
+            fmt::format("joint {}: {:g} is above motion.{} ({:g})", i + 1, a, key, motion[i]));
       }
+      a = motion[i];
     }
+    c.values[std::string("trajectory.approach.") + key] = detail::vector_text(approach);
   };
-  check(c.trajectory.approach.max_velocity_rad_s, c.motion.max_velocity_rad_s, "max_velocity_rad_s",
-        "max_velocity_rad_s");
-  check(c.trajectory.approach.max_acceleration_rad_s2, c.motion.max_acceleration_rad_s2,
-        "max_acceleration_rad_s2", "max_acceleration_rad_s2");
+  fit(c.trajectory.approach.max_velocity_rad_s, c.trajectory.approach_velocity_given,
+      c.motion.max_velocity_rad_s, "max_velocity_rad_s");
+  fit(c.trajectory.approach.max_acceleration_rad_s2, c.trajectory.approach_acceleration_given,
+      c.motion.max_acceleration_rad_s2, "max_acceleration_rad_s2");
 }
 
 Config load_config_file(const std::string& path) {
@@ -250,8 +253,9 @@ Config load_config_file(const std::string& path) {
       detail::read_safety(root.map("safety"), c.nominal, c.loop.rate_hz, c.hal.type, can_brake);
   // With brakes the drives start unpowered, their brakes closed, until `enable`.
   c.hal.socketcan.enable_at_start = c.safety.disable_action != safety::DisableAction::kBrake;
-  c.motion = detail::read_motion(root.map("motion"), c.nominal);
-  check_approach_within_motion(c);
+  c.motion =
+      detail::read_motion(root.map("motion"), c.nominal, c.safety.guard.velocity_limit_rad_s);
+  fit_approach_within_motion(c);
   c.teach = detail::read_teach(root.map("teach"), c.safety.guard);
   // The configured trajectory within the reference limits (ctraccd checks it again when it
   // starts; a hold where the robot is has nothing to check).

@@ -37,7 +37,10 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
                          bool hal_can_brake);
 
 /// `motion`: the reference limits (defaults from the URDF's <limit velocity>).
-MotionConfig read_motion(YamlMap m, const model::Chain& chain);
+/// Defaults below the guard's velocity limits (safety.velocity_limit_rad_s), and refused at or
+/// above them.
+MotionConfig read_motion(YamlMap m, const model::Chain& chain,
+                         const Eigen::VectorXd& guard_velocity_rad_s);
 
 /// `teach`: the teach torque, its walls inside `guard`'s position limits.
 TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard);

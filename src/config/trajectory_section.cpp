@@ -148,7 +148,8 @@ TrajectoryConfig read_trajectory(YamlMap m, std::size_t n,
     m.record("period_s", "");
   }
   YamlMap approach = m.map("approach");
-  // 1 rad/s: the default trajectory (the paper's) starts at 0.6 rad/s, which the move must reach.
+  // 1 rad/s: the default trajectory (the paper's) starts at 0.6 rad/s, which the move must reach
+  // (lowered to the motion limits where they are lower: the config loader).
   const Eigen::VectorXd vmax =
       approach.vector("max_velocity_rad_s", index, Eigen::VectorXd::Constant(index, 1.0));
   const Eigen::VectorXd amax =
@@ -157,6 +158,8 @@ TrajectoryConfig read_trajectory(YamlMap m, std::size_t n,
     if (!(vmax[i] > 0.0)) approach.fail("max_velocity_rad_s", "every limit must be positive");
     if (!(amax[i] > 0.0)) approach.fail("max_acceleration_rad_s2", "every limit must be positive");
   }
+  t.approach_velocity_given = approach.has("max_velocity_rad_s");
+  t.approach_acceleration_given = approach.has("max_acceleration_rad_s2");
   t.approach.max_velocity_rad_s.assign(vmax.data(), vmax.data() + index);
   t.approach.max_acceleration_rad_s2.assign(amax.data(), amax.data() + index);
   // traj::QuinticMove needs 0 < min_duration_s <= max_duration_s (600 s, not configurable).

@@ -104,6 +104,46 @@ TEST_F(StartChecks, TheApproachStaysWithinTheMotionLimits) {
             "no error");
 }
 
+// A move plans to cruise at motion.max_velocity_rad_s: at the guard's own limit one overshoot
+// latches a velocity fault, so motion stays below it. By default 80 % of it: 3.2 of the URDF's
+// 4 rad/s, 1.6 of 2 rad/s.
+TEST_F(StartChecks, MovesStayBelowTheGuardsVelocityLimit) {
+  Config c = load_config_file(dir_.write("defaults.yaml", two_link_yaml()));
+  EXPECT_EQ(c.safety.guard.velocity_limit_rad_s, Eigen::Vector2d(4.0, 4.0));
+  EXPECT_EQ(c.motion.max_velocity_rad_s, Eigen::Vector2d(0.8 * 4.0, 0.8 * 4.0));
+  EXPECT_EQ(c.values.at("motion.max_velocity_rad_s"), "[3.2000000000000002, 3.2000000000000002]");
+  c = load_config_file(
+      dir_.write("guard.yaml", two_link_yaml("safety: {velocity_limit_rad_s: [2, 10]}\n")));
+  EXPECT_EQ(c.motion.max_velocity_rad_s, Eigen::Vector2d(0.8 * 2.0, 0.8 * 10.0));
+
+  EXPECT_EQ(error(two_link_yaml("motion: {max_velocity_rad_s: 4}\n")),
+            "motion.max_velocity_rad_s: joint 1: 4 is not below safety.velocity_limit_rad_s (4): "
+            "a move cruising at the guard's limit latches a velocity fault on its first overshoot "
+            "(default: 80 % of it) (line 6)");
+  EXPECT_EQ(error(two_link_yaml("safety: {velocity_limit_rad_s: [5, 3]}\n"
+                                "motion: {max_velocity_rad_s: 3.5}\n")),
+            "motion.max_velocity_rad_s: joint 2: 3.5 is not below safety.velocity_limit_rad_s (3): "
+            "a move cruising at the guard's limit latches a velocity fault on its first overshoot "
+            "(default: 80 % of it) (line 7)");
+  EXPECT_EQ(error(two_link_yaml("motion: {max_velocity_rad_s: 3.99}\n")), "no error");
+}
+
+// The approach's defaults (1 rad/s, 1 rad/s²) follow lower motion limits down; limits the file
+// gives are refused above them (above).
+TEST_F(StartChecks, TheApproachsDefaultsFollowLowerMotionLimits) {
+  Config c = load_config_file(
+      dir_.write("low.yaml", two_link_yaml("trajectory: {type: hold}\n"
+                                           "motion: {max_velocity_rad_s: [0.25, 2], "
+                                           "max_acceleration_rad_s2: [3, 0.5]}\n")));
+  EXPECT_EQ(c.trajectory.approach.max_velocity_rad_s, (std::vector<double>{0.25, 1.0}));
+  EXPECT_EQ(c.trajectory.approach.max_acceleration_rad_s2, (std::vector<double>{1.0, 0.5}));
+  EXPECT_EQ(c.values.at("trajectory.approach.max_velocity_rad_s"), "[0.25, 1]");
+  EXPECT_EQ(c.values.at("trajectory.approach.max_acceleration_rad_s2"), "[1, 0.5]");
+  // Below the paper trajectory's own start velocity (0.6 rad/s), the trajectory is refused.
+  EXPECT_THAT(error(two_link_yaml("motion: {max_velocity_rad_s: 0.5}\n")),
+              ::testing::HasSubstr("trajectory: breaks a limit: joint1 at t = 0 s: velocity 0.6"));
+}
+
 // The configured trajectory within the reference limits: the paper's qd1 = 0.5 cos t + 0.2 sin 3t
 // has q̈d1 = -0.5 cos t - 1.8 sin 3t, which peaks at 2.2349 rad/s² (t = 0.5086 s) and first
 // passes 2 at t = 0.339 s (sampled at the loop's 1 kHz).

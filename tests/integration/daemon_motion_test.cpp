@@ -127,17 +127,8 @@ TEST(DaemonMotion, AMoveReachesItsTargetInTheRequestedTime) {
   EXPECT_EQ(m["short_window"], true);  // 1.5 s, less than the default period 2π s
 }
 
-// The moves below plan up to motion.max_velocity_rad_s, by default the URDF's 4 rad/s, which is
-// also the guard's default velocity limit: under the sanitizers a run of overruns (tens of
-// missed periods in a second) lets the simulated arm overshoot it, and the guard latches a
-// velocity fault (seen once: 4.42 rad/s on joint 2 during the move of the disable test). These
-// tests are about the reference and the disable, not the guard, so its limit is set above.
-constexpr const char* kGuardVelocityAboveTheMoves = "[8.0, 8.0]";
-
 TEST(DaemonMotion, AMoveIntoARunningMoveNeverMakesTheReferenceJump) {
-  DaemonYaml y;
-  y.velocity_limit_rad_s = kGuardVelocityAboveTheMoves;
-  Daemon d("blend", y);
+  Daemon d("blend", DaemonYaml{});
   ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
   ASSERT_EQ(d.process.command("enable")["state"], "holding");
   const double t_first_move = d.loop_time();
@@ -182,7 +173,6 @@ TEST(DaemonMotion, DisableBrakesTheArmAndZeroTorqueDropsIt) {
     DaemonYaml y;
     y.disable_action = action;
     y.friction_and_disturbance = false;
-    y.velocity_limit_rad_s = kGuardVelocityAboveTheMoves;
     Daemon d("disable_" + action, y);
     ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
     d.process.command("enable");
@@ -246,7 +236,7 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
   EXPECT_EQ(d.move({0.1, 4.0})["error"],
             "move: joint 2 target 4 rad is outside the position limits [-3.14, 3.14]");
   EXPECT_EQ(d.request({{"cmd", "move"}, {"to", {0.1, 0.1}}, {"max_velocity_rad_s", 9.0}})["error"],
-            "move: max_velocity_rad_s of joint 1 must be in (0, 4] (motion.max_velocity_rad_s)");
+            "move: max_velocity_rad_s of joint 1 must be in (0, 3.2] (motion.max_velocity_rad_s)");
   const json fast = d.move({1.5, -1.5}, 0.1);
   EXPECT_NE(fast.value("error", "")
                 .find("would exceed motion.max_velocity_rad_s or "

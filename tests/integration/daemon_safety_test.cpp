@@ -152,18 +152,21 @@ TEST(DaemonSafety, ReloadStormAgainstATrackingArm) {
 }
 
 TEST(DaemonSafety, AReloadRacingAFaultKeepsTheLatch) {
-  // The velocity limit latches once the arm moves; reloads keep arriving around that moment.
+  // A shove on joint 1 (2000 N m from outside, against the 250 N m the drive has) at 0.5 s of
+  // plant time drives it past the guard's 4 rad/s; reloads keep arriving around that moment.
   const std::string dir = temp_dir("reload_vs_fault");
   const std::string config = dir + "/ctracc.yaml";
   DaemonYaml a, b;
-  a.velocity_limit_rad_s = "0.5";
+  a.extra_sim =
+      "    external_torque:\n      - {joint: 1, torque_Nm: 2000, start_s: 0.5, end_s: 1}\n";
   b = a;
   b.kv = 390;
   ctracc::test::write_daemon_yaml(config, a);
   DaemonProcess d(config, dir, {"--enable"});
   ASSERT_TRUE(d.wait_for([](const json& s) { return s.contains("state"); }, 30).is_object());
   bool faulted = false;
-  for (int k = 0; k < 400 && !faulted; ++k) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (int k = 0; !faulted && std::chrono::steady_clock::now() < give_up; ++k) {
     ctracc::test::write_daemon_yaml(config, k % 2 ? a : b);
     d.command("reload");
     const json s = d.command("status");
@@ -277,10 +280,13 @@ TEST(DaemonSafety, AReloadIsAllOrNothingAndSaysWhatChanged) {
   ctracc::test::write_daemon_yaml(config, c);
   reply = d.command("reload");
   ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
-  EXPECT_EQ(reply["applied"], json({"controller.kp", "safety.velocity_limit_rad_s"}));
+  // The moves' limit follows the guard's down (80 % of it by default).
+  EXPECT_EQ(reply["applied"],
+            json({"controller.kp", "motion.max_velocity_rad_s", "safety.velocity_limit_rad_s"}));
   EXPECT_EQ(reply["theta"], "kept");
   const json s = d.command("status");
   EXPECT_EQ(s["limits"]["velocity_limit_rad_s"], json({3.0, 4.0})) << s.dump();
+  EXPECT_EQ(s["motion"]["max_velocity_rad_s"], json({0.8 * 3.0, 0.8 * 4.0})) << s.dump();
   EXPECT_EQ(s["reloads"]["applied"], 3);
   EXPECT_EQ(s["reloads"]["refused"], 1);
   d.signal(SIGTERM);

@@ -37,7 +37,7 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   std::filesystem::create_directories(dir);
   const std::string config = dir + "/ctracc.yaml";
   // Three configurations a reload alternates between: two controllers (and teach torques), and
-  // limits tight enough (0.3 rad/s) that the tracking arm faults.
+  // a tracking-error limit tight enough (5 mrad) that the tracking or moving arm faults.
   DaemonYaml a;
   a.telemetry_decimation = 50;
   DaemonYaml b = a;
@@ -45,7 +45,7 @@ TEST(DaemonSoak, RandomCommandsReloadsAndFaultsLoseNothing) {
   b.tracking_error_limit_rad = 0.45;
   b.extra_sections = "teach:\n  damping_Nms: 3\n  wall_margin_rad: 0.2\n";  // teach reloads
   DaemonYaml c = a;
-  c.velocity_limit_rad_s = "0.3";
+  c.tracking_error_limit_rad = 0.005;
   const DaemonYaml* configs[3] = {&a, &b, &c};
   ctracc::test::write_daemon_yaml(config, a);
 

@@ -54,6 +54,10 @@ struct TrajectoryConfig {
   Eigen::VectorXd hold_position;             ///< type hold; empty = hold where the robot is
   std::optional<double> period_s;            ///< for the eq. (24) metrics; default: derived
   traj::QuinticMoveOptions approach;         ///< limits of the move to the start
+  /// The file gave approach.max_velocity_rad_s / max_acceleration_rad_s2; absent, they are
+  /// 1 (rad/s, rad/s²) or the motion limits where those are lower.
+  bool approach_velocity_given = false;
+  bool approach_acceleration_given = false;
 };
 
 /// `hal.sim`: the in-process simulated plant.
@@ -97,8 +101,8 @@ struct SafetyConfig {
 /// `motion`: the limits every reference is planned or checked with (moves, stops), below the
 /// guard's, which latch a fault.
 struct MotionConfig {
-  Eigen::VectorXd max_velocity_rad_s;       ///< default: the URDF's <limit velocity>, else 1
-  Eigen::VectorXd max_acceleration_rad_s2;  ///< default 2
+  Eigen::VectorXd max_velocity_rad_s;       ///< default: 80 % of the guard's, else 1; below it
+  Eigen::VectorXd max_acceleration_rad_s2;  ///< default 4
   double stop_max_s = 10.0;                 ///< the longest a stop's deceleration may take
 };
 
