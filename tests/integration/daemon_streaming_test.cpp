@@ -45,6 +45,7 @@ std::string temp_dir(const std::string& name) {
 // a few ms: a 50 ms delay (timeout 50 ms + 3 intervals) keeps a lock-step client at 1 kHz on
 // time; the default 15 ms is for a real-time client.
 constexpr double kDelay = 0.05;
+constexpr double kLoopPeriod_s = 0.001;  // loop.rate_hz 1000 (DaemonYaml)
 const std::string kStreamingSection = "streaming:\n  delay_s: 0.05\n";
 
 struct Daemon {
@@ -78,6 +79,12 @@ struct StreamResult {
   double max_q_error = 0.0;   // |q measured - q sent|, rad, over the replies
   double max_qd_lag = 0.0;    // |q_d of the reply - q sent|, rad
   double max_tracking = 0.0;  // |q - q_d| within one reply, rad
+  // How far the loop's clock fell behind the client's, s: the setpoint's time since the first
+  // less the loop time of the tick that took it since the first's tick (overruns on a loaded
+  // machine).
+  double max_clock_slip_s = 0.0;
+  // max over the replies of max_qd_lag less the lag the reply's own tick explains (below), rad.
+  double max_lag_beyond_expected = -1.0;
   bool streaming_seen = false;
 };
 
@@ -95,6 +102,9 @@ StreamResult stream_circle(StreamClient& client, double rate_hz, double duration
   const std::int64_t t0 = now_ns();
   const auto samples = static_cast<std::size_t>(duration_s * rate_hz);
   std::uint64_t answered = 0;
+  double first_loop_time_s = 0.0;  // of the tick that took the first setpoint
+  // The circle's speed is at most 6.6 r / T per joint (rad/s).
+  const double max_speed = 6.6 * radius / period;
   const auto take = [&](const StateMessage& s) {
     if (s.status == StreamStatus::kRefused) {
       r.refusal = s.reason;
@@ -103,10 +113,21 @@ StreamResult stream_circle(StreamClient& client, double rate_hz, double duration
     EXPECT_EQ(s.applied_sequence, answered + 1);  // in order, one reply per setpoint
     answered = s.applied_sequence;
     r.streaming_seen = r.streaming_seen || s.state == ArmState::kStreaming;
+    if (answered == 1) first_loop_time_s = s.loop_time_s;
+    // The reference runs on the loop's clock, kDelay behind the setpoints: the reply's q_d is
+    // the circle at (loop time since the first setpoint's tick) − kDelay, and the setpoint it
+    // answers is the circle at its own time, `slip` + kDelay later (and one tick, which of two
+    // ticks took the first setpoint).
+    const double setpoint_time_s = static_cast<double>(answered - 1) / rate_hz;
+    const double slip_s = setpoint_time_s - (s.loop_time_s - first_loop_time_s);
+    r.max_clock_slip_s = std::max(r.max_clock_slip_s, slip_s);
+    const double explained = max_speed * (kDelay + std::max(slip_s, 0.0) + kLoopPeriod_s);
     const std::vector<double>& setpoint = sent.at(answered - 1);
     for (std::size_t j = 0; j < setpoint.size(); ++j) {
+      const double lag = std::abs(s.qd[j] - setpoint[j]);
       r.max_q_error = std::max(r.max_q_error, std::abs(s.q[j] - setpoint[j]));
-      r.max_qd_lag = std::max(r.max_qd_lag, std::abs(s.qd[j] - setpoint[j]));
+      r.max_qd_lag = std::max(r.max_qd_lag, lag);
+      r.max_lag_beyond_expected = std::max(r.max_lag_beyond_expected, lag - explained);
       r.max_tracking = std::max(r.max_tracking, std::abs(s.q[j] - s.qd[j]));
     }
     return true;
@@ -142,19 +163,21 @@ TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
     EXPECT_EQ(r.sent, static_cast<std::size_t>(3 * rate));
     EXPECT_TRUE(r.streaming_seen);
     // The circle's speed is at most 6.6 r / T = 0.66 rad/s, and the reference follows the
-    // setpoints kDelay behind their time stamps (streaming.delay_s; docs/STREAMING.md): the
-    // reply's q_d, from the tick that took the setpoint, lags it by 0.66 rad/s × 50 ms, 33 mrad,
-    // and by up to 5 ms more where the loop's clock slipped (an overrun on a loaded machine);
-    // the arm follows the reference within the law's tracking error (a fraction of a mrad
-    // idle at kp 40000 with the nominal model off the plant; 16 mrad seen beside a build).
-    EXPECT_LT(r.max_qd_lag, 0.66 * (kDelay + 0.005)) << rate << " Hz";
+    // setpoints kDelay behind their time stamps on the loop's clock (streaming.delay_s;
+    // docs/STREAMING.md): the reply's q_d, from the tick that took the setpoint, lags it by
+    // 0.66 rad/s × 50 ms, 33 mrad, and by 0.66 rad/s times what the loop's clock slipped by then
+    // (overruns on a loaded machine; 8.7 ms seen under ctest -j4), which each reply's loop time
+    // tells (stream_circle). The arm follows the reference within the law's tracking error (a
+    // fraction of a mrad idle at kp 40000 with the nominal model off the plant; 16 mrad seen
+    // beside a build).
+    EXPECT_LE(r.max_lag_beyond_expected, 0.0) << rate << " Hz";
     EXPECT_GT(r.max_qd_lag, 0.66 * kDelay * 0.5) << rate << " Hz";  // it does lag by the delay
     EXPECT_LT(r.max_tracking, 0.03) << rate << " Hz";
     EXPECT_LT(r.max_q_error, r.max_qd_lag + r.max_tracking + 1e-9) << rate << " Hz";
     std::printf(
         "[ streaming %4.0f Hz ] %zu setpoints: max |qd - q_sent| %.5f rad, max |q - qd| "
-        "%.5f rad, max |q - q_sent| %.5f rad\n",
-        rate, r.sent, r.max_qd_lag, r.max_tracking, r.max_q_error);
+        "%.5f rad, max |q - q_sent| %.5f rad, loop clock slipped %.1f ms at most\n",
+        rate, r.sent, r.max_qd_lag, r.max_tracking, r.max_q_error, 1e3 * r.max_clock_slip_s);
     const StateMessage ended = client.end();
     EXPECT_EQ(ended.status, StreamStatus::kRefused);
     EXPECT_EQ(ended.reason, "the client ended the stream");
@@ -208,7 +231,8 @@ TEST(DaemonStreaming, SetpointsThatJumpOrLeaveTheLimitsAreRefusedAndTheArmHolds)
   Daemon d("limits");
   d.enable();
   {
-    // A jump of 0.1 rad in 10 ms is 10 rad/s, beyond the 4 rad/s of the URDF.
+    // A jump of 0.1 rad in 10 ms is 10 rad/s, beyond the 3.2 rad/s of motion (by default 80 %
+    // of the URDF's 4 rad/s).
     StreamClient client(d.stream_path());
     std::vector<double> q = client.initial_state().qd;
     const std::int64_t t0 = now_ns();
@@ -220,7 +244,7 @@ TEST(DaemonStreaming, SetpointsThatJumpOrLeaveTheLimitsAreRefusedAndTheArmHolds)
     const StateMessage s = client.receive(std::chrono::milliseconds(500));
     EXPECT_EQ(s.status, StreamStatus::kRefused);
     EXPECT_THAT(s.reason, HasSubstr("setpoint 2: joint2: velocity 10 rad/s (from the position "
-                                    "step) beyond motion.max_velocity_rad_s 4"))
+                                    "step) beyond motion.max_velocity_rad_s 3.2"))
         << s.reason;
     EXPECT_THROW(client.receive(std::chrono::milliseconds(500)),
                  ctracc::client::StreamClosedError);  // and the socket closes
