@@ -34,6 +34,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 # The CAN interfaces' bit rate and controller state over rtnetlink (hal/can/interface_info.cpp).
 pkg_check_modules(SOCKETCAN REQUIRED IMPORTED_TARGET libsocketcan)
+# ctracc-scope's HTTP server (Debian's libcpp-httplib-dev, the compiled library).
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # Modules, in dependency order (docs/ARCHITECTURE.md, "Modules"). Sources of `hal` and `sim` live in the
 # top-level folders of the same name; their headers, like every module's, in include/ctracc/<module>/.
@@ -49,6 +51,7 @@ add_subdirectory(hal)
 add_subdirectory(sim)
 add_subdirectory(src/config)
 add_subdirectory(src/app)
+add_subdirectory(src/scope)
 
 if(CTRACC_BUILD_TESTS)
   enable_testing()

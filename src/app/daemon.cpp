@@ -781,8 +781,10 @@ traj::ReferenceLimits Daemon::stream_limits() const {
 }
 
 nlohmann::json Daemon::status_json() const {
-  const LoopView v = snapshot_.read();
-  const rt::LoopStatisticsSnapshot st = stats_.snapshot();
+  return status_reply(snapshot_.read(), stats_.snapshot());
+}
+
+nlohmann::json Daemon::status_reply(const LoopView& v, const rt::LoopStatisticsSnapshot& st) const {
   const hal::BusCounters bc = bus_->counters();
   nlohmann::json drives = nlohmann::json::array();
   nlohmann::json links = nlohmann::json::array();
@@ -903,7 +905,8 @@ void Daemon::record_command(const nlohmann::json& request, const nlohmann::json&
     if (!request.is_object() || !request.contains("cmd") || !request["cmd"].is_string()) return;
     const std::string cmd = request["cmd"].get<std::string>();
     // Queries change nothing: only what an operator did is an event.
-    if (cmd == "status" || cmd == "stats" || cmd == "dump" || cmd == "events") return;
+    if (cmd == "status" || cmd == "stats" || cmd == "metrics" || cmd == "dump" || cmd == "events")
+      return;
     std::vector<std::pair<std::string, std::string>> fields{{"COMMAND", cmd}};
     std::string who = "a client in the process";
     const auto peer = request.find("peer");
@@ -962,6 +965,7 @@ nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
     if (cmd == "reload") return reload();
     std::lock_guard<std::mutex> lock(control_mutex_);
     if (cmd == "status" || cmd == "stats") return status_json();
+    if (cmd == "metrics") return metrics_json();
     if (cmd == "enable") return enable();
     if (cmd == "hold") return hold();
     if (cmd == "teach") return teach();

@@ -257,6 +257,11 @@ void EventLog::drain() {
   while (ring_.try_pop(record)) {
     const LoopEvent e = decode_loop_event(record.data());
     const bool emcy = e.kind == LoopEventKind::kDrive && e.drive.kind == hal::BusEventKind::kEmcy;
+    if (e.kind == LoopEventKind::kFault) {
+      const auto cause = static_cast<std::size_t>(e.fault.cause);
+      if (cause < faults_by_cause_.size())
+        faults_by_cause_[cause].fetch_add(1, std::memory_order_relaxed);
+    }
     emit(describe_loop_event(e, joints_, options_.interfaces), emcy ? &e.drive : nullptr);
   }
 }
@@ -303,6 +308,13 @@ void EventLog::emit(EventRecord r, const hal::BusEvent* emcy) {
   } else {
     spdlog::info("{}", line);
   }
+}
+
+std::array<std::uint64_t, safety::kFaultCauseCount> EventLog::faults_by_cause() const noexcept {
+  std::array<std::uint64_t, safety::kFaultCauseCount> out{};
+  for (std::size_t c = 0; c < out.size(); ++c)
+    out[c] = faults_by_cause_[c].load(std::memory_order_relaxed);
+  return out;
 }
 
 std::vector<std::vector<EmcyRecord>> EventLog::emcy_history() const {

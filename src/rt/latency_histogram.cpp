@@ -19,6 +19,16 @@ void add_relaxed(std::atomic<V>& a, V v) noexcept {
 }
 }  // namespace
 
+std::uint64_t LatencySnapshot::count_below(std::int64_t edge_ns) const noexcept {
+  if (bins.empty() || bin_width_ns <= 0 || edge_ns <= 0) return 0;
+  const std::size_t regular = bins.size() - 1;  // the overflow bin is last
+  const auto whole = static_cast<std::size_t>(
+      std::min<std::int64_t>(edge_ns / bin_width_ns, static_cast<std::int64_t>(regular)));
+  std::uint64_t n = 0;
+  for (std::size_t k = 0; k < whole; ++k) n += bins[k];
+  return n;
+}
+
 std::int64_t LatencySnapshot::percentile_ns(double p) const noexcept {
   if (count == 0 || bins.empty() || !(p > 0.0)) {
     return 0;

@@ -35,3 +35,7 @@ add_dependencies(test_integration_daemon_events ctraccd ctraccctl)
 ctracc_add_test(test_integration_daemon_watch SOURCES daemon_watch_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 300)
 add_dependencies(test_integration_daemon_watch ctraccd ctraccctl)
+# ctracc-scope with real clients: HTTP (cpp-httplib's client) and Debian's Prometheus server.
+ctracc_add_test(test_integration_scope SOURCES scope_test.cpp
+                LIBS nlohmann_json::nlohmann_json PkgConfig::HTTPLIB LABELS integration TIMEOUT 300)
+add_dependencies(test_integration_scope ctraccd ctracc-scope)

@@ -96,6 +96,10 @@ class Daemon final : public ControlHandler {
   /// The robot's joint names (any thread).
   std::vector<std::string> joint_names() const;
   nlohmann::json status_json() const;
+  /// status_json() and, from the same snapshot, the loop's histograms as cumulative buckets and
+  /// the faults latched since start by cause (docs/OPERATIONS.md, "metrics"; ctracc-scope's
+  /// /metrics; src/app/daemon_metrics.cpp).
+  nlohmann::json metrics_json() const;
   nlohmann::json dump_json() const;
   /// {"ok": true, "events": [...], "lost": n}: the events after sequence `after`, at most `max`.
   nlohmann::json events_json(const nlohmann::json& request) const;
@@ -113,6 +117,7 @@ class Daemon final : public ControlHandler {
   nlohmann::json track();
   nlohmann::json play(const nlohmann::json& request);
   // The refusal of a trajectory command outside holding (null when holding).
+  nlohmann::json status_reply(const LoopView& v, const rt::LoopStatisticsSnapshot& st) const;
   nlohmann::json refuse_unless_holding(const LoopView& v, const char* name) const;
   // Checks `trajectory` against the reference limits, plans its approach from the held
   // position and hands both to the loop (track, play).

@@ -19,6 +19,7 @@
 
 #include "ctracc/app/loop_event.hpp"
 #include "ctracc/rt/spsc_ring.hpp"
+#include "ctracc/safety/fault.hpp"
 
 namespace ctracc::app {
 
@@ -86,6 +87,9 @@ class EventLog {
   std::vector<EventRecord> since(std::uint64_t after, std::size_t max) const;
   /// Loop events lost to a full ring.
   std::uint64_t lost() const noexcept { return ring_.counters().overflows; }
+  /// Faults latched since start, by cause (indexed by safety::FaultCause), as the fault events
+  /// came through the ring (one lost to a full ring is not counted, but is in lost()).
+  std::array<std::uint64_t, safety::kFaultCauseCount> faults_by_cause() const noexcept;
 
  private:
   void run();
@@ -104,6 +108,7 @@ class EventLog {
   std::deque<EventRecord> history_;
   std::vector<std::deque<EmcyRecord>> emcy_;  ///< per joint
   std::uint64_t sequence_ = 0;
+  std::array<std::atomic<std::uint64_t>, safety::kFaultCauseCount> faults_by_cause_{};
   std::atomic<bool> stopping_{false};
   std::thread thread_;
 };

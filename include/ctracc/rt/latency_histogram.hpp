@@ -46,6 +46,9 @@ struct LatencySnapshot {
   /// smallest value, capped at max_ns. An upper bound of the exact sample percentile, at most one
   /// bin width above it; max_ns when that value is in the overflow bin. 0 when count == 0.
   std::int64_t percentile_ns(double p) const noexcept;
+  /// The values in the bins wholly below `edge_ns` (all of them from range_ns on, but the
+  /// overflow bin's): exactly the values < edge_ns when edge_ns is a multiple of bin_width_ns.
+  std::uint64_t count_below(std::int64_t edge_ns) const noexcept;
 };
 
 /// Histogram of nanosecond durations; record() is rt-safe, snapshot() is for other threads.
