@@ -79,6 +79,22 @@ TEST(LatencyHistogram, OverflowBinAndExactMax) {
   EXPECT_DOUBLE_EQ(s.mean_ns, (998.0 * 5500 + 250'000 + 7'000'000) / 1000.0);
 }
 
+// What a Prometheus bucket le="edge" is built from: the values below the edge, exactly at the
+// bins' edges; an edge inside a bin counts only the bins wholly below it; the overflow bin never.
+TEST(LatencyHistogram, CountBelowAnEdgeCountsTheBinsWhollyBelowIt) {
+  LatencyHistogram h(LatencyHistogramOptions{1000, 10'000});  // bins of 1 µs up to 10 µs
+  for (const std::int64_t v : {0, 999, 1000, 4999, 5000, 9999, 10'000, 50'000}) h.record(v);
+  const LatencySnapshot s = h.snapshot();
+  EXPECT_EQ(s.count_below(0), 0u);
+  EXPECT_EQ(s.count_below(1000), 2u);    // 0 and 999, not 1000
+  EXPECT_EQ(s.count_below(1500), 2u);    // 1000 is in the bin [1000, 2000), not wholly below
+  EXPECT_EQ(s.count_below(5000), 4u);    // + 1000, 4999
+  EXPECT_EQ(s.count_below(10'000), 6u);  // + 5000, 9999; 10 000 and 50 000 overflow
+  EXPECT_EQ(s.count_below(1'000'000), 6u);
+  EXPECT_EQ(s.count, 8u);
+  EXPECT_EQ(LatencySnapshot{}.count_below(1000), 0u);
+}
+
 TEST(LatencyHistogram, NegativeValuesCountInTheFirstBinAndTheMin) {
   LatencyHistogram h(LatencyHistogramOptions{100, 1000});
   h.record(-50);
