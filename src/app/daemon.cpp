@@ -460,6 +460,14 @@ nlohmann::json Daemon::start_motion(MotionRequest& request, const char* name) {
                                        : ""));
   }
   if (changes.motion_refusal == MotionRefusal::kLimits) {
+    // No duration asked: no quintic from the arm's velocity and acceleration now (a running
+    // move's) keeps within the limits at any duration; `hold` first brings it to rest.
+    if (!(request.duration_s > 0.0)) {
+      return error_reply(
+          "no move from where the arm is, at its velocity and acceleration now, keeps within "
+          "motion.max_velocity_rad_s and motion.max_acceleration_rad_s2 (hold first, or ask "
+          "for higher limits)");
+    }
     return error_reply(fmt::format(
         "a move of {:g} s from where the arm is would exceed motion.max_velocity_rad_s or "
         "motion.max_acceleration_rad_s2 (give a longer --duration, or none)",

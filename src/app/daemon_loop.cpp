@@ -33,7 +33,8 @@ DaemonLoop::DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatisti
       options_(std::move(options)),
       machine_(options_.machine),
       hold_(bus.dof()),
-      move_(bus.dof()),
+      move_a_(bus.dof()),
+      move_b_(bus.dof()),
       stop_(bus.dof()),
       segment_a_(bus.dof()),
       segment_b_(bus.dof()) {
@@ -126,25 +127,27 @@ void DaemonLoop::start_motion(MotionRequest& request, LoopChanges& changes,
   if (request.kind == MotionRequest::Kind::kMove) {
     // From the reference's state at this tick: a move while moving continues without a jump.
     sample_now(loop_t);
+    traj::RestQuintic& plan = move_ == &move_a_ ? move_b_ : move_a_;  // not the running one
     bool within = false;
     if (request.duration_s > 0.0) {
       traj::RestQuinticLimits fixed = request.limits;
       fixed.min_duration_s = request.duration_s;
       fixed.max_duration_s = request.duration_s;
-      within = move_.plan_to(now_q_, now_dq_, now_ddq_, request.target, fixed);
+      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, fixed);
     } else {
-      within = move_.plan_to(now_q_, now_dq_, now_ddq_, request.target, request.limits);
+      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, request.limits);
     }
     if (!within) {
-      // The plan is not used: the reference that runs stays as it is.
+      // The plan is not used: the reference that runs (a move too) stays as it was.
       changes.motion_refusal = MotionRefusal::kLimits;
       return;
     }
     machine_.on(event, loop_t);
     teaching_ = false;  // a move from teach starts from the measured state
     trajectory_ = nullptr;
-    use(move_, loop_t);
-    changes.motion_duration_s = move_.duration_s();
+    move_ = &plan;
+    use(*move_, loop_t);
+    changes.motion_duration_s = move_->duration_s();
   } else {
     // A trajectory is entered from holding only, through an approach planned off the loop from
     // the hold position: the position must still be that one.
@@ -214,7 +217,7 @@ void DaemonLoop::check_motion_end(double loop_t) noexcept {
     case DaemonState::kMoving:
       if (trajectory_ != nullptr) {
         if (trajectory_->tracking(t)) on_event(DaemonEvent::kApproachDone, loop_t);
-      } else if (t >= move_.duration_s()) {
+      } else if (t >= move_->duration_s()) {
         on_event(DaemonEvent::kArrived, loop_t);
       }
       break;

@@ -185,8 +185,11 @@ class DaemonLoop {
   rt::HandOverSlot<LoopChanges> hand_over_;
   std::atomic<std::uint32_t> commands_{0};
 
-  // The references the loop plans itself (preallocated), and the one in use.
-  traj::RestQuintic hold_, move_, stop_;
+  // The references the loop plans itself (preallocated), and the one in use. Two moves: a new
+  // one is planned into the one not running, so that a plan the limits refuse leaves the
+  // running move as it was (planning overwrites the quintic it plans into).
+  traj::RestQuintic hold_, move_a_, move_b_, stop_;
+  traj::RestQuintic* move_ = &move_a_;  ///< the move running, or the last one that ran
   const traj::Reference* active_ = nullptr;
   const traj::ApproachThenTrack* trajectory_ = nullptr;  // the active one, when tracking
   double active_start_s_ = 0.0;
