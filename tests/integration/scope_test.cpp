@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "../app/run_command.hpp"
 #include "daemon_process.hpp"
 #include "daemon_yaml.hpp"
 
@@ -248,6 +249,46 @@ TEST(Scope, RefusesBadOptionsAndTooManyEventStreams) {
   first.join();
   scope.process().signal(SIGTERM);
   EXPECT_EQ(scope.process().wait_exit(10), 0);
+}
+
+// The page in a real browser: headless Chromium (Debian's) loads it, Chart.js from /chart.js,
+// follows /events, and the DOM it dumps shows the banner with the daemon's state and one row of
+// plots per joint (made only once Chart.js has drawn them: `new Chart` runs before the row is
+// added, so without a working Chart.js there is no row).
+TEST(Scope, APageInHeadlessChromiumShowsTheStateAndThePlots) {
+  if (ctracc::test::run_command("command -v chromium").status != 0) GTEST_SKIP() << "no chromium";
+  const std::string dir = temp_dir("chromium");
+  DaemonProcess d(daemon_config(dir), dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+  Scope scope(d.socket_path(), dir);
+  ASSERT_GT(scope.port(), 0) << scope.process().err();
+  // Root needs --no-sandbox; a profile of its own in the test's directory; no network but
+  // loopback is touched (no first-run, sync or component updates). The event stream never
+  // ends, so the DOM is dumped after 4 s (--timeout), by then tens of samples in.
+  // Under a sanitizer on a loaded machine Chromium may take longer to start than the dump
+  // waits: then again, waiting twice as long.
+  ctracc::test::CommandResult dom;
+  const std::string banner = "<div id=\"banner\" class=\"ok\">state tracking</div>";
+  for (int wait_ms = 4000; wait_ms <= 16000 && dom.out.find(banner) == std::string::npos;
+       wait_ms *= 2) {
+    dom = ctracc::test::run_command(
+        "HOME=" + dir +
+        " timeout 60 chromium --headless --no-sandbox --disable-gpu "
+        "--no-first-run --disable-sync --disable-component-update --disable-extensions "
+        "--user-data-dir=" +
+        dir + "/chromium --timeout=" + std::to_string(wait_ms) +
+        " --dump-dom http://127.0.0.1:" + std::to_string(scope.port()) + "/");
+    EXPECT_EQ(dom.status, 0) << dom.err;
+  }
+  ASSERT_THAT(dom.out, HasSubstr(banner)) << dom.out;
+  EXPECT_THAT(dom.out, HasSubstr("id=\"joint-0\""));
+  EXPECT_THAT(dom.out, HasSubstr("id=\"joint-1\""));
+  EXPECT_THAT(dom.out, ::testing::Not(HasSubstr("id=\"joint-2\"")));
+  EXPECT_THAT(dom.out, ::testing::ContainsRegex("wake latency p99 [0-9.]+ us, overruns [0-9]+"));
+  scope.process().signal(SIGTERM);
+  EXPECT_EQ(scope.process().wait_exit(10), 0);
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0);
 }
 
 // A port that was free a moment ago (Prometheus takes an address, not a socket).
