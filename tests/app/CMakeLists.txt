@@ -12,7 +12,7 @@ ctracc_add_test(test_app_daemon_state_machine SOURCES daemon_state_machine_test.
 ctracc_add_test(test_app_reload_plan SOURCES reload_plan_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_version SOURCES version_test.cpp LIBS ctracc::app LABELS unit)
 target_compile_definitions(test_app_version PRIVATE CTRACC_EXPECTED_VERSION="${PROJECT_VERSION}")
-add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd)
+add_dependencies(test_app_version ctracc ctraccd ctraccctl ctracc-plantd ctracc-scope)
 ctracc_add_test(test_app_event_log SOURCES event_log_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_sdo_value SOURCES sdo_value_test.cpp LIBS ctracc::app LABELS unit)
 # The signalfd wait of ctraccd's and ctracc-plantd's process mains, with signals sent to itself.

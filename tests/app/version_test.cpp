@@ -20,12 +20,13 @@ TEST(Version, EveryExecutableNamesItsVersionAndRevision) {
                          (revision.size() == 12 || revision.substr(12) == "-dirty");
   EXPECT_TRUE(is_commit || revision == "unknown") << revision;
   EXPECT_STREQ(ctracc::app::version(), CTRACC_EXPECTED_VERSION);
-  for (const std::string program : {"ctraccd", "ctraccctl", "ctracc", "ctracc-plantd"}) {
-    const auto r = ctracc::test::run_command(std::string(CTRACC_BINARY_DIR "/src/app/") + program +
-                                             " --version");
+  for (const std::string program :
+       {"app/ctraccd", "app/ctraccctl", "app/ctracc", "app/ctracc-plantd", "scope/ctracc-scope"}) {
+    const auto r =
+        ctracc::test::run_command(std::string(CTRACC_BINARY_DIR "/src/") + program + " --version");
     EXPECT_EQ(r.status, 0) << program << ": " << r.err;
-    EXPECT_EQ(r.out, program + " " + CTRACC_EXPECTED_VERSION + " (git " + revision + ")\n")
-        << program;
+    const std::string name = program.substr(program.find('/') + 1);
+    EXPECT_EQ(r.out, name + " " + CTRACC_EXPECTED_VERSION + " (git " + revision + ")\n") << program;
     EXPECT_EQ(r.err, "") << program;
   }
 }
