@@ -33,9 +33,9 @@ DaemonLoop::DaemonLoop(ControlCycle& cycle, hal::JointBus& bus, rt::LoopStatisti
       options_(std::move(options)),
       machine_(options_.machine),
       hold_(bus.dof()),
+      stop_(bus.dof()),
       move_a_(bus.dof()),
       move_b_(bus.dof()),
-      stop_(bus.dof()),
       segment_a_(bus.dof()),
       segment_b_(bus.dof()) {
   const auto n = static_cast<Eigen::Index>(bus.dof());
@@ -127,15 +127,17 @@ void DaemonLoop::start_motion(MotionRequest& request, LoopChanges& changes,
   if (request.kind == MotionRequest::Kind::kMove) {
     // From the reference's state at this tick: a move while moving continues without a jump.
     sample_now(loop_t);
-    traj::RestQuintic& plan = move_ == &move_a_ ? move_b_ : move_a_;  // not the running one
+    traj::MoveViaRest& plan = move_ == &move_a_ ? move_b_ : move_a_;  // not the running one
     bool within = false;
     if (request.duration_s > 0.0) {
       traj::RestQuinticLimits fixed = request.limits;
       fixed.min_duration_s = request.duration_s;
       fixed.max_duration_s = request.duration_s;
-      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, fixed);
+      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, fixed, nullptr);
     } else {
-      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, request.limits);
+      // Into a running move it may have to stop first (traj::MoveViaRest), as `hold` would.
+      within = plan.plan_to(now_q_, now_dq_, now_ddq_, request.target, request.limits,
+                            &options_.stop_limits);
     }
     if (!within) {
       // The plan is not used: the reference that runs (a move too) stays as it was.

@@ -9,7 +9,7 @@ ctracc_module(traj
     quintic_hermite.cpp
     quintic_move.cpp
     reference_limits.cpp
-    rest_quintic.cpp
+    rest_quintic.cpp move_via_rest.cpp
     sinusoid_reference.cpp
     stream_segment.cpp
   PUBLIC_DEPS Eigen3::Eigen

@@ -246,9 +246,9 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
   EXPECT_EQ(d.process.command("status")["state"], "holding");  // nothing of that moved it
   ASSERT_TRUE(d.move({0.8, 0.4}).value("ok", false));
   EXPECT_EQ(d.process.command("track")["error"], "cannot track while moving (hold first)");
-  // Into the running move, limits that no quintic from its velocity and acceleration now can
-  // keep at any duration (0.01 rad/s² takes a long time to stop, over which the acceleration
-  // it has now carries it far past 0.01 rad/s): refused, and the move goes on.
+  // Into the running move, limits lower than its own: where no quintic from its velocity and
+  // acceleration now keeps within them at any duration, it stops first as `hold` would, then
+  // moves (traj::MoveViaRest). Either way it is taken and arrives.
   const json under_way = d.process.wait_for(
       [](const json& s) {
         return s.value("state", "") == "moving" &&
@@ -257,22 +257,17 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
       },
       10);
   ASSERT_EQ(under_way.value("state", ""), "moving") << under_way.dump();
-  EXPECT_EQ(d.request({{"cmd", "move"},
-                       {"to", {0.1, 0.1}},
-                       {"max_velocity_rad_s", 0.01},
-                       {"max_acceleration_rad_s2", 0.01}})["error"],
-            "no move from where the arm is, at its velocity and acceleration now, keeps within "
-            "motion.max_velocity_rad_s and motion.max_acceleration_rad_s2 (hold first, or ask for "
-            "higher limits)");
-  EXPECT_EQ(d.process.command("status")["state"], "moving");
-  // Through ctraccctl, from rest: move, then its refusal of a malformed target. (Into the
-  // running move, whose velocity and acceleration the quintic starts from, 1 rad/s may be
-  // too slow at any duration: then it is refused, not planned beyond the limits.)
-  // The refused plan left the running move as it was: it arrives at its target and holds.
+  const json slower = d.request({{"cmd", "move"},
+                                 {"to", {0.1, 0.1}},
+                                 {"max_velocity_rad_s", 0.5},
+                                 {"max_acceleration_rad_s2", 0.5}});
+  ASSERT_TRUE(slower.value("ok", false)) << slower.dump();
   ASSERT_TRUE(d.process.wait_for_state("holding", 20)) << d.process.file("stderr.txt");
   const json arrived = d.process.command("status");
-  EXPECT_NEAR(arrived["qd"][0].get<double>(), 0.8, 1e-9) << arrived.dump();
-  EXPECT_NEAR(arrived["qd"][1].get<double>(), 0.4, 1e-9) << arrived.dump();
+  EXPECT_NEAR(arrived["qd"][0].get<double>(), 0.1, 1e-9) << arrived.dump();
+  EXPECT_NEAR(arrived["qd"][1].get<double>(), 0.1, 1e-9) << arrived.dump();
+  EXPECT_TRUE(arrived["fault"].is_null()) << arrived.dump();
+  // Through ctraccctl, from rest: move, then its refusal of a malformed target.
   const std::string ctl =
       std::string(CTRACC_BINARY_DIR "/src/app/ctraccctl --socket ") + d.process.socket_path();
   auto r = ctracc::test::run_command(ctl + " move --to 0.2,0.1 --max-velocity 1");

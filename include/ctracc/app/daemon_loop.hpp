@@ -25,6 +25,7 @@
 #include "ctracc/rt/periodic_timer.hpp"
 #include "ctracc/safety/guard_limits.hpp"
 #include "ctracc/traj/approach_then_track.hpp"
+#include "ctracc/traj/move_via_rest.hpp"
 #include "ctracc/traj/rest_quintic.hpp"
 #include "ctracc/traj/stream_segment.hpp"
 
@@ -188,8 +189,9 @@ class DaemonLoop {
   // The references the loop plans itself (preallocated), and the one in use. Two moves: a new
   // one is planned into the one not running, so that a plan the limits refuse leaves the
   // running move as it was (planning overwrites the quintic it plans into).
-  traj::RestQuintic hold_, move_a_, move_b_, stop_;
-  traj::RestQuintic* move_ = &move_a_;  ///< the move running, or the last one that ran
+  traj::RestQuintic hold_, stop_;
+  traj::MoveViaRest move_a_, move_b_;
+  traj::MoveViaRest* move_ = &move_a_;  ///< the move running, or the last one that ran
   const traj::Reference* active_ = nullptr;
   const traj::ApproachThenTrack* trajectory_ = nullptr;  // the active one, when tracking
   double active_start_s_ = 0.0;
