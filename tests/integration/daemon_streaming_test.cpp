@@ -13,6 +13,7 @@
 #include <cmath>
 #include <filesystem>
 #include <optional>
+#include <regex>
 #include <thread>
 #include <vector>
 
@@ -187,16 +188,33 @@ TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
 }
 
 TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
-  Daemon d("python");
+  DaemonYaml y;
+  y.extra_sections = kStreamingSection;
+  Daemon d("python", y);
   d.enable();
-  const ctracc::test::CommandResult r = ctracc::test::run_command(
-      "python3 " CTRACC_SOURCE_DIR "/src/client/python/stream_circle.py --socket " +
-      d.stream_path() + " --rate-hz 100 --duration-s 2 --radius-rad 0.1 --period-s 2");
+  const std::string example = "python3 " CTRACC_SOURCE_DIR "/src/client/python/stream_circle.py";
+  // Lock-step at 100 Hz: 2 s, 200 setpoints, 201 with both ends.
+  ctracc::test::CommandResult r = ctracc::test::run_command(
+      example + " --socket " + d.stream_path() +
+      " --rate-hz 100 --duration-s 2 --radius-rad 0.1 --period-s 2 --lock-step");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
-  // 2 s at 100 Hz: 200 setpoints, 201 with both ends.
   EXPECT_THAT(r.out, testing::ContainsRegex("20[01] samples sent")) << r.err;
   EXPECT_THAT(r.out, HasSubstr("refusals: 0"));
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  // Sending ahead at the loop's 1 kHz: 2001 deadlines; one more than a period late is skipped
+  // (the daemon interpolates over the longer interval), so under load a few may be.
+  r = ctracc::test::run_command(example + " --socket " + d.stream_path() +
+                                " --rate-hz 1000 --duration-s 2 --radius-rad 0.1 --period-s 2");
+  EXPECT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_THAT(r.out, HasSubstr("refusals: 0"));
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("([0-9]+) samples sent"))) << r.out;
+  const int samples = std::stoi(m[1]);
+  EXPECT_LE(samples, 2001);
+  EXPECT_GE(samples, 1000) << r.out;
+  std::printf("[ python 1 kHz, send-ahead ] %s", r.out.c_str());
+  ASSERT_TRUE(d.process.wait_for_state("holding", 10));
+  EXPECT_TRUE(d.process.command("status")["fault"].is_null());
 }
 
 TEST(DaemonStreaming, AStalledStreamDeceleratesToHoldWithAnEventAndNoFault) {

@@ -302,6 +302,28 @@ class StreamClient:
         self._pending = max(0, self._pending - 1)
         return decode_state(data)
 
+    def receive_ready(self) -> Optional[State]:
+        """A state message that has already arrived, without waiting; None when none has. For
+        a client that sends ahead of the replies and takes them as they come (a client that
+        waits for each reply at the loop's rate waits a tick each time and falls behind its own
+        clock). Raises as receive() does."""
+        try:
+            self._sock.settimeout(0.0)  # non-blocking
+            data = self._sock.recv(RECV_BYTES)
+        except (BlockingIOError, TimeoutError):
+            return None
+        except ConnectionResetError as e:
+            raise StreamClosed(f"the daemon closed the stream ({e})") from None
+        if not data:
+            raise StreamClosed("the daemon closed the stream")
+        self._pending = max(0, self._pending - 1)
+        return decode_state(data)
+
+    @property
+    def pending(self) -> int:
+        """Messages sent whose reply has not been received yet."""
+        return self._pending
+
     def exchange(self, q: Sequence[float], dq: Optional[Sequence[float]] = None,
                  ddq: Optional[Sequence[float]] = None) -> State:
         """send() then receive(): the reply to this sample when none other is pending. A

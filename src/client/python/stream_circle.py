@@ -2,7 +2,11 @@
 the Python client).
 
     python3 stream_circle.py --socket /run/ctracc/ctracc.sock.stream [--rate-hz 100]
-        [--duration-s 5] [--radius-rad 0.2] [--period-s 4]
+        [--duration-s 5] [--radius-rad 0.2] [--period-s 4] [--lock-step]
+
+It sends ahead: each sample at its deadline, the replies taken as they come, never waited for
+(a client that waits for each reply at the loop's rate waits up to a tick each time and falls
+behind its clock). --lock-step waits for each reply instead.
 
 The arm must be holding (`ctraccctl enable`). The motion starts at the held reference c = qd of
 the daemon's first ('waiting') message, not at the measured q, which differs from it by the
@@ -60,6 +64,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--duration-s", type=float, default=5.0)
     parser.add_argument("--radius-rad", type=float, default=0.2)
     parser.add_argument("--period-s", type=float, default=4.0)
+    parser.add_argument("--lock-step", action="store_true",
+                        help="wait for each reply before the next sample (by default it sends "
+                             "ahead and takes the replies as they come)")
     args = parser.parse_args(argv)  # exits with status 2 on a usage error
     for name in ("rate_hz", "duration_s", "period_s"):
         value = getattr(args, name)
@@ -100,6 +107,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         period_ns = round(1e9 / args.rate_hz)
         samples = math.floor(args.duration_s * args.rate_hz + 1e-9) + 1  # t = 0 .. duration
         sent: dict[int, list[float]] = {}  # sequence -> q, until its reply arrives
+
+        def take(reply) -> bool:
+            """One reply: False when it ends the stream (refused)."""
+            nonlocal refusal
+            if reply.status == "refused":
+                refusal = reply.reason or "refused (no reason given)"
+                return False
+            q_sent = sent.get(reply.applied_sequence)
+            if q_sent is not None:
+                for j, (measured, wanted) in enumerate(zip(reply.q, q_sent)):
+                    max_err[j] = max(max_err[j], abs(measured - wanted))
+            for seq in [s for s in sent if s <= reply.applied_sequence]:
+                del sent[seq]
+            return True
+
         start_ns = time.monotonic_ns()
         k = 0
         try:
@@ -121,21 +143,27 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 client.send(q, dq, client_time_ns=deadline)
                 sent_count += 1
                 sent[sent_count] = q  # the client numbers samples 1, 2, ...
-                reply = client.receive()
-                if reply.status == "refused":
-                    refusal = reply.reason or "refused (no reason given)"
-                    break
-                q_sent = sent.get(reply.applied_sequence)
-                if q_sent is not None:
-                    for j, (measured, wanted) in enumerate(zip(reply.q, q_sent)):
-                        max_err[j] = max(max_err[j], abs(measured - wanted))
-                for seq in [s for s in sent if s <= reply.applied_sequence]:
-                    del sent[seq]
+                if args.lock_step:
+                    if not take(client.receive()):
+                        break
+                else:
+                    # Send ahead: take the replies that have come, never wait for one.
+                    ended = False
+                    while (reply := client.receive_ready()) is not None:
+                        if not take(reply):
+                            ended = True
+                            break
+                    if ended:
+                        break
                 k += 1
             else:
-                # docs/STREAMING.md: the end message ends the stream; its 'refused' reply
-                # ("the client ended the stream") is the normal end, not a refusal.
-                client.end()
+                # The replies still on their way, then the end message: it ends the stream,
+                # and its 'refused' reply ("the client ended the stream") is the normal end,
+                # not a refusal (docs/STREAMING.md).
+                while client.pending > 0 and refusal is None:
+                    take(client.receive())
+                if refusal is None:
+                    client.end()
         except (StreamError, ProtocolError) as e:
             print(f"stream_circle: the stream failed: {e}", file=sys.stderr)
             summary()
