@@ -271,6 +271,27 @@ class ClientAgainstFakeDaemon(unittest.TestCase):
             self.assertEqual((reply.status, reply.reason), ("refused", ENDED))
         self.assertEqual([sp.client_time_ns for sp in d.received[:3]], [1000, 2000, 3000])
 
+    def test_receive_ready_takes_what_has_arrived_and_never_waits(self) -> None:
+        d = self.daemon()
+        with cs.StreamClient(d.path) as client:
+            self.assertIsNone(client.receive_ready())  # nothing sent, nothing there
+            for i in range(5):
+                client.send([0.1, -0.2, 0.3 + 1e-3 * i], client_time_ns=1000 * (i + 1))
+            self.assertEqual(client.pending, 5)
+            applied = []
+            deadline = time.monotonic() + 5.0
+            while len(applied) < 5 and time.monotonic() < deadline:
+                reply = client.receive_ready()
+                if reply is not None:
+                    applied.append(reply.applied_sequence)
+            self.assertEqual(applied, [1, 2, 3, 4, 5])  # in order, one per sample
+            self.assertEqual(client.pending, 0)
+            started = time.monotonic()
+            self.assertIsNone(client.receive_ready())
+            self.assertLess(time.monotonic() - started, 0.05)  # returned at once
+            reply = client.end()
+            self.assertEqual((reply.status, reply.reason), ("refused", ENDED))
+
     def test_receive_timeout(self) -> None:
         d = self.daemon(mode="silent")
         with cs.StreamClient(d.path) as client:
@@ -336,6 +357,18 @@ class CircleExample(unittest.TestCase):
                 # The dq sent is the motion's derivative: the trapezoid rule over one interval.
                 self.assertLess(abs(velocity - (a.dq[j] + b.dq[j]) / 2), 0.05 * limit, (a, b))
             self.assertEqual(b.q[2], QD0[2])
+
+    def test_circle_lock_step_against_the_fake_daemon(self) -> None:
+        d = FakeDaemon()
+        try:
+            rc, out = self.run_main("--socket", d.path, "--rate-hz", "100", "--duration-s", "0.2",
+                                    "--lock-step")
+        finally:
+            d.close()
+        self.assertEqual(rc, 0, out)
+        self.assertIn("samples sent, refusals: 0", out)
+        self.assertTrue(d.received[-1].end)
+        self.assertTrue(10 <= len(d.received) - 1 <= 21, len(d.received))
 
     def test_refused_stream_exits_1(self) -> None:
         d = FakeDaemon(refuse_with="another client owns the stream")
