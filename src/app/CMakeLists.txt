@@ -2,7 +2,7 @@
 ctracc_module(app
   SOURCES vector_parsing.cpp model_command.cpp control_cycle.cpp reference_factory.cpp offline_run.cpp
           daemon_state_machine.cpp daemon_loop.cpp reload_plan.cpp state_dir_lock.cpp seconds_option.cpp
-          metrics_report.cpp analysis_commands.cpp loop_snapshot.cpp daemon.cpp daemon_sdo.cpp daemon_metrics.cpp daemon_process.cpp
+          metrics_report.cpp analysis_commands.cpp loop_snapshot.cpp daemon.cpp daemon_sdo.cpp daemon_metrics.cpp daemon_subscription.cpp daemon_process.cpp
           signal_wait.cpp
           loop_event.cpp event_log.cpp unix_listener.cpp control_socket_server.cpp stream_channel.cpp stream_server.cpp control_client.cpp sdo_value.cpp status_text.cpp watch_view.cpp systemd_notifier.cpp
           theta_store.cpp simulated_robot.cpp plantd_setup.cpp plantd_process.cpp

@@ -15,6 +15,7 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -193,7 +194,80 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
   }
 }
 
+nlohmann::json ControlClient::next_message(double timeout_s) {
+  const auto deadline = deadline_after(timeout_s);
+  std::size_t scanned = 0;
+  for (;;) {
+    const auto newline = pending_.find('\n', scanned);
+    if (newline != std::string::npos) {
+      const std::string line = pending_.substr(0, newline);
+      pending_.erase(0, newline + 1);
+      nlohmann::json message = nlohmann::json::parse(line, nullptr, false);
+      if (!message.is_object())
+        throw ControlClientError("malformed line from ctraccd: not a JSON object");
+      return message;
+    }
+    scanned = pending_.size();
+    if (pending_.size() > options_.max_reply_bytes) {
+      throw ControlClientError(
+          fmt::format("a line from ctraccd is longer than {} bytes", options_.max_reply_bytes));
+    }
+    char buffer[65536];
+    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+    if (n > 0) {
+      pending_.append(buffer, static_cast<std::size_t>(n));
+    } else if (n == 0 || (n < 0 && errno == ECONNRESET)) {
+      throw ControlClientError("ctraccd closed the connection");
+    } else if (errno == EINTR) {
+      continue;
+    } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
+      if (!wait_for(fd_, POLLIN, deadline)) {
+        throw ControlClientError(
+            fmt::format("nothing from ctraccd on {} within {} s", options_.socket_path, timeout_s));
+      }
+    } else {
+      throw ControlClientError(fmt::format("reading from ctraccd on {} failed: {}",
+                                           options_.socket_path, std::strerror(errno)));
+    }
+  }
+}
+
 namespace {
+
+// `ctraccctl subscribe [--interval S] [--no-events] [--count N]`: the subscription's lines as
+// the daemon sends them (JSON, one a line), until the daemon ends or N samples.
+int run_subscribe(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
+  std::unique_ptr<ControlClient> client;
+  try {
+    client = std::make_unique<ControlClient>(invocation.client);
+  } catch (const ControlConnectError& e) {
+    err << "ctraccctl: " << e.what() << '\n';
+    return kCtlExitNoDaemon;
+  }
+  const nlohmann::json reply = client->request({{"cmd", "subscribe"},
+                                                {"interval_s", invocation.subscribe_interval_s},
+                                                {"events", invocation.subscribe_events}});
+  if (!reply.value("ok", false)) {
+    err << "ctraccctl: subscribe: " << reply.value("error", std::string("refused")) << '\n';
+    return kCtlExitFailed;
+  }
+  // A push is due every interval; several missed in a row mean the daemon has stalled.
+  const double timeout = std::max(5.0, 10.0 * invocation.subscribe_interval_s);
+  std::size_t samples = 0;
+  for (;;) {
+    nlohmann::json message;
+    try {
+      message = client->next_message(timeout);
+    } catch (const ControlClientError& e) {
+      if (std::string(e.what()) == "ctraccd closed the connection") return kCtlExitOk;
+      err << "ctraccctl: subscribe: " << e.what() << '\n';
+      return kCtlExitFailed;
+    }
+    out << message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) << '\n';
+    out.flush();
+    if (message.contains("sample") && ++samples == invocation.count) return kCtlExitOk;
+  }
+}
 
 // `ctraccctl events [--last N] [--follow]`: one line per event, "TIME EVENT: MESSAGE".
 int run_events(const CtlInvocation& invocation, std::ostream& out, std::ostream& err) {
@@ -354,6 +428,14 @@ int run_ctl_command(const CtlInvocation& invocation, std::ostream& out, std::ost
       return run_watch(invocation, out, err);
     } catch (const std::exception& e) {
       err << "ctraccctl: watch: " << e.what() << '\n';
+      return kCtlExitFailed;
+    }
+  }
+  if (command == "subscribe") {
+    try {
+      return run_subscribe(invocation, out, err);
+    } catch (const std::exception& e) {
+      err << "ctraccctl: subscribe: " << e.what() << '\n';
       return kCtlExitFailed;
     }
   }

@@ -72,12 +72,16 @@ struct Client {
   bool peer_closed = false;    // read returned 0: answer complete lines, then close
   bool close_after_write = false;
   bool dead = false;
+  // A subscription (ControlHandler::subscription_lines): its cursor and the next push.
+  std::optional<SubscriptionCursor> subscription;
+  Clock::time_point next_push;
 };
 
 }  // namespace
 
 std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed,
-                               const nlohmann::json* peer) {
+                               const nlohmann::json* peer,
+                               std::optional<SubscriptionCursor>* subscription) {
   malformed = true;
   try {
     nlohmann::json request;
@@ -107,6 +111,13 @@ std::string control_reply_line(ControlHandler& handler, const std::string& line,
     if (!reply.is_object() || ok == reply.end() || !ok->is_boolean()) {
       return error_line("internal error: the daemon's reply to \"" + cmd->get<std::string>() +
                         "\" has no boolean \"ok\"");
+    }
+    if (subscription != nullptr && ok->get<bool>() && reply.value("subscribed", false)) {
+      SubscriptionCursor cursor;
+      cursor.interval_s = reply.value("interval_s", cursor.interval_s);
+      cursor.events = reply.value("events", cursor.events);
+      cursor.after_event = reply.value("after", std::uint64_t{0});
+      *subscription = cursor;
     }
     return reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   } catch (const std::exception& e) {
@@ -247,8 +258,14 @@ void ControlSocketServer::run() noexcept {
         return;
       }
       bool malformed = false;
-      c.out = control_reply_line(handler_, line, malformed, &c.peer);
+      std::optional<SubscriptionCursor> subscribed;
+      c.out = control_reply_line(handler_, line, malformed, &c.peer, &subscribed);
       c.out += '\n';
+      if (subscribed) {
+        c.subscription = subscribed;
+        c.next_push = now + std::chrono::duration_cast<Clock::duration>(
+                                std::chrono::duration<double>(subscribed->interval_s));
+      }
       (malformed ? malformed_ : requests_).fetch_add(1, std::memory_order_relaxed);
       c.deadline = now + idle;
       if (!flush(c, now)) c.dead = true;
@@ -330,6 +347,7 @@ void ControlSocketServer::run() noexcept {
       }
       fds.push_back({c->fd.get(), events, 0});
       next_deadline = std::min(next_deadline, c->deadline);
+      if (c->subscription) next_deadline = std::min(next_deadline, c->next_push);
     }
     int timeout_ms = -1;
     if (next_deadline != Clock::time_point::max()) {
@@ -362,6 +380,21 @@ void ControlSocketServer::run() noexcept {
       Client& c = *client;
       settle(c, after);
       if (c.dead) continue;
+      if (c.subscription && after >= c.next_push) {
+        // The next push; while the last one is still unread it is skipped, not queued: a
+        // subscriber that does not read ties up one push of memory, then its idle timeout.
+        const auto interval = std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(c.subscription->interval_s));
+        if (c.out.empty()) {
+          c.out = handler_.subscription_lines(*c.subscription);
+          if (!flush(c, after)) c.dead = true;
+        } else {
+          ++c.subscription->skipped;
+        }
+        c.next_push += interval;
+        if (c.next_push < after) c.next_push = after + interval;  // no burst after a stall
+        if (c.dead) continue;
+      }
       if (after >= c.deadline) {
         if (c.out.empty()) {
           const std::string reply = error_line("idle timeout: no complete request within " +

@@ -57,6 +57,9 @@ int main(int argc, char** argv) {
        "read or write an object of a CiA 402 drive: sdo read NODE INDEX:SUB [--type T], sdo "
        "write NODE INDEX:SUB VALUE --type T (NODE: a node-ID or a joint name; reads while "
        "disabled or faulted, writes while disabled)"},
+      {"subscribe",
+       "the loop's state every --interval and every new event, as JSON lines, until the daemon "
+       "ends (or --count samples)"},
       {"watch",
        "a live view of the loop, redrawn ten times a second: state and fault, per joint q, qd, "
        "error, torque against the effort limit and rho, latency, bus (Ctrl-C to quit)"},
@@ -93,6 +96,14 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(std::size_t{1}, std::size_t{100000}).description("1 ... 100000"));
       sub->add_flag("--follow", invocation.follow,
                     "then print every new event until the daemon ends (or Ctrl-C)");
+    }
+    if (std::string(c.name) == "subscribe") {
+      sub->add_option("--interval", invocation.subscribe_interval_s, "a sample every this long, s")
+          ->capture_default_str()
+          ->check(CLI::Range(0.01, 10.0).description("0.01 ... 10"));
+      sub->add_flag("!--no-events", invocation.subscribe_events, "samples only, no events");
+      sub->add_option("--count", invocation.count, "stop after this many samples (0: never)")
+          ->capture_default_str();
     }
     if (std::string(c.name) == "watch") {
       sub->add_option("--interval", invocation.watch_interval_s, "redraw every this long, s")

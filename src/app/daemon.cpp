@@ -913,7 +913,8 @@ void Daemon::record_command(const nlohmann::json& request, const nlohmann::json&
     if (!request.is_object() || !request.contains("cmd") || !request["cmd"].is_string()) return;
     const std::string cmd = request["cmd"].get<std::string>();
     // Queries change nothing: only what an operator did is an event.
-    if (cmd == "status" || cmd == "stats" || cmd == "metrics" || cmd == "dump" || cmd == "events")
+    if (cmd == "status" || cmd == "stats" || cmd == "metrics" || cmd == "subscribe" ||
+        cmd == "dump" || cmd == "events")
       return;
     std::vector<std::pair<std::string, std::string>> fields{{"COMMAND", cmd}};
     std::string who = "a client in the process";
@@ -948,16 +949,8 @@ nlohmann::json Daemon::events_json(const nlohmann::json& request) const {
   const auto after = request.value("after", std::uint64_t{0});
   const auto max = std::min<std::uint64_t>(request.value("max", std::uint64_t{100}), 10000);
   nlohmann::json list = nlohmann::json::array();
-  for (const EventRecord& r : events_->since(after, static_cast<std::size_t>(max))) {
-    nlohmann::json fields = nlohmann::json::object();
-    for (const auto& [k, v] : r.fields) fields[k] = v;
-    list.push_back({{"sequence", r.sequence},
-                    {"time", r.time},
-                    {"event", r.event},
-                    {"priority", r.priority},
-                    {"message", r.message},
-                    {"fields", fields}});
-  }
+  for (const EventRecord& r : events_->since(after, static_cast<std::size_t>(max)))
+    list.push_back(event_json(r));
   return {{"ok", true}, {"events", list}, {"lost", events_->lost()}};
 }
 
@@ -974,6 +967,7 @@ nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
     std::lock_guard<std::mutex> lock(control_mutex_);
     if (cmd == "status" || cmd == "stats") return status_json();
     if (cmd == "metrics") return metrics_json();
+    if (cmd == "subscribe") return subscribe_json(request);
     if (cmd == "enable") return enable();
     if (cmd == "hold") return hold();
     if (cmd == "teach") return teach();
@@ -987,7 +981,7 @@ nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
     if (cmd == "sdo") return sdo(request);
     return error_reply(fmt::format(
         "unknown command '{}' (status, stats, enable, move, track, play, hold, teach, disable, "
-        "estop, reset, reload, dump, events, sdo)",
+        "estop, reset, reload, dump, events, sdo, metrics, subscribe)",
         cmd));
   } catch (const std::exception& e) {
     return error_reply(e.what());

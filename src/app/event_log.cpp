@@ -310,6 +310,19 @@ void EventLog::emit(EventRecord r, const hal::BusEvent* emcy) {
   }
 }
 
+nlohmann::json event_json(const EventRecord& record) {
+  nlohmann::json fields = nlohmann::json::object();
+  for (const auto& [name, value] : record.fields) fields[name] = value;
+  return {{"sequence", record.sequence}, {"time", record.time},       {"event", record.event},
+          {"priority", record.priority}, {"message", record.message}, {"fields", fields}};
+}
+
+std::uint64_t EventLog::last_sequence() {
+  drain();
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return sequence_;
+}
+
 std::array<std::uint64_t, safety::kFaultCauseCount> EventLog::faults_by_cause() const noexcept {
   std::array<std::uint64_t, safety::kFaultCauseCount> out{};
   for (std::size_t c = 0; c < out.size(); ++c)

@@ -8,6 +8,9 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -149,6 +152,78 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   const std::string err = d.process.file("stderr.txt");
   EXPECT_THAT(err, HasSubstr("fault: fault latched: emergency stop"));
   EXPECT_THAT(err, HasSubstr("command: estop from uid " + uid));
+}
+
+}  // namespace
+
+namespace {
+
+// `ctraccctl subscribe`: the loop's state every interval and the events as they happen, as JSON
+// lines, on one connection, while the daemon is commanded from another.
+TEST(DaemonEvents, ASubscriptionStreamsSamplesAndEventsAsTheyHappen) {
+  DaemonYaml y;
+  y.friction_and_disturbance = false;
+  Daemon d("subscribe", y);
+  ASSERT_TRUE(d.process.wait_for_state("disabled", 30)) << d.process.file("stderr.txt");
+  const std::string out = d.dir + "/subscription.jsonl";
+  ctracc::test::ChildProcess subscriber(
+      {CTRACC_BINARY_DIR "/src/app/ctraccctl", "--socket", d.process.socket_path(), "subscribe",
+       "--interval", "0.05", "--count", "30"},
+      out, d.dir + "/subscription_err.txt");
+  // Once the subscription's first sample is there, enable and estop.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (ctracc::test::ChildProcess::read_text(out).find("\"sample\"") == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_EQ(d.process.command("enable")["state"], "holding");
+  ASSERT_EQ(d.process.command("estop")["state"], "faulted");
+  ASSERT_EQ(subscriber.wait_exit(30), 0) << subscriber.err();
+  std::vector<json> samples, events;
+  std::istringstream lines(ctracc::test::ChildProcess::read_text(out));
+  for (std::string line; std::getline(lines, line);) {
+    const json m = json::parse(line);
+    if (m.contains("sample")) samples.push_back(m["sample"]);
+    if (m.contains("event")) events.push_back(m["event"]);
+    EXPECT_FALSE(m.contains("ok")) << line;  // pushes are never replies
+  }
+  ASSERT_EQ(samples.size(), 30u);
+  // Ticks increase; consecutive samples about an interval apart on the loop's clock (50 ticks
+  // at 1 kHz, give or take the server's scheduling).
+  for (std::size_t k = 1; k < samples.size(); ++k) {
+    EXPECT_GT(samples[k]["tick"].get<std::uint64_t>(), samples[k - 1]["tick"].get<std::uint64_t>());
+    const double dt =
+        samples[k]["loop_time_s"].get<double>() - samples[k - 1]["loop_time_s"].get<double>();
+    EXPECT_GT(dt, 0.02) << k;
+    EXPECT_LT(dt, 0.5) << k;
+    EXPECT_EQ(samples[k]["q"].size(), 2u);
+  }
+  EXPECT_EQ(samples.front()["state"], "disabled");
+  EXPECT_EQ(samples.back()["state"], "faulted");
+  EXPECT_EQ(samples.back()["fault"], "emergency stop");
+  // The events after the subscription began, in order: holding, the enable, the fault...
+  ASSERT_FALSE(events.empty());
+  for (std::size_t k = 1; k < events.size(); ++k)
+    EXPECT_EQ(events[k]["sequence"].get<int>(), events[k - 1]["sequence"].get<int>() + 1);
+  const auto has = [&](const std::string& event, const std::string& text) {
+    return std::any_of(events.begin(), events.end(), [&](const json& e) {
+      return e["event"] == event && e["message"].get<std::string>().find(text) != std::string::npos;
+    });
+  };
+  EXPECT_TRUE(has("state", "state disabled -> holding"));
+  EXPECT_TRUE(has("command", "enable from uid"));
+  EXPECT_TRUE(has("fault", "fault latched: emergency stop"));
+  // Nothing from before the subscription (a loop event still in the loop's ring when it began,
+  // such as the first overruns report, counts as before): every loop event is at most an
+  // interval before the first sample.
+  for (const json& e : events) {
+    if (!e["fields"].contains("LOOP_TIME_S")) continue;
+    EXPECT_GE(std::stod(e["fields"]["LOOP_TIME_S"].get<std::string>()),
+              samples.front()["loop_time_s"].get<double>() - 0.06)
+        << e.dump();
+  }
+  // A bad interval is refused with the reason.
+  const auto bad = d.request({{"cmd", "subscribe"}, {"interval_s", 0.001}});
+  EXPECT_EQ(bad["error"], "subscribe: interval_s must be a number in [0.01, 10] (s)");
 }
 
 }  // namespace

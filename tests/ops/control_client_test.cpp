@@ -440,7 +440,7 @@ TEST(ControlClient, TheBinaryExitCodes) {
   // required").
   const std::string commands =
       "; the commands: status, enable, move, track, play, hold, teach, disable, estop, reset, "
-      "reload, stats, dump, events, sdo, watch (ctraccctl --help)\n";
+      "reload, stats, dump, events, sdo, subscribe, watch (ctraccctl --help)\n";
   r = test::run_command(kCtl + " bogus");
   EXPECT_EQ(r.err, "ctraccctl: unknown command 'bogus'" + commands);
   r = test::run_command(kCtl);

@@ -54,8 +54,29 @@ class FakeHandler : public ControlHandler {
                   {"text", std::string("a\xff"
                                        "b")}};
     if (cmd == "fail") return json{{"ok", false}, {"error", "refused on purpose"}};
+    if (cmd == "subscribe") {
+      return json{{"ok", true},
+                  {"subscribed", true},
+                  {"interval_s", request.value("interval_s", 0.05)},
+                  {"events", true},
+                  {"after", 7}};
+    }
     return json{{"ok", true}, {"echo", request}};
   }
+  // Each push: its number, the cursor's event position (then advanced by 2) and skips.
+  std::string subscription_lines(SubscriptionCursor& cursor) noexcept override {
+    const int n = pushes.fetch_add(1) + 1;
+    const std::string line = json{{"push", n},
+                                  {"after", cursor.after_event},
+                                  {"skipped", cursor.skipped},
+                                  {"blob", std::string(push_bytes, 'x')}}
+                                 .dump() +
+                             "\n";
+    cursor.after_event += 2;
+    return line;
+  }
+  std::atomic<int> pushes{0};
+  std::size_t push_bytes = 0;
   std::atomic<int> calls{0};
   std::mutex mutex;
   std::vector<std::string> commands;
@@ -418,6 +439,55 @@ TEST_F(ControlSocketServerTest, AClientThatDoesNotReadIsEventuallyDropped) {
   hog.close();
   RawClient other(o.path);
   EXPECT_EQ(reply_of(other, "{\"cmd\":\"status\"}\n")["ok"], true);
+}
+
+// A subscription: after the reply, a push every interval with the cursor the handler advanced;
+// requests on the same connection are still answered; a subscriber that stops reading gets
+// its pushes skipped (counted), never queued, and then its idle timeout.
+TEST_F(ControlSocketServerTest, ASubscriptionPushesEveryIntervalAndSkipsWhileUnread) {
+  auto o = options();
+  o.idle_timeout_s = 1.0;
+  ControlSocketServer server(handler, o);
+  server.start();
+  RawClient client(o.path);
+  const json reply = reply_of(client, "{\"cmd\":\"subscribe\",\"interval_s\":0.05}\n");
+  EXPECT_EQ(reply["subscribed"], true);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<json> pushes;
+  while (pushes.size() < 6) {
+    const auto line = client.read_line();
+    ASSERT_TRUE(line.has_value());
+    pushes.push_back(json::parse(*line));
+  }
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (std::size_t k = 0; k < pushes.size(); ++k) {
+    EXPECT_EQ(pushes[k]["push"], k + 1);
+    EXPECT_EQ(pushes[k]["after"], 7 + 2 * k);  // from the reply's "after", as advanced
+    EXPECT_EQ(pushes[k]["skipped"], 0);
+  }
+  // Six pushes at 50 ms: the first 50 ms after the reply, the sixth after 300 ms.
+  EXPECT_GE(took, 0.25);
+  EXPECT_LT(took, 2.0);
+  // A request between pushes is answered on the same connection.
+  ASSERT_TRUE(client.send_all("{\"cmd\":\"status\"}\n"));
+  bool answered = false;
+  for (int k = 0; k < 20 && !answered; ++k) {
+    const auto line = client.read_line();
+    ASSERT_TRUE(line.has_value());
+    answered = json::parse(*line).contains("ok");
+  }
+  EXPECT_TRUE(answered);
+
+  // A subscriber that never reads, with pushes of 256 KiB: the socket buffer fills, then the
+  // pushes are skipped (counted by the cursor) and the connection times out; no memory grows.
+  handler.push_bytes = 256 * 1024;
+  RawClient hog(o.path);
+  ASSERT_TRUE(hog.send_all("{\"cmd\":\"subscribe\",\"interval_s\":0.01}\n"));
+  const int before = handler.pushes.load();
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_GE(server.stats().timeouts, 1u);
+  const int pushed = handler.pushes.load() - before;
+  EXPECT_LT(pushed, 50) << "pushes are made only as fast as they are read";  // 150 intervals
 }
 
 TEST_F(ControlSocketServerTest, HandlerRepliesAreCheckedAndSerialisedSafely) {

@@ -47,6 +47,10 @@ class ControlClient {
   /// Sends `request` as one line and returns the reply object (which may be {"ok": false, ...}).
   /// Throws ControlClientError.
   nlohmann::json request(const nlohmann::json& request);
+  /// The next line the daemon sends, as a JSON object, without sending anything: a
+  /// subscription's pushes (docs/OPERATIONS.md, "Subscriptions"). Throws ControlClientError on
+  /// a timeout of `timeout_s`, a closed connection or a line that is not a JSON object.
+  nlohmann::json next_message(double timeout_s);
 
   const Options& options() const noexcept { return options_; }
 
@@ -82,12 +86,17 @@ struct CtlInvocation {
   double watch_interval_s = 0.1;
   bool once = false;
   bool terminal = false;
+  /// subscribe: the push interval, s; events too; stop after this many samples (0: until the
+  /// daemon ends).
+  double subscribe_interval_s = 0.1;
+  bool subscribe_events = true;
+  std::size_t count = 0;
 };
 
 /// The commands ctraccctl knows, in the order of its help.
 inline constexpr const char* kCtlCommands[] = {
-    "status", "enable", "move",   "track", "play", "hold",   "teach", "disable",
-    "estop",  "reset",  "reload", "stats", "dump", "events", "sdo",   "watch"};
+    "status", "enable", "move",  "track", "play",   "hold", "teach", "disable",  "estop",
+    "reset",  "reload", "stats", "dump",  "events", "sdo",  "watch", "subscribe"};
 
 /// Runs one ctraccctl command: sends {"cmd": command}, prints the reply to `out` (status and
 /// stats as text, or as JSON with `json`; dump as CSV), errors as one line on `err` prefixed

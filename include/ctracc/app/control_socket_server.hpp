@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -109,7 +110,10 @@ class ControlSocketServer {
 /// becomes an error reply). Exposed for tests and for an in-process client.
 /// `peer`, when given, is the client's {"uid", "pid"} as the kernel reports them (SO_PEERCRED):
 /// the request reaches the handler with it as "peer", whatever the client wrote there.
+/// `subscription`, when given, is set when the reply makes the connection a subscription
+/// (ControlHandler::subscription_lines), with its interval and whether events come too.
 std::string control_reply_line(ControlHandler& handler, const std::string& line, bool& malformed,
-                               const nlohmann::json* peer = nullptr);
+                               const nlohmann::json* peer = nullptr,
+                               std::optional<SubscriptionCursor>* subscription = nullptr);
 
 }  // namespace ctracc::app

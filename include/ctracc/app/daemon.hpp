@@ -81,6 +81,8 @@ class Daemon final : public ControlHandler {
   nlohmann::json reload() noexcept;
 
   nlohmann::json handle(const nlohmann::json& request) noexcept override;
+  /// A subscription's push: one "sample" line and the new events (src/app/daemon_subscription.cpp).
+  std::string subscription_lines(SubscriptionCursor& cursor) noexcept override;
 
   /// For the watchdog and status: the loop's last published state.
   LoopView view() const { return snapshot_.read(); }
@@ -101,6 +103,8 @@ class Daemon final : public ControlHandler {
   /// /metrics; src/app/daemon_metrics.cpp).
   nlohmann::json metrics_json() const;
   nlohmann::json dump_json() const;
+  /// The reply to {"cmd": "subscribe", "interval_s": S, "events": B}.
+  nlohmann::json subscribe_json(const nlohmann::json& request) const;
   /// {"ok": true, "events": [...], "lost": n}: the events after sequence `after`, at most `max`.
   nlohmann::json events_json(const nlohmann::json& request) const;
 

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <deque>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <utility>
@@ -33,6 +34,10 @@ struct EventRecord {
   /// Structured fields without the CTRACC_ prefix, upper case: {"STATE", "holding"}.
   std::vector<std::pair<std::string, std::string>> fields;
 };
+
+/// {"sequence", "time", "event", "priority", "message", "fields": {NAME: value}}: an event as
+/// the control socket gives it (`events`, subscriptions).
+nlohmann::json event_json(const EventRecord& record);
 
 /// One EMCY of a drive as `ctraccctl status` shows it (bus.emcy): when the event log took it,
 /// and what the drive sent (CiA 301 7.2.7).
@@ -87,6 +92,9 @@ class EventLog {
   std::vector<EventRecord> since(std::uint64_t after, std::size_t max) const;
   /// Loop events lost to a full ring.
   std::uint64_t lost() const noexcept { return ring_.counters().overflows; }
+  /// The sequence of the last event recorded (0: none yet), after taking the loop's events still
+  /// in its ring: what a subscription starting now has already missed.
+  std::uint64_t last_sequence();
   /// Faults latched since start, by cause (indexed by safety::FaultCause), as the fault events
   /// came through the ring (one lost to a full ring is not counted, but is in lost()).
   std::array<std::uint64_t, safety::kFaultCauseCount> faults_by_cause() const noexcept;
