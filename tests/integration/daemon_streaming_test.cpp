@@ -48,6 +48,13 @@ std::string temp_dir(const std::string& name) {
 constexpr double kDelay = 0.05;
 constexpr double kLoopPeriod_s = 0.001;  // loop.rate_hz 1000 (DaemonYaml)
 const std::string kStreamingSection = "streaming:\n  delay_s: 0.05\n";
+// The continuous streams (the circle, the Python client) ride out the test process being
+// descheduled on a loaded machine: under ctest -j4 beside a fuzzer it sent nothing for 145 ms,
+// and the 50 ms delay's 53 ms timeout ended the stream. 250 ms of delay, and the queue that
+// holds 250 ms of 1 kHz setpoints twice over (streaming.queue_records).
+constexpr double kContinuousDelay = 0.25;
+const std::string kContinuousStreamingSection =
+    "streaming:\n  delay_s: 0.25\n  queue_records: 512\n";
 
 struct Daemon {
   explicit Daemon(const std::string& name, const DaemonYaml& y = {})
@@ -94,7 +101,7 @@ struct StreamResult {
 // It sends ahead of the replies (a lock-step client at the loop's rate waits a tick for each)
 // and takes the replies as they come; each reply is compared with the setpoint it answers.
 StreamResult stream_circle(StreamClient& client, double rate_hz, double duration_s,
-                           double radius = 0.2, double period = 2.0) {
+                           double radius = 0.2, double period = 2.0, double delay_s = kDelay) {
   StreamResult r;
   const std::vector<double> start = client.initial_state().qd;
   std::vector<double> q(start.size()), dq(start.size());
@@ -115,14 +122,14 @@ StreamResult stream_circle(StreamClient& client, double rate_hz, double duration
     answered = s.applied_sequence;
     r.streaming_seen = r.streaming_seen || s.state == ArmState::kStreaming;
     if (answered == 1) first_loop_time_s = s.loop_time_s;
-    // The reference runs on the loop's clock, kDelay behind the setpoints: the reply's q_d is
-    // the circle at (loop time since the first setpoint's tick) − kDelay, and the setpoint it
-    // answers is the circle at its own time, `slip` + kDelay later (and one tick, which of two
+    // The reference runs on the loop's clock, delay_s behind the setpoints: the reply's q_d is
+    // the circle at (loop time since the first setpoint's tick) − delay_s, and the setpoint it
+    // answers is the circle at its own time, `slip` + delay_s later (and one tick, which of two
     // ticks took the first setpoint).
     const double setpoint_time_s = static_cast<double>(answered - 1) / rate_hz;
     const double slip_s = setpoint_time_s - (s.loop_time_s - first_loop_time_s);
     r.max_clock_slip_s = std::max(r.max_clock_slip_s, slip_s);
-    const double explained = max_speed * (kDelay + std::max(slip_s, 0.0) + kLoopPeriod_s);
+    const double explained = max_speed * (delay_s + std::max(slip_s, 0.0) + kLoopPeriod_s);
     const std::vector<double>& setpoint = sent.at(answered - 1);
     for (std::size_t j = 0; j < setpoint.size(); ++j) {
       const double lag = std::abs(s.qd[j] - setpoint[j]);
@@ -152,27 +159,28 @@ StreamResult stream_circle(StreamClient& client, double rate_hz, double duration
 TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
   DaemonYaml y;
   y.friction_and_disturbance = false;  // the arm under gravity, the nominal model off the plant
-  y.extra_sections = kStreamingSection;
+  y.extra_sections = kContinuousStreamingSection;
   Daemon d("circle", y);
   d.enable();
   for (const double rate : {1000.0, 100.0}) {
     StreamClient client(d.stream_path());
     EXPECT_EQ(client.initial_state().status, StreamStatus::kWaiting);
     EXPECT_EQ(client.initial_state().state, ArmState::kHolding);
-    const StreamResult r = stream_circle(client, rate, 3.0);
+    const StreamResult r = stream_circle(client, rate, 3.0, 0.2, 2.0, kContinuousDelay);
     EXPECT_EQ(r.refusal, "") << rate << " Hz";
     EXPECT_EQ(r.sent, static_cast<std::size_t>(3 * rate));
     EXPECT_TRUE(r.streaming_seen);
     // The circle's speed is at most 6.6 r / T = 0.66 rad/s, and the reference follows the
-    // setpoints kDelay behind their time stamps on the loop's clock (streaming.delay_s;
-    // docs/STREAMING.md): the reply's q_d, from the tick that took the setpoint, lags it by
-    // 0.66 rad/s × 50 ms, 33 mrad, and by 0.66 rad/s times what the loop's clock slipped by then
+    // setpoints kContinuousDelay behind their time stamps on the loop's clock (streaming.delay_s;
+    // docs/STREAMING.md): the reply's q_d, from the tick that took the setpoint, lags it by at
+    // most 0.66 rad/s × 250 ms, and by 0.66 rad/s times what the loop's clock slipped by then
     // (overruns on a loaded machine; 8.7 ms seen under ctest -j4), which each reply's loop time
     // tells (stream_circle). The arm follows the reference within the law's tracking error (a
     // fraction of a mrad idle at kp 40000 with the nominal model off the plant; 16 mrad seen
     // beside a build).
     EXPECT_LE(r.max_lag_beyond_expected, 0.0) << rate << " Hz";
-    EXPECT_GT(r.max_qd_lag, 0.66 * kDelay * 0.5) << rate << " Hz";  // it does lag by the delay
+    // It does lag by the delay (the chord of a quarter of a second of the circle, 0.15 rad).
+    EXPECT_GT(r.max_qd_lag, 0.66 * kContinuousDelay * 0.5) << rate << " Hz";
     EXPECT_LT(r.max_tracking, 0.03) << rate << " Hz";
     EXPECT_LT(r.max_q_error, r.max_qd_lag + r.max_tracking + 1e-9) << rate << " Hz";
     std::printf(
@@ -189,7 +197,7 @@ TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
 
 TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
   DaemonYaml y;
-  y.extra_sections = kStreamingSection;
+  y.extra_sections = kContinuousStreamingSection;
   Daemon d("python", y);
   d.enable();
   const std::string example = "python3 " CTRACC_SOURCE_DIR "/src/client/python/stream_circle.py";
