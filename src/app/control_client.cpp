@@ -15,6 +15,7 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -150,24 +151,34 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
     }
   }
   const bool request_sent = sent == line.size();
+  const std::string reply_line = read_line(deadline, timeout_text, [&] {
+    return std::string(!request_sent ? "ctraccd closed the connection before the request was sent"
+                       : pending_.empty()
+                           ? "ctraccd closed the connection without a reply"
+                           : "ctraccd closed the connection in the middle of a reply");
+  });
+  nlohmann::json reply;
+  try {
+    reply = nlohmann::json::parse(reply_line);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ControlClientError(std::string("malformed reply from ctraccd: ") + e.what());
+  }
+  if (!reply.is_object() || !reply.contains("ok") || !reply["ok"].is_boolean()) {
+    throw ControlClientError("malformed reply from ctraccd: not an object with a boolean \"ok\"");
+  }
+  return reply;
+}
 
+std::string ControlClient::read_line(std::chrono::steady_clock::time_point deadline,
+                                     const std::string& timeout_text,
+                                     const std::function<std::string()>& closed_text) {
   std::size_t scanned = 0;
   for (;;) {
     const auto newline = pending_.find('\n', scanned);
     if (newline != std::string::npos) {
-      const std::string reply_line = pending_.substr(0, newline);
+      std::string line = pending_.substr(0, newline);
       pending_.erase(0, newline + 1);
-      nlohmann::json reply;
-      try {
-        reply = nlohmann::json::parse(reply_line);
-      } catch (const nlohmann::json::parse_error& e) {
-        throw ControlClientError(std::string("malformed reply from ctraccd: ") + e.what());
-      }
-      if (!reply.is_object() || !reply.contains("ok") || !reply["ok"].is_boolean()) {
-        throw ControlClientError(
-            "malformed reply from ctraccd: not an object with a boolean \"ok\"");
-      }
-      return reply;
+      return line;
     }
     scanned = pending_.size();
     if (pending_.size() > options_.max_reply_bytes) {
@@ -179,10 +190,7 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
     if (n > 0) {
       pending_.append(buffer, static_cast<std::size_t>(n));
     } else if (n == 0 || (n < 0 && errno == ECONNRESET)) {
-      throw ControlClientError(
-          !request_sent      ? "ctraccd closed the connection before the request was sent"
-          : pending_.empty() ? "ctraccd closed the connection without a reply"
-                             : "ctraccd closed the connection in the middle of a reply");
+      throw ControlClientError(closed_text());
     } else if (errno == EINTR) {
       continue;
     } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
@@ -195,41 +203,14 @@ nlohmann::json ControlClient::request(const nlohmann::json& request) {
 }
 
 nlohmann::json ControlClient::next_message(double timeout_s) {
-  const auto deadline = deadline_after(timeout_s);
-  std::size_t scanned = 0;
-  for (;;) {
-    const auto newline = pending_.find('\n', scanned);
-    if (newline != std::string::npos) {
-      const std::string line = pending_.substr(0, newline);
-      pending_.erase(0, newline + 1);
-      nlohmann::json message = nlohmann::json::parse(line, nullptr, false);
-      if (!message.is_object())
-        throw ControlClientError("malformed line from ctraccd: not a JSON object");
-      return message;
-    }
-    scanned = pending_.size();
-    if (pending_.size() > options_.max_reply_bytes) {
-      throw ControlClientError(
-          fmt::format("a line from ctraccd is longer than {} bytes", options_.max_reply_bytes));
-    }
-    char buffer[65536];
-    const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
-    if (n > 0) {
-      pending_.append(buffer, static_cast<std::size_t>(n));
-    } else if (n == 0 || (n < 0 && errno == ECONNRESET)) {
-      throw ControlClientError("ctraccd closed the connection");
-    } else if (errno == EINTR) {
-      continue;
-    } else if (errno == EAGAIN || errno == EWOULDBLOCK) {
-      if (!wait_for(fd_, POLLIN, deadline)) {
-        throw ControlClientError(
-            fmt::format("nothing from ctraccd on {} within {} s", options_.socket_path, timeout_s));
-      }
-    } else {
-      throw ControlClientError(fmt::format("reading from ctraccd on {} failed: {}",
-                                           options_.socket_path, std::strerror(errno)));
-    }
-  }
+  const std::string line = read_line(
+      deadline_after(timeout_s),
+      fmt::format("nothing from ctraccd on {} within {} s", options_.socket_path, timeout_s),
+      [] { return std::string(kClosedText); });
+  nlohmann::json message = nlohmann::json::parse(line, nullptr, false);
+  if (!message.is_object())
+    throw ControlClientError("malformed line from ctraccd: not a JSON object");
+  return message;
 }
 
 namespace {
@@ -259,7 +240,7 @@ int run_subscribe(const CtlInvocation& invocation, std::ostream& out, std::ostre
     try {
       message = client->next_message(timeout);
     } catch (const ControlClientError& e) {
-      if (std::string(e.what()) == "ctraccd closed the connection") return kCtlExitOk;
+      if (std::string(e.what()) == ControlClient::kClosedText) return kCtlExitOk;
       err << "ctraccctl: subscribe: " << e.what() << '\n';
       return kCtlExitFailed;
     }

@@ -2,6 +2,8 @@
 // The client side of the control socket (docs/OPERATIONS.md, "Control socket protocol"), and
 // the commands of `ctraccctl` built on it; ctraccctl_main.cpp only parses the command line.
 
+#include <chrono>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <stdexcept>
@@ -54,7 +56,16 @@ class ControlClient {
 
   const Options& options() const noexcept { return options_; }
 
+  /// What next_message() throws when the daemon closes the connection (a subscription's end).
+  static constexpr const char* kClosedText = "ctraccd closed the connection";
+
  private:
+  /// The next line (without its newline), read until `deadline`; ControlClientError with
+  /// `timeout_text` after it, with closed_text() when the daemon closes the connection.
+  std::string read_line(std::chrono::steady_clock::time_point deadline,
+                        const std::string& timeout_text,
+                        const std::function<std::string()>& closed_text);
+
   Options options_;
   int fd_ = -1;
   std::string pending_;  // bytes after the last reply line
