@@ -21,6 +21,7 @@
 #include "../app/run_command.hpp"
 #include "daemon_process.hpp"
 #include "daemon_yaml.hpp"
+#include "headless_chromium.hpp"
 
 namespace {
 
@@ -252,9 +253,10 @@ TEST(Scope, RefusesBadOptionsAndTooManyEventStreams) {
 }
 
 // The page in a real browser: headless Chromium (Debian's) loads it, Chart.js from /chart.js,
-// follows /events, and the DOM it dumps shows the banner with the daemon's state and one row of
-// plots per joint (made only once Chart.js has drawn them: `new Chart` runs before the row is
-// added, so without a working Chart.js there is no row).
+// follows /events, and the page shows the banner with the daemon's state and one row of plots
+// per joint, whose charts hold the samples received (the rows are made only once Chart.js has
+// drawn them: `new Chart` runs before the row is added, so without a working Chart.js there is
+// no row). The test asks the page itself, over the DevTools protocol, until it shows that.
 TEST(Scope, APageInHeadlessChromiumShowsTheStateAndThePlots) {
   if (ctracc::test::run_command("command -v chromium").status != 0) GTEST_SKIP() << "no chromium";
   const std::string dir = temp_dir("chromium");
@@ -262,29 +264,40 @@ TEST(Scope, APageInHeadlessChromiumShowsTheStateAndThePlots) {
   ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
   Scope scope(d.socket_path(), dir);
   ASSERT_GT(scope.port(), 0) << scope.process().err();
-  // Root needs --no-sandbox; a profile of its own in the test's directory; no network but
-  // loopback is touched (no first-run, sync or component updates). The event stream never
-  // ends, so the DOM is dumped after 4 s (--timeout), by then tens of samples in.
-  // Under a sanitizer on a loaded machine Chromium may take longer to start than the dump
-  // waits: then again, waiting twice as long.
-  ctracc::test::CommandResult dom;
-  const std::string banner = "<div id=\"banner\" class=\"ok\">state tracking</div>";
-  for (int wait_ms = 4000; wait_ms <= 16000 && dom.out.find(banner) == std::string::npos;
-       wait_ms *= 2) {
-    dom = ctracc::test::run_command(
-        "HOME=" + dir +
-        " timeout 60 chromium --headless --no-sandbox --disable-gpu "
-        "--no-first-run --disable-sync --disable-component-update --disable-extensions "
-        "--user-data-dir=" +
-        dir + "/chromium --timeout=" + std::to_string(wait_ms) +
-        " --dump-dom http://127.0.0.1:" + std::to_string(scope.port()) + "/");
-    EXPECT_EQ(dom.status, 0) << dom.err;
+  {
+    ctracc::test::HeadlessChromium browser(dir);
+    const auto opened = browser.open("http://127.0.0.1:" + std::to_string(scope.port()) + "/", 60);
+    ASSERT_FALSE(opened) << *opened << "\n" << browser.err();
+    // What the page shows: the banner, which joint rows exist, the info line, and how many
+    // points the first joint's position chart holds (Chart.getChart: Chart.js 3's registry).
+    const std::string what_it_shows = R"js((() => {
+      const b = document.getElementById('banner');
+      const row = j => document.getElementById('joint-' + j);
+      const canvas = row(0) && row(0).querySelector('canvas');
+      const chart = canvas && Chart.getChart(canvas);
+      return {banner_class: b.className, banner: b.textContent,
+              rows: [0, 1, 2].map(j => row(j) !== null),
+              info: document.getElementById('info').textContent,
+              position_points: chart ? chart.data.datasets[1].data.length : 0};
+    })())js";
+    nlohmann::json page;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < deadline) {
+      page = browser.evaluate(what_it_shows, 10);
+      if (page.is_object() && page["banner"] == "state tracking" &&
+          page["position_points"].get<int>() >= 5)
+        break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    ASSERT_TRUE(page.is_object()) << browser.err();
+    EXPECT_EQ(page["banner_class"], "ok") << page.dump();
+    EXPECT_EQ(page["banner"], "state tracking") << page.dump();
+    EXPECT_EQ(page["rows"], json::array({true, true, false})) << page.dump();  // two joints
+    EXPECT_GE(page["position_points"].get<int>(), 5) << page.dump();
+    EXPECT_THAT(page["info"].get<std::string>(),
+                ::testing::MatchesRegex("wake latency p99 [0-9.]+ us, overruns [0-9]+, sample [0-9]+"))
+        << page.dump();
   }
-  ASSERT_THAT(dom.out, HasSubstr(banner)) << dom.out;
-  EXPECT_THAT(dom.out, HasSubstr("id=\"joint-0\""));
-  EXPECT_THAT(dom.out, HasSubstr("id=\"joint-1\""));
-  EXPECT_THAT(dom.out, ::testing::Not(HasSubstr("id=\"joint-2\"")));
-  EXPECT_THAT(dom.out, ::testing::ContainsRegex("wake latency p99 [0-9.]+ us, overruns [0-9]+"));
   scope.process().signal(SIGTERM);
   EXPECT_EQ(scope.process().wait_exit(10), 0);
   d.signal(SIGTERM);

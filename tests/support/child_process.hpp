@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 extern char** environ;
@@ -22,8 +23,10 @@ namespace ctracc::test {
 
 class ChildProcess {
  public:
-  /// Starts argv[0] with `args`; stdout to `out_file`, stderr to `err_file`.
-  ChildProcess(std::vector<std::string> args, std::string out_file, std::string err_file)
+  /// Starts argv[0] with `args`; stdout to `out_file`, stderr to `err_file`; each pair of
+  /// `pass_fds` is (the parent's descriptor, the number the child sees it as).
+  ChildProcess(std::vector<std::string> args, std::string out_file, std::string err_file,
+               const std::vector<std::pair<int, int>>& pass_fds = {})
       : out_(std::move(out_file)), err_(std::move(err_file)) {
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -33,6 +36,8 @@ class ChildProcess {
     posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    for (const auto& [parent_fd, child_fd] : pass_fds)
+      posix_spawn_file_actions_adddup2(&actions, parent_fd, child_fd);
     if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&actions);
   }
