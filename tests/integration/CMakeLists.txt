@@ -3,10 +3,10 @@ ctracc_add_test(test_integration_daemon SOURCES daemon_integration_test.cpp
                 LIBS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 600)
 # ctracc too: the post-mortem dump is read back with `ctracc report`.
 add_dependencies(test_integration_daemon ctraccd ctraccctl ctracc)
-ctracc_add_test(test_integration_loop_realtime SOURCES loop_realtime_test.cpp LIBS ctracc::app
+ctracc_add_test(test_integration_loop_realtime SOURCES loop_realtime_test.cpp LIBS ctracc::app_daemon
                 LABELS integration)
 # The loop under random commands, reloads and faults on a free-running clock.
-ctracc_add_test(test_integration_daemon_soak SOURCES daemon_soak_test.cpp LIBS ctracc::app
+ctracc_add_test(test_integration_daemon_soak SOURCES daemon_soak_test.cpp LIBS ctracc::app_daemon
                 LABELS integration threads TIMEOUT 900)
 # The daemon's core under stop, reload and fault races, as processes.
 ctracc_add_test(test_integration_daemon_safety SOURCES daemon_safety_test.cpp

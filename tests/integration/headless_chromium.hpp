@@ -38,14 +38,13 @@ class HeadlessChromium {
     reply_fd_ = ::fcntl(from_browser[0], F_DUPFD_CLOEXEC, 10);
     const int browser_writes = ::fcntl(from_browser[1], F_DUPFD_CLOEXEC, 10);
     for (int fd : {to_browser[0], to_browser[1], from_browser[0], from_browser[1]}) ::close(fd);
-    browser_.emplace(std::vector<std::string>{"/usr/bin/chromium", "--headless", "--no-sandbox",
-                                              "--disable-gpu", "--no-first-run", "--disable-sync",
-                                              "--disable-component-update",
-                                              "--disable-extensions",
-                                              "--user-data-dir=" + dir + "/chromium",
-                                              "--remote-debugging-pipe", "about:blank"},
-                     dir + "/chromium_out.txt", dir + "/chromium_err.txt",
-                     std::vector<std::pair<int, int>>{{browser_reads, 3}, {browser_writes, 4}});
+    browser_.emplace(
+        std::vector<std::string>{"/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu",
+                                 "--no-first-run", "--disable-sync", "--disable-component-update",
+                                 "--disable-extensions", "--user-data-dir=" + dir + "/chromium",
+                                 "--remote-debugging-pipe", "about:blank"},
+        dir + "/chromium_out.txt", dir + "/chromium_err.txt",
+        std::vector<std::pair<int, int>>{{browser_reads, 3}, {browser_writes, 4}});
     ::close(browser_reads);
     ::close(browser_writes);
   }
@@ -75,9 +74,9 @@ class HeadlessChromium {
   /// The value of a JavaScript expression in the open page (by value: strings, numbers,
   /// objects of those), or null when it threw or the browser did not answer in time.
   nlohmann::json evaluate(const std::string& expression, double timeout_s) {
-    const auto reply = call("Runtime.evaluate",
-                            {{"expression", expression}, {"returnByValue", true}}, session_,
-                            timeout_s);
+    const auto reply =
+        call("Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}}, session_,
+             timeout_s);
     if (!reply.contains("result") || reply["result"].contains("exceptionDetails")) return nullptr;
     return reply["result"]["result"].value("value", nlohmann::json());
   }

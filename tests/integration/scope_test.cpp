@@ -294,8 +294,9 @@ TEST(Scope, APageInHeadlessChromiumShowsTheStateAndThePlots) {
     EXPECT_EQ(page["banner"], "state tracking") << page.dump();
     EXPECT_EQ(page["rows"], json::array({true, true, false})) << page.dump();  // two joints
     EXPECT_GE(page["position_points"].get<int>(), 5) << page.dump();
-    EXPECT_THAT(page["info"].get<std::string>(),
-                ::testing::MatchesRegex("wake latency p99 [0-9.]+ us, overruns [0-9]+, sample [0-9]+"))
+    EXPECT_THAT(
+        page["info"].get<std::string>(),
+        ::testing::MatchesRegex("wake latency p99 [0-9.]+ us, overruns [0-9]+, sample [0-9]+"))
         << page.dump();
   }
   scope.process().signal(SIGTERM);
