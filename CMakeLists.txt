@@ -16,6 +16,7 @@ option(CTRACC_TSAN "Build with ThreadSanitizer (scripts/build tsan)" OFF)
 option(CTRACC_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang++-14 only; scripts/fuzz)" OFF)
 option(CTRACC_BUILD_TESTS "Build the test suite" ON)
 option(CTRACC_UNITY_BUILD "Compile each module's sources in batches (CMake unity build); scripts/build asan, tsan, fuzz" OFF)
+option(CTRACC_TEST_PCH "Compile the tests with one precompiled header of GoogleTest, Eigen and the standard library; scripts/build asan" OFF)
 option(CTRACC_BUILD_BENCH "Build the benchmarks (needs Google Benchmark and KDL)" ON)
 
 include(GNUInstallDirs)

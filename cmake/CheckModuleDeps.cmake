@@ -11,7 +11,7 @@ if(NOT SOURCE_DIR)
 endif()
 
 # module -> the directory of its CMakeLists.txt and sources
-set(modules common client model control traj rt telemetry safety hal sim config app)
+set(modules common client model control traj rt telemetry safety hal sim config app scope)
 set(dir_hal hal)
 set(dir_sim sim)
 foreach(m IN LISTS modules)
@@ -28,8 +28,10 @@ foreach(m IN LISTS modules)
     continue()
   endif()
   file(READ "${cmakelists}" text)
-  # The ctracc_module(<m> ...) call up to its closing parenthesis.
-  string(REGEX MATCH "ctracc_module\\(${m}[^)]*\\)" call "${text}")
+  # The ctracc_module(<m> ...) calls up to their closing parentheses: the module's library, and
+  # where a module is built as several libraries (app: one per executable family), each
+  # ctracc_module(<m>_<family> ...) too; the module's dependencies are those of them all.
+  string(REGEX MATCHALL "ctracc_module\\(${m}(_[a-z]+)?[ \t\n][^)]*\\)" call "${text}")
   if(NOT call)
     string(APPEND problems "module ${m}: no ctracc_module(${m} ...) in ${dir_${m}}/CMakeLists.txt\n")
     continue()
@@ -38,7 +40,11 @@ foreach(m IN LISTS modules)
   set(declared "")
   foreach(t IN LISTS declared_tokens)
     string(REPLACE "ctracc::" "" d "${t}")
-    list(APPEND declared "${d}")
+    # ctracc::<module>_<family> is a library of <module>: its headers are ctracc/<module>/.
+    string(REGEX REPLACE "^([a-z]+)_[a-z]+$" "\\1" d "${d}")
+    if(NOT d STREQUAL m)
+      list(APPEND declared "${d}")
+    endif()
   endforeach()
   list(REMOVE_DUPLICATES declared)
 

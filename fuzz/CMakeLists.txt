@@ -29,7 +29,7 @@ ctracc_fuzz_target(config LIBS ctracc::config)
 ctracc_fuzz_target(urdf LIBS ctracc::model)
 ctracc_fuzz_target(control_request LIBS ctracc::app)
 ctracc_fuzz_target(telemetry_csv LIBS ctracc::telemetry)
-ctracc_fuzz_target(theta_store LIBS ctracc::app)
+ctracc_fuzz_target(theta_store LIBS ctracc::app_daemon)
 ctracc_fuzz_target(stream_message LIBS ctracc::client)
 
 # `ninja fuzzers` builds all of them (scripts/fuzz).

@@ -13,6 +13,23 @@ add_library(ctracc_test_support OBJECT support/allocation_counter.cpp)
 target_include_directories(ctracc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(ctracc_test_support PUBLIC Eigen3::Eigen ${CMAKE_DL_LIBS} PRIVATE ctracc_build_flags)
 
+# CTRACC_TEST_PCH: the headers nearly every test includes (GoogleTest and GoogleMock, Eigen,
+# nlohmann-json, the standard library's heaviest) parsed once into a precompiled header that
+# every test reuses (gcc's -include of a .gch). For the sanitizer build, which is built once and
+# run: there it saves about a second of the 2-4 s a small test file takes. The release build
+# stays without, so that a test that does not include what it uses still fails there.
+if(CTRACC_TEST_PCH)
+  add_library(ctracc_test_pch OBJECT support/precompiled_test_headers.cpp)
+  target_link_libraries(ctracc_test_pch PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json
+                        GTest::gmock GTest::gtest ctracc_build_flags)
+  target_compile_definitions(ctracc_test_pch PRIVATE
+    CTRACC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRACC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_precompile_headers(ctracc_test_pch PRIVATE
+    <gmock/gmock.h> <gtest/gtest.h> <Eigen/Dense> <nlohmann/json.hpp>
+    <algorithm> <array> <chrono> <cmath> <filesystem> <fstream> <functional> <map> <memory>
+    <optional> <sstream> <string> <thread> <vector>)
+endif()
+
 # ctracc_add_test(NAME SOURCES ... LIBS ... LABELS unit|integration|vcan ...): one GoogleTest
 # executable, registered as one CTest test carrying the given labels.
 function(ctracc_add_test name)
@@ -22,6 +39,9 @@ function(ctracc_add_test name)
                         ctracc_build_flags)
   target_compile_definitions(${name} PRIVATE
     CTRACC_SOURCE_DIR="${PROJECT_SOURCE_DIR}" CTRACC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  if(CTRACC_TEST_PCH)
+    target_precompile_headers(${name} REUSE_FROM ctracc_test_pch)
+  endif()
   add_test(NAME ${name} COMMAND ${name})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)

@@ -1,7 +1,7 @@
 # ctracc-scope (docs/SCOPE.md): a read-only web view of ctraccd, over its control socket.
 ctracc_module(scope
   SOURCES prometheus_text.cpp scope_server.cpp scope_page.cpp
-  PUBLIC_DEPS ctracc::app nlohmann_json::nlohmann_json
+  PUBLIC_DEPS ctracc::app_ctl nlohmann_json::nlohmann_json
   PRIVATE_DEPS fmt::fmt PkgConfig::HTTPLIB Threads::Threads)
 
 add_executable(ctracc-scope ctracc_scope_main.cpp)

@@ -21,11 +21,11 @@ ctracc_add_test(test_sdo_transfer SOURCES sdo_transfer_test.cpp LIBS ctracc::sim
 ctracc_add_test(test_socketcan_config SOURCES socketcan_config_test.cpp LIBS ctracc::config
                 LABELS unit)
 add_dependencies(test_socketcan_config ctraccd)
-ctracc_add_test(test_plantd_setup SOURCES plantd_setup_test.cpp LIBS ctracc::app LABELS unit)
+ctracc_add_test(test_plantd_setup SOURCES plantd_setup_test.cpp LIBS ctracc::app_plantd LABELS unit)
 add_dependencies(test_plantd_setup ctracc-plantd)
 ctracc_add_test(test_plantd_systemd SOURCES plantd_systemd_test.cpp LABELS unit)
 add_dependencies(test_plantd_systemd ctracc-plantd)
-ctracc_add_test(test_closed_loop_over_can SOURCES closed_loop_over_can_test.cpp LIBS ctracc::app
+ctracc_add_test(test_closed_loop_over_can SOURCES closed_loop_over_can_test.cpp LIBS ctracc::app_plantd
                 LABELS integration)
 # The SDO service's hand-over between threads (also run under ThreadSanitizer).
 ctracc_add_test(test_sdo_service_threads SOURCES sdo_service_threads_test.cpp LIBS ctracc::sim
