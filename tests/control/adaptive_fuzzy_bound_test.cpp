@@ -245,12 +245,8 @@ TEST(AdaptiveFuzzyBound, SetThetaValidates) {
   EXPECT_THROW(bound.set_theta(Eigen::VectorXd::Zero(624)), ControlOptionsError);
   Eigen::VectorXd theta = Eigen::VectorXd::Constant(625, 1.0);
   theta[7] = -1e-9;
-  try {
-    bound.set_theta(theta);
-    FAIL();
-  } catch (const ControlOptionsError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("Theta[7]")) << e.what();
-  }
+  EXPECT_THAT([&] { bound.set_theta(theta); },
+              ::testing::ThrowsMessage<ControlOptionsError>(HasSubstr("Theta[7]")));
   theta[7] = 101.0;
   EXPECT_THROW(bound.set_theta(theta), ControlOptionsError);
   theta[7] = 5.0;

@@ -56,12 +56,9 @@ TEST(Lyapunov, NonSymmetricRightHandSide) {
 TEST(Lyapunov, RefusesEigenvaluesMirroredAcrossTheAxis) {
   Eigen::MatrixXd A(2, 2);
   A << 0.0, 1.0, -1.0, 0.0;  // eigenvalues ±i: λ + conj(λ) = 0
-  try {
-    solve_lyapunov(A, Eigen::MatrixXd::Identity(2, 2));
-    FAIL() << "expected RiccatiError";
-  } catch (const RiccatiError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("no unique solution")) << e.what();
-  }
+  EXPECT_THAT([&] { solve_lyapunov(A, Eigen::MatrixXd::Identity(2, 2)); },
+              ::testing::ThrowsMessage<RiccatiError>(HasSubstr("no unique solution")))
+      << "expected RiccatiError";
 }
 
 TEST(Lyapunov, RefusesMismatchedSizes) {

@@ -146,14 +146,11 @@ TEST(BusPlan, ACollisionNamesBothOwners) {
   SocketCanBusOptions o;
   o.joints = {cia("a", 1, "can0"), mit("m", 129, "can0")};
   o.joints[1].mit.master_id = 0x010;
-  try {
-    (void)plan_bus(o);
-    FAIL() << "accepted a CAN-ID collision";
-  } catch (const HalError& e) {
-    EXPECT_STREQ(e.what(),
-                 "SocketCAN bus: CAN-ID 081h on can0 is used by joint 'a' (node 1 on can0) EMCY "
-                 "and by joint 'm' (MIT motor 129 on can0) command");
-  }
+  EXPECT_THAT([&] { (void)plan_bus(o); },
+              ::testing::ThrowsMessage<HalError>(::testing::StrEq(
+                  "SocketCAN bus: CAN-ID 081h on can0 is used by joint 'a' (node 1 on can0) EMCY "
+                  "and by joint 'm' (MIT motor 129 on can0) command")))
+      << "accepted a CAN-ID collision";
   // On its own interface the same motor is fine.
   o.joints[1].interface = "can1";
   EXPECT_NO_THROW((void)plan_bus(o));

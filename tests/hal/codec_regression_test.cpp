@@ -1,5 +1,6 @@
 // Regressions found by the libFuzzer harnesses of fuzz/ (docs/TESTING.md, "Fuzzing"); each test
 // names the harness and the input that found it.
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,14 +53,11 @@ TEST(CodecRegression, MitRangeWhoseSpanOverflowsIsRefused) {
   mit::Ranges r;
   r.p_min_rad = -1.7e308;
   r.p_max_rad = 1.7e308;
-  try {
-    mit::validate(r);
-    FAIL() << "validate() accepted [-1.7e308, 1.7e308]";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "MIT range position (p_min_rad, p_max_rad): [-1.7e+308, 1.7e+308] is too wide "
-              "(max - min times 65535 is beyond a double)");
-  }
+  EXPECT_THAT([&] { mit::validate(r); },
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::Eq(
+                  "MIT range position (p_min_rad, p_max_rad): [-1.7e+308, 1.7e+308] is too wide "
+                  "(max - min times 65535 is beyond a double)")))
+      << "validate() accepted [-1.7e308, 1.7e308]";
   // A span that is finite, but not 65535 times over (the largest code times the span is the
   // product uint_to_float forms).
   r.p_min_rad = -1e304;
@@ -69,14 +67,11 @@ TEST(CodecRegression, MitRangeWhoseSpanOverflowsIsRefused) {
   r = mit::Ranges{};
   r.t_min_Nm = -1e304;
   r.t_max_Nm = 1e304;
-  try {
-    mit::validate(r);
-    FAIL() << "validate() accepted a torque range of span 2e304";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "MIT range torque (t_min_Nm, t_max_Nm): [-1e+304, 1e+304] is too wide "
-              "(max - min times 65535 is beyond a double)");
-  }
+  EXPECT_THAT([&] { mit::validate(r); },
+              ::testing::ThrowsMessage<std::invalid_argument>(::testing::Eq(
+                  "MIT range torque (t_min_Nm, t_max_Nm): [-1e+304, 1e+304] is too wide "
+                  "(max - min times 65535 is beyond a double)")))
+      << "validate() accepted a torque range of span 2e304";
   // The widest range that is accepted decodes every code to a finite value in the range.
   r = mit::Ranges{};
   r.p_min_rad = -1e300;

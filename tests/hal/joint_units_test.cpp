@@ -65,12 +65,9 @@ TEST(JointScaling, MitOutputSide) {
 
 TEST(JointUnits, ValidationNamesTheField) {
   const auto refuses = [](JointUnits u, const char* field) {
-    try {
-      validate(u);
-      ADD_FAILURE() << "accepted bad " << field;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr(field)) << e.what();
-    }
+    EXPECT_THAT([&] { validate(u); },
+                ::testing::ThrowsMessage<std::invalid_argument>(HasSubstr(field)))
+        << "accepted bad " << field;
   };
   JointUnits u;
   EXPECT_NO_THROW(validate(u));

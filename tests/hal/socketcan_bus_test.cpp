@@ -353,12 +353,7 @@ TEST(SocketCanBus, WrongDeviceTypeAndModeDisplay) {
   }
   {
     Rig rig(o, [](DriveSide& d) { d.settings.faults.mode_stuck_joint = 0; });
-    try {
-      rig.bus->start();
-      FAIL();
-    } catch (const HalError& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr("6061h")) << e.what();
-    }
+    EXPECT_THAT([&] { rig.bus->start(); }, ::testing::ThrowsMessage<HalError>(HasSubstr("6061h")));
     EXPECT_EQ(rig.cia(0).mode_of_operation(), 10);
     EXPECT_EQ(rig.cia(0).mode_display(), 0);
   }
@@ -718,12 +713,8 @@ TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
   ASSERT_EQ(plan.interfaces.size(), 1u);
   EXPECT_FALSE(plan.interfaces[0].load.ok);
   Rig rig(o);
-  try {
-    rig.bus->start();
-    FAIL();
-  } catch (const HalError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("does not fit")) << e.what();
-  }
+  EXPECT_THAT([&] { rig.bus->start(); },
+              ::testing::ThrowsMessage<HalError>(HasSubstr("does not fit")));
   // Half the rate fits.
   o.loop_rate_hz = 250;
   EXPECT_TRUE(plan_bus(o).interfaces[0].load.ok);
@@ -731,13 +722,13 @@ TEST(SocketCanBus, BusLoadThatDoesNotFitRefusesToStart) {
 
 TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
   const auto refuses = [](SocketCanBus::Options o, const std::string& needle) {
-    try {
-      SocketCanBus bus(std::move(o), std::make_unique<can::MemoryTransport>(
-                                         can::MemoryTransport::Options{{"can0", "can1"}, 16}));
-      ADD_FAILURE() << "accepted: " << needle;
-    } catch (const HalError& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr(needle)) << e.what();
-    }
+    EXPECT_THAT(
+        [&] {
+          SocketCanBus bus(std::move(o), std::make_unique<can::MemoryTransport>(
+                                             can::MemoryTransport::Options{{"can0", "can1"}, 16}));
+        },
+        ::testing::ThrowsMessage<HalError>(HasSubstr(needle)))
+        << "accepted: " << needle;
   };
   SocketCanBus::Options o;
   refuses(o, "no joints");
@@ -862,15 +853,12 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   };
   {
     Rig rig(with_reader(500000, "error-active", true));
-    try {
-      rig.bus->start();
-      FAIL() << "started at the wrong bit rate";
-    } catch (const HalError& e) {
-      EXPECT_STREQ(e.what(),
-                   "SocketCAN bus: can0 runs at 500000 bit/s, but hal.socketcan.interfaces gives "
-                   "bitrate_bps 1000000 (set it with `ip link set can0 type can bitrate "
-                   "1000000`; the daemon does not change the interface)");
-    }
+    EXPECT_THAT([&] { rig.bus->start(); },
+                ::testing::ThrowsMessage<HalError>(::testing::StrEq(
+                    "SocketCAN bus: can0 runs at 500000 bit/s, but hal.socketcan.interfaces gives "
+                    "bitrate_bps 1000000 (set it with `ip link set can0 type can bitrate "
+                    "1000000`; the daemon does not change the interface)")))
+        << "started at the wrong bit rate";
     EXPECT_TRUE(rig.link->sent().empty()) << "nothing sent before the check";
   }
   {

@@ -260,12 +260,9 @@ TEST(SocketCanLink, UnknownInterfaceIsAClearError) {
   REQUIRE_VCAN0();
   SocketCanTransport::Options o;
   o.interfaces = {{kIface, {}}, {"ctraccnx0", {}}};
-  try {
-    SocketCanTransport t(o);
-    FAIL() << "opened a nonexistent interface";
-  } catch (const HalError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("'ctraccnx0' does not exist")) << e.what();
-  }
+  EXPECT_THAT([&] { SocketCanTransport t(o); },
+              ::testing::ThrowsMessage<HalError>(HasSubstr("'ctraccnx0' does not exist")))
+      << "opened a nonexistent interface";
 }
 
 // The emulated drives of ctracc-plantd (sim::PlantDrives around a coaxial plant, as in the bus

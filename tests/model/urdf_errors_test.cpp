@@ -1,5 +1,6 @@
 // Every defect of a URDF gives one UrdfError naming the file, the element and the reason.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "ctracc/model/urdf_loader.hpp"
@@ -48,12 +49,9 @@ TEST(UrdfErrors, TheValidArmLoads) {
 }
 
 TEST(UrdfErrors, MissingFile) {
-  try {
-    load_urdf_file("/nonexistent/robot.urdf");
-    FAIL();
-  } catch (const UrdfError& e) {
-    EXPECT_STREQ(e.what(), "/nonexistent/robot.urdf: cannot read: No such file or directory");
-  }
+  EXPECT_THAT([&] { load_urdf_file("/nonexistent/robot.urdf"); },
+              ::testing::ThrowsMessage<UrdfError>(::testing::StrEq(
+                  "/nonexistent/robot.urdf: cannot read: No such file or directory")));
 }
 
 TEST(UrdfErrors, XmlSyntaxError) {

@@ -269,12 +269,12 @@ TEST(ControlClient, ExchangeFailuresAreControlClientErrors) {
   {
     std::thread t = raw.serve_once("this is not json\n");
     ControlClient client({path, 5.0});
-    try {
-      client.request({{"cmd", "status"}});
-      ADD_FAILURE() << "accepted a malformed reply";
-    } catch (const ControlClientError& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr("malformed reply")) << e.what();
-    }
+    EXPECT_THAT(
+        [&] {
+          client.request({{"cmd", "status"}});
+        },
+        ::testing::ThrowsMessage<ControlClientError>(HasSubstr("malformed reply")))
+        << "accepted a malformed reply";
     t.join();
     EXPECT_EQ(raw.received, "{\"cmd\":\"status\"}\n") << "the request on the wire";
   }

@@ -4,6 +4,7 @@
 // chmod(2) on the path, which followed the link and changed the victim's mode.
 
 #include <fcntl.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -58,15 +59,12 @@ TEST(ControlSocketMode, ALinkPlantedAfterBindIsNotFollowed) {
   options.mode = 0666;
   ControlSocketServer server(handler, options);
   g_replace_after_bind = true;
-  try {
-    server.start();
-    ADD_FAILURE() << "started on a path that is now a symbolic link";
-  } catch (const ControlSocketError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              "control socket " + options.path +
+  EXPECT_THAT([&] { server.start(); },
+              ::testing::ThrowsMessage<ControlSocketError>(::testing::Eq(
+                  "control socket " + options.path +
                   ": replaced by a symbolic link right after bind(); not using it (who else "
-                  "writes to its directory?)");
-  }
+                  "writes to its directory?)")))
+      << "started on a path that is now a symbolic link";
   EXPECT_FALSE(g_replace_after_bind) << "the interposed bind ran";
   EXPECT_EQ(test::file_mode(victim), 0600u) << "the victim's mode was changed through the link";
   EXPECT_EQ(test::read_whole_file(victim), "secret\n");
@@ -95,14 +93,10 @@ TEST(ControlSocketMode, TheModeIsSetByBindAndTheUmaskRestored) {
   options.path = dir.file("ctracc.sock");
   options.mode = 04660;
   ControlSocketServer server(handler, options);
-  try {
-    server.start();
-    ADD_FAILURE();
-  } catch (const ControlSocketError& e) {
-    EXPECT_EQ(std::string(e.what()), "control socket " + options.path +
-                                         ": invalid mode: only the permission bits 0777 apply "
-                                         "to a socket");
-  }
+  EXPECT_THAT([&] { server.start(); }, ::testing::ThrowsMessage<ControlSocketError>(::testing::Eq(
+                                           "control socket " + options.path +
+                                           ": invalid mode: only the permission bits 0777 apply "
+                                           "to a socket")));
 }
 
 }  // namespace

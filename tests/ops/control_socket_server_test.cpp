@@ -588,12 +588,9 @@ TEST_F(ControlSocketServerTest, ALiveSocketIsRefusedAndKeepsWorking) {
 void expect_start_error(ControlHandler& handler, const ControlSocketServer::Options& o,
                         const std::string& expected) {
   ControlSocketServer server(handler, o);
-  try {
-    server.start();
-    ADD_FAILURE() << "started at " << o.path;
-  } catch (const ControlSocketError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr(expected)) << e.what();
-  }
+  EXPECT_THAT([&] { server.start(); },
+              ::testing::ThrowsMessage<ControlSocketError>(HasSubstr(expected)))
+      << "started at " << o.path;
 }
 
 TEST_F(ControlSocketServerTest, BadPathsAreRefusedWithTheReason) {

@@ -33,13 +33,9 @@ bool have_tool(const std::string& name) {
 // missing one. The build tree's ctraccd when it has been built, /bin/true otherwise.
 std::string unit_copy(const TempDirectory& dir, std::string* binary) {
   *binary = ::access(kBuiltDaemon.c_str(), X_OK) == 0 ? kBuiltDaemon : "/bin/true";
-  std::string text = read_whole_file(kUnit);
-  const std::string from = "ExecStart=/usr/bin/ctraccd ";
-  const auto at = text.find(from);
-  EXPECT_NE(at, std::string::npos);
-  if (at != std::string::npos) text.replace(at, from.size(), "ExecStart=" + *binary + " ");
-  const std::string path = dir.file("ctraccd.service");  // verify takes the unit name from it
-  std::ofstream(path) << text;
+  const std::string path = unit_copy_running(read_whole_file(kUnit), "/usr/bin/ctraccd", *binary,
+                                             dir.path(), "ctraccd.service");
+  EXPECT_NE(path, "") << "no ExecStart=/usr/bin/ctraccd";
   return path;
 }
 
@@ -96,16 +92,13 @@ TEST(SystemdUnit, ExposureStaysLow) {
   TempDirectory dir;
   std::string binary;
   const std::string unit = unit_copy(dir, &binary);
-  const CommandResult r =
-      run_command("systemd-analyze security --offline=yes --no-pager " + unit + " 2>&1");
-  const std::string marker = "Overall exposure level for ctraccd.service: ";
-  const auto at = r.out.find(marker);
-  ASSERT_NE(at, std::string::npos) << r.out;
-  const double exposure = std::stod(r.out.substr(at + marker.size()));
+  std::string report;
+  const double exposure = unit_exposure(unit, &report);
+  ASSERT_GE(exposure, 0.0) << report;
   std::cout << "systemd-analyze security: exposure " << exposure << " (0 = locked down, 10 = "
             << "unprotected)\n";
   // 1.4 when written; 2 leaves room for systemd versions that weigh settings differently.
-  EXPECT_LE(exposure, 2.0) << r.out;
+  EXPECT_LE(exposure, 2.0) << report;
 }
 
 TEST(SystemdSysusers, CreatesTheUserAndGroup) {

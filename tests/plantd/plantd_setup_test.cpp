@@ -59,12 +59,9 @@ TEST(PlantdSetup, InterfacesAreRenamedInOrderAndStoredMappingsKept) {
   EXPECT_EQ(s.drives->mit(1)->options().master_id, 0x100u);
 
   o.interfaces = {"vcan0"};
-  try {
-    make_plantd(c, o);
-    FAIL() << "one --interface for two interfaces";
-  } catch (const PlantdUsageError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("uses 2 interface(s) (can0, can1)")) << e.what();
-  }
+  EXPECT_THAT([&] { make_plantd(c, o); }, ::testing::ThrowsMessage<PlantdUsageError>(
+                                              HasSubstr("uses 2 interface(s) (can0, can1)")))
+      << "one --interface for two interfaces";
 }
 
 TEST(PlantdSetup, FaultOptionsOverrideTheYaml) {
@@ -116,12 +113,9 @@ TEST(PlantdSetup, FaultOptionSyntax) {
       {"bogus", "1", "unknown fault option --bogus"},
   };
   for (const auto& b : bad) {
-    try {
-      apply_fault_option(f, b.option, b.value, 2);
-      ADD_FAILURE() << b.option << " " << b.value << " accepted";
-    } catch (const PlantdUsageError& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr(b.error)) << e.what();
-    }
+    EXPECT_THAT([&] { apply_fault_option(f, b.option, b.value, 2); },
+                ::testing::ThrowsMessage<PlantdUsageError>(HasSubstr(b.error)))
+        << b.option << " " << b.value << " accepted";
   }
 }
 
@@ -213,12 +207,9 @@ TEST(PlantdSetup, DriveFaultInjectionOptionSyntax) {
   };
   for (const auto& b : bad) {
     sim::InjectedFaults before;
-    try {
-      apply_fault_option(before, b.option, b.value, 2, protocols);
-      ADD_FAILURE() << b.option << " " << b.value << " accepted";
-    } catch (const PlantdUsageError& e) {
-      EXPECT_EQ(std::string(e.what()), b.error);
-    }
+    EXPECT_THAT([&] { apply_fault_option(before, b.option, b.value, 2, protocols); },
+                ::testing::ThrowsMessage<PlantdUsageError>(::testing::Eq(b.error)))
+        << b.option << " " << b.value << " accepted";
   }
 }
 

@@ -41,21 +41,17 @@ TEST(PlantdSystemd, SystemdAnalyzeVerifiesTheUnit) {
   // A copy whose ExecStart= binary exists here (verify refuses a missing one).
   const std::string dir = ::testing::TempDir() + "/plantd_unit_" + std::to_string(getpid());
   std::filesystem::create_directories(dir);
-  std::string text = read_whole_file(kSystemd + "ctracc-plantd.service");
-  const std::string from = "\nExecStart=/usr/bin/ctracc-plantd ";  // the setting, not a comment
-  ASSERT_THAT(text, HasSubstr(from));
-  text.replace(text.find(from), from.size(), "\nExecStart=" + kPlantd + " ");
-  const std::string unit = dir + "/ctracc-plantd.service";
-  std::ofstream(unit) << text;
+  const std::string unit =
+      unit_copy_running(read_whole_file(kSystemd + "ctracc-plantd.service"),
+                        "/usr/bin/ctracc-plantd", kPlantd, dir, "ctracc-plantd.service");
+  ASSERT_NE(unit, "") << "no ExecStart=/usr/bin/ctracc-plantd";
   const CommandResult v = run_command("cd " + dir + " && systemd-analyze verify --man=no " + unit);
   EXPECT_EQ(v.status, 0) << v.out << v.err;
   EXPECT_THAT((v.out + v.err), Not(HasSubstr("ctracc-plantd.service"))) << v.out << v.err;
-  const CommandResult sec = run_command("systemd-analyze security --offline=true " + unit);
-  const std::string sec_text = sec.out + sec.err;
-  const auto at = sec_text.find("Overall exposure level for ctracc-plantd.service: ");
-  ASSERT_NE(at, std::string::npos) << sec_text;
-  const double exposure = std::stod(sec_text.substr(at + 50));
-  EXPECT_LE(exposure, 2.0) << sec_text;
+  std::string report;
+  const double exposure = unit_exposure(unit, &report);
+  ASSERT_GE(exposure, 0.0) << report;
+  EXPECT_LE(exposure, 2.0) << report;
   // The check can fail: a misspelt setting is reported.
   std::ofstream(unit, std::ios::app) << "\n[Service]\nProtectSytem=strict\n";
   const CommandResult bad = run_command("systemd-analyze verify --man=no " + unit);

@@ -21,12 +21,12 @@ TEST(LatencyHistogram, RejectsInvalidOptions) {
   EXPECT_THROW(LatencyHistogram(LatencyHistogramOptions{0, 1000}), RtError);
   EXPECT_THROW(LatencyHistogram(LatencyHistogramOptions{-1, 1000}), RtError);
   EXPECT_THROW(LatencyHistogram(LatencyHistogramOptions{10, 0}), RtError);
-  try {
-    LatencyHistogram h(LatencyHistogramOptions{1, 1'000'000'000});
-    FAIL() << "a billion bins accepted";
-  } catch (const RtError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("bins")) << e.what();
-  }
+  EXPECT_THAT(
+      [&] {
+        LatencyHistogram h(LatencyHistogramOptions{1, 1'000'000'000});
+      },
+      ::testing::ThrowsMessage<RtError>(HasSubstr("bins")))
+      << "a billion bins accepted";
   // A range that is not a multiple of the width gets a partial last bin.
   LatencyHistogram h(LatencyHistogramOptions{300, 1000});
   EXPECT_EQ(h.bin_count(), 4u);

@@ -39,20 +39,17 @@ TEST(ScopeSystemd, SystemdAnalyzeVerifiesTheUnit) {
   if (access(kScope.c_str(), X_OK) != 0) GTEST_SKIP() << "ctracc-scope not built";
   const std::string dir = ::testing::TempDir() + "/scope_unit_" + std::to_string(getpid());
   std::filesystem::create_directories(dir);
-  std::string text = read_whole_file(kSystemd + "ctracc-scope.service");
-  const std::string from = "\nExecStart=/usr/bin/ctracc-scope ";  // the setting, not a comment
-  ASSERT_THAT(text, HasSubstr(from));
-  text.replace(text.find(from), from.size(), "\nExecStart=" + kScope + " ");
-  const std::string unit = dir + "/ctracc-scope.service";
-  std::ofstream(unit) << text;
+  const std::string unit =
+      unit_copy_running(read_whole_file(kSystemd + "ctracc-scope.service"), "/usr/bin/ctracc-scope",
+                        kScope, dir, "ctracc-scope.service");
+  ASSERT_NE(unit, "") << "no ExecStart=/usr/bin/ctracc-scope";
   const CommandResult v = run_command("cd " + dir + " && systemd-analyze verify --man=no " + unit);
   EXPECT_EQ(v.status, 0) << v.out << v.err;
   EXPECT_THAT((v.out + v.err), Not(HasSubstr("ctracc-scope.service"))) << v.out << v.err;
-  const CommandResult sec = run_command("systemd-analyze security --offline=true " + unit);
-  const std::string sec_text = sec.out + sec.err;
-  const auto at = sec_text.find("Overall exposure level for ctracc-scope.service: ");
-  ASSERT_NE(at, std::string::npos) << sec_text;
-  EXPECT_LE(std::stod(sec_text.substr(at + 49)), 1.5) << sec_text;
+  std::string report;
+  const double exposure = unit_exposure(unit, &report);
+  ASSERT_GE(exposure, 0.0) << report;
+  EXPECT_LE(exposure, 1.5) << report;
   std::filesystem::remove_all(dir);
 }
 

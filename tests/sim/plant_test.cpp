@@ -3,6 +3,7 @@
 
 #include "ctracc/sim/plant.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -157,12 +158,9 @@ TEST(Plant, RefusesInconsistentOptions) {
   EXPECT_THROW(Plant(paper_arm(), bad), ctracc::sim::PlantError);
   bad = frictionless();
   bad.friction.coulomb_Nm[1] = -1.0;
-  try {
-    Plant plant(paper_arm(), bad);
-    FAIL();
-  } catch (const ctracc::sim::PlantError& e) {
-    EXPECT_STREQ(e.what(), "plant: friction.coulomb_Nm[1] = -1 must be finite and non-negative");
-  }
+  EXPECT_THAT([&] { Plant plant(paper_arm(), bad); },
+              ::testing::ThrowsMessage<ctracc::sim::PlantError>(::testing::StrEq(
+                  "plant: friction.coulomb_Nm[1] = -1 must be finite and non-negative")));
   bad = frictionless();
   bad.substeps = 0;
   EXPECT_THROW(Plant(paper_arm(), bad), ctracc::sim::PlantError);

@@ -127,12 +127,10 @@ TEST(CsvLogFile, UnopenablePathNamesTheFileAndTheReason) {
 TEST(CsvLogFile, WriteErrorIsReportedWithThePath) {
   CsvLogFileOptions options;
   options.regular_file_only = false;
-  try {
-    CsvLogFile file("/dev/full", TickRecordLayout(2), options);
-    FAIL() << "/dev/full accepted the header";
-  } catch (const TelemetryError& e) {
-    EXPECT_STREQ(e.what(), "/dev/full: write: No space left on device");
-  }
+  EXPECT_THAT([&] { CsvLogFile file("/dev/full", TickRecordLayout(2), options); },
+              ::testing::ThrowsMessage<TelemetryError>(
+                  ::testing::StrEq("/dev/full: write: No space left on device")))
+      << "/dev/full accepted the header";
 }
 
 TEST(CsvLogFile, AnythingButARegularFileIsRefusedByItsKind) {

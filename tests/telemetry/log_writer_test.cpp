@@ -216,12 +216,9 @@ TEST(LogWriter, InvalidOptionsAndPathsAreRefusedAtSetUp) {
 
   options.path = temp_path("missing-dir/run.csv");
   LogWriter writer(options, 2);
-  try {
-    writer.start();
-    FAIL() << "started on " << options.path;
-  } catch (const TelemetryError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr(options.path)) << e.what();
-  }
+  EXPECT_THAT([&] { writer.start(); },
+              ::testing::ThrowsMessage<TelemetryError>(HasSubstr(options.path)))
+      << "started on " << options.path;
 }
 
 // Disk full while running (here: a file-size limit): the loop keeps pushing, the summary carries

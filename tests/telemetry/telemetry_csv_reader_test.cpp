@@ -1,5 +1,6 @@
 #include "ctracc/telemetry/telemetry_csv_reader.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
 
@@ -131,12 +132,9 @@ TEST(TelemetryCsvReader, APostmortemDumpReadsLikeALog) {
   EXPECT_EQ(log.state(1), 2u);
   EXPECT_TRUE(log.warnings().empty());
   std::istringstream bad(header + "0.25,1,2,3,4,5,6,7,8,9,10,11,12,tracking,50,x\n");
-  try {
-    parse_telemetry_csv(bad, "dump.csv");
-    FAIL();
-  } catch (const TelemetryError& e) {
-    EXPECT_EQ(std::string(e.what()), "dump.csv:2: field 16 (tau_req2): 'x' is not a number");
-  }
+  EXPECT_THAT([&] { parse_telemetry_csv(bad, "dump.csv"); },
+              ::testing::ThrowsMessage<TelemetryError>(
+                  ::testing::Eq("dump.csv:2: field 16 (tau_req2): 'x' is not a number")));
 }
 
 TEST(TelemetryCsvReader, NonFiniteMeasurementsAreKept) {
@@ -148,13 +146,9 @@ TEST(TelemetryCsvReader, NonFiniteMeasurementsAreKept) {
 
 TEST(TelemetryCsvReader, MissingFileNamesThePath) {
   const std::string path = testing::temp_path("does-not-exist.csv");
-  try {
-    read_telemetry_csv(path);
-    FAIL();
-  } catch (const TelemetryError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              path + ": cannot open the telemetry log: No such file or directory");
-  }
+  EXPECT_THAT([&] { read_telemetry_csv(path); },
+              ::testing::ThrowsMessage<TelemetryError>(::testing::Eq(
+                  path + ": cannot open the telemetry log: No such file or directory")));
 }
 
 TEST(TelemetryCsvReader, HeaderOnlyGivesAnEmptyLog) {
@@ -199,12 +193,9 @@ TEST(TelemetryCsvReader, AFifoOrDirectoryIsRefusedAtOnce) {
             fifo + ": is a FIFO, not a regular file");
   const std::string dir = testing::temp_path("reader-dir");
   std::filesystem::create_directories(dir);
-  try {
-    read_telemetry_csv(dir);
-    FAIL();
-  } catch (const TelemetryError& e) {
-    EXPECT_EQ(std::string(e.what()), dir + ": is a directory, not a regular file");
-  }
+  EXPECT_THAT([&] { read_telemetry_csv(dir); },
+              ::testing::ThrowsMessage<TelemetryError>(
+                  ::testing::Eq(dir + ": is a directory, not a regular file")));
 }
 
 // Thousands of mutations of a valid log (bytes flipped, inserted, deleted, lines duplicated or

@@ -1,5 +1,6 @@
 #include "ctracc/telemetry/tracking_metrics.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -90,14 +91,10 @@ TEST(TrackingMetrics, WindowIsTheLastFullPeriod) {
 
 TEST(TrackingMetrics, LogShorterThanOnePeriodIsAClearError) {
   const TelemetryLog log = make_log(1e-3, 5.0, 0.1, 0.1, 0.0);
-  try {
-    compute_tracking_metrics(log);
-    FAIL();
-  } catch (const TelemetryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "synthetic: the rows in state tracking span 5 s (t = 0 to 5), shorter than one "
-                 "trajectory period T = 6.28319 s");
-  }
+  EXPECT_THAT([&] { compute_tracking_metrics(log); },
+              ::testing::ThrowsMessage<TelemetryError>(::testing::StrEq(
+                  "synthetic: the rows in state tracking span 5 s (t = 0 to 5), shorter than one "
+                  "trajectory period T = 6.28319 s")));
   // Exactly one period (to rounding) is enough.
   EXPECT_NO_THROW(
       compute_tracking_metrics(make_log(1e-3, 5.0, 0.1, 0.1, 0.0), TrackingMetricsOptions{5.0}));
@@ -159,14 +156,10 @@ TEST(TrackingMetrics, NoRowInTheStateNamesWhatTheLogHolds) {
   TelemetryLog log = three_phase_log();
   TrackingMetricsOptions holding;
   holding.state = 1;
-  try {
-    compute_tracking_metrics(log, holding);
-    FAIL();
-  } catch (const TelemetryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "phases: no row in state holding (of 1201 rows: 100 moving, 1001 tracking, 100 "
-                 "faulted)");
-  }
+  EXPECT_THAT([&] { compute_tracking_metrics(log, holding); },
+              ::testing::ThrowsMessage<TelemetryError>(::testing::StrEq(
+                  "phases: no row in state holding (of 1201 rows: 100 moving, 1001 tracking, 100 "
+                  "faulted)")));
   holding.state = 10;
   EXPECT_THROW(compute_tracking_metrics(log, holding), TelemetryError);
 }

@@ -1,5 +1,6 @@
 #include "ctracc/traj/approach_then_track.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -108,13 +109,13 @@ TEST(ApproachThenTrack, AlreadyAtAHoldTakesTheMinimumDuration) {
 TEST(ApproachThenTrack, BadInputIsRefused) {
   EXPECT_THROW(ApproachThenTrack(nullptr, Eigen::Vector2d::Zero(), paper_limits()),
                TrajectoryError);
-  try {
-    ApproachThenTrack ref(std::make_unique<SinusoidReference>(), Eigen::Vector3d::Zero(),
-                          paper_limits());
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(), "approach: measured position has 3 joints, the trajectory 2");
-  }
+  EXPECT_THAT(
+      [&] {
+        ApproachThenTrack ref(std::make_unique<SinusoidReference>(), Eigen::Vector3d::Zero(),
+                              paper_limits());
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(
+          ::testing::StrEq("approach: measured position has 3 joints, the trajectory 2")));
   EXPECT_THROW(ApproachThenTrack(std::make_unique<SinusoidReference>(),
                                  Eigen::Vector2d(0.0, std::nan("")), paper_limits()),
                TrajectoryError);

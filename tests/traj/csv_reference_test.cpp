@@ -1,5 +1,6 @@
 #include "ctracc/traj/csv_reference.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -118,14 +119,10 @@ TEST(CsvReference, ErrorsNameFileAndLine) {
             "positions, velocities and accelerations)");
   CsvReferenceOptions options;
   options.path = "/nonexistent/traj.csv";
-  try {
-    CsvReference ref(options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "/nonexistent/traj.csv: cannot open the trajectory file: No such file or "
-                 "directory");
-  }
+  EXPECT_THAT([&] { CsvReference ref(options); },
+              ::testing::ThrowsMessage<TrajectoryError>(::testing::StrEq(
+                  "/nonexistent/traj.csv: cannot open the trajectory file: No such file or "
+                  "directory")));
 }
 
 // A looped file: one period of q1 = 0.2 sin(2π t / 0.8), q2 = −0.1 + 0.1 cos(2π t / 0.8) sampled

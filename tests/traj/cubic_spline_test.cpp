@@ -1,5 +1,6 @@
 #include "ctracc/traj/cubic_spline.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -162,12 +163,12 @@ TEST(CubicSpline, BadKnotsAreRefused) {
   EXPECT_THROW(CubicSpline({0.0}, one, SplineEnd::kNatural), TrajectoryError);
   Eigen::MatrixXd three(3, 1);
   three << 0.0, 1.0, 2.0;
-  try {
-    CubicSpline spline({0.0, 1.0, 1.0}, three, SplineEnd::kNatural);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(), "spline: knot 3 (t = 1) is not after knot 2 (t = 1)");
-  }
+  EXPECT_THAT(
+      [&] {
+        CubicSpline spline({0.0, 1.0, 1.0}, three, SplineEnd::kNatural);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(
+          ::testing::StrEq("spline: knot 3 (t = 1) is not after knot 2 (t = 1)")));
   EXPECT_THROW(CubicSpline({0.0, 1.0}, three, SplineEnd::kNatural), TrajectoryError);
   three(1, 0) = std::nan("");
   EXPECT_THROW(CubicSpline({0.0, 1.0, 2.0}, three, SplineEnd::kNatural), TrajectoryError);
@@ -228,20 +229,20 @@ TEST(CubicSpline, PeriodicIsTwiceContinuouslyDifferentiableAcrossTheWrap) {
 TEST(CubicSpline, PeriodicRefusesOpenEndsAndTooFewKnots) {
   Eigen::MatrixXd open(3, 2);
   open << 0.0, 1.0, 0.5, 2.0, 0.0, 1.5;
-  try {
-    CubicSpline spline({0.0, 1.0, 2.0}, open, SplineEnd::kPeriodic);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(), "spline: periodic, but channel 2 ends at 1.5, not at its first value 1");
-  }
+  EXPECT_THAT(
+      [&] {
+        CubicSpline spline({0.0, 1.0, 2.0}, open, SplineEnd::kPeriodic);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(::testing::StrEq(
+          "spline: periodic, but channel 2 ends at 1.5, not at its first value 1")));
   Eigen::MatrixXd two(2, 1);
   two << 0.0, 0.0;
-  try {
-    CubicSpline spline({0.0, 1.0}, two, SplineEnd::kPeriodic);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(), "spline: a periodic spline needs at least 3 knots, got 2");
-  }
+  EXPECT_THAT(
+      [&] {
+        CubicSpline spline({0.0, 1.0}, two, SplineEnd::kPeriodic);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(
+          ::testing::StrEq("spline: a periodic spline needs at least 3 knots, got 2")));
 }
 
 TEST(CubicSpline, EvaluateDoesNotAllocate) {

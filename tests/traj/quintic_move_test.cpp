@@ -181,22 +181,17 @@ TEST(QuinticMove, InvalidRequestsAreRefusedNamingTheJoint) {
   options.max_velocity_rad_s = {0.5};
   options.max_acceleration_rad_s2 = {1.0};
   const MoveBoundary too_fast{vec({0.5, -0.5}), vec({0.1, -0.6}), vec({0.0, 0.0})};
-  try {
-    QuinticMove move(start, too_fast, options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "approach: joint 2 must move at the trajectory's start velocity -0.6 rad/s and "
-                 "acceleration 0 rad/s², beyond its limits 0.5 rad/s, 1 rad/s²");
-  }
+  EXPECT_THAT([&] { QuinticMove move(start, too_fast, options); },
+              ::testing::ThrowsMessage<TrajectoryError>(::testing::StrEq(
+                  "approach: joint 2 must move at the trajectory's start velocity -0.6 rad/s and "
+                  "acceleration 0 rad/s², beyond its limits 0.5 rad/s, 1 rad/s²")));
   options.max_velocity_rad_s = {0.5, 0.5, 0.5};
-  try {
-    QuinticMove move(start, MoveBoundary::at_rest(vec({1.0, 1.0})), options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "approach max_velocity_rad_s: 3 values for 2 joints (give one, or one per joint)");
-  }
+  EXPECT_THAT(
+      [&] {
+        QuinticMove move(start, MoveBoundary::at_rest(vec({1.0, 1.0})), options);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(::testing::StrEq(
+          "approach max_velocity_rad_s: 3 values for 2 joints (give one, or one per joint)")));
   options.max_velocity_rad_s = {0.5, 0.0};
   EXPECT_THROW(QuinticMove(start, MoveBoundary::at_rest(vec({1.0, 1.0})), options),
                TrajectoryError);

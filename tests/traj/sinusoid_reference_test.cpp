@@ -1,5 +1,6 @@
 #include "ctracc/traj/sinusoid_reference.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -80,13 +81,9 @@ TEST(SinusoidReference, PeriodIsDerivedFromCommensurateFrequencies) {
 TEST(SinusoidReference, InvalidTermsNameJointAndTerm) {
   SinusoidReferenceOptions options;
   options.joints[1].terms[1].omega_rad_s = -1.0;
-  try {
-    SinusoidReference ref(options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_STREQ(e.what(),
-                 "sinusoid trajectory joint 2 term 2: omega_rad_s -1: must be finite and >= 0");
-  }
+  EXPECT_THAT([&] { SinusoidReference ref(options); },
+              ::testing::ThrowsMessage<TrajectoryError>(::testing::StrEq(
+                  "sinusoid trajectory joint 2 term 2: omega_rad_s -1: must be finite and >= 0")));
   options = {};
   options.joints[0].terms[0].b_sin = std::nan("");
   EXPECT_THROW(SinusoidReference{options}, TrajectoryError);
