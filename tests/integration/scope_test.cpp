@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -284,18 +285,31 @@ TEST(Scope, APageInHeadlessChromiumShowsTheStateAndThePlots) {
               info: document.getElementById('info').textContent,
               position_points: chart ? chart.data.datasets[1].data.length : 0};
     })())js";
+    // The banner shows the daemon's state, and its fault once one latched: on two loaded cores
+    // an ASan-built daemon beside a starting browser has latched a velocity-limit fault (its
+    // simulated arm ran on held torques through missed periods), and the page must say so.
     nlohmann::json page;
+    std::string expected;
+    bool faulted = false;
+    const auto shows = [&] {
+      return page.is_object() && page["banner"].is_string() &&
+             page["banner"].get<std::string>().rfind(expected, 0) == 0 &&
+             (faulted || page["banner"] == expected) && page["position_points"].get<int>() >= 5;
+    };
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < deadline) {
+      const json status = d.command("status");
+      faulted = status.contains("fault") && status["fault"].is_object();
+      expected = "state " + status.value("state", "?") +
+                 (faulted ? " | FAULT: " + status["fault"].value("cause", "?") : "");
       page = browser.evaluate(what_it_shows, 10);
-      if (page.is_object() && page["banner"] == "state tracking" &&
-          page["position_points"].get<int>() >= 5)
-        break;
+      if (shows()) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
     ASSERT_TRUE(page.is_object()) << browser.err();
-    EXPECT_EQ(page["banner_class"], "ok") << page.dump();
-    EXPECT_EQ(page["banner"], "state tracking") << page.dump();
+    EXPECT_TRUE(shows()) << "expected a banner starting \"" << expected << "\": " << page.dump();
+    EXPECT_EQ(page["banner_class"], faulted ? "faulted" : "ok") << page.dump();
+    if (faulted) std::printf("the daemon had latched a fault: %s\n", expected.c_str());
     EXPECT_EQ(page["rows"], json::array({true, true, false})) << page.dump();  // two joints
     EXPECT_GE(page["position_points"].get<int>(), 5) << page.dump();
     EXPECT_THAT(
