@@ -285,7 +285,8 @@ void Daemon::start() {
   t.stack_size_bytes = config_.loop.stack_size_bytes;
   t.fifo_priority = config_.loop.fifo_priority;
   t.cpus = config_.loop.cpus;
-  t.prefault_stack_bytes = std::min<std::size_t>(config_.loop.stack_size_bytes / 2, 256 * 1024);
+  t.prefault_stack_bytes =
+      std::min<std::size_t>(config_.loop.stack_size_bytes / 2, std::size_t{256} * 1024);
   start_time_ns_.store(rt::monotonic_now_ns());
   loop_running_.store(true);
   thread_.start(t, [this] { loop_body(); });

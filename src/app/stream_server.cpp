@@ -276,7 +276,7 @@ void StreamServer::run() noexcept {
   const int notify_fd = channel.notify_fd();
   std::unique_ptr<Session> session;
   std::uint64_t next_id = 1;
-  std::vector<std::uint8_t> buffer(64 * 1024);
+  std::vector<std::uint8_t> buffer(std::size_t{64} * 1024);
   wire::Setpoint setpoint;
   const auto wait = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(options_.loop_wait_s));

@@ -127,7 +127,7 @@ bool read_regular_file(const std::string& path, std::size_t max_bytes, std::stri
   }
   // In pieces, up to one byte more than allowed (whatever the file's size said when stat-ed).
   // Straight into the string (the loader also runs on threads with small stacks).
-  constexpr std::size_t kPiece = 64 * 1024;
+  constexpr std::size_t kPiece = std::size_t{64} * 1024;
   content.clear();
   while (content.size() <= max_bytes) {
     const std::size_t at = content.size();

@@ -151,7 +151,7 @@ SetupResult prefault_stack(std::size_t bytes) {
   }
   // The stack grows down from stack_low + stack_size; room left is from here down to stack_low,
   // less a margin for the frames of this call and of touch_stack.
-  constexpr std::size_t kMargin = 16 * 1024;
+  constexpr std::size_t kMargin = std::size_t{16} * 1024;
   const auto here = reinterpret_cast<std::uintptr_t>(&rc);
   const auto low = reinterpret_cast<std::uintptr_t>(stack_low);
   const std::size_t room = here > low ? static_cast<std::size_t>(here - low) : 0;

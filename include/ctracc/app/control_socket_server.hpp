@@ -45,7 +45,7 @@ struct ControlSocketServerOptions {
   std::size_t max_clients = 16;
   /// A request line longer than this (without its newline) gets an error reply and the client
   /// is disconnected.
-  std::size_t max_line_bytes = 64 * 1024;
+  std::size_t max_line_bytes = std::size_t{64} * 1024;
   /// A client that does not complete a request line within this time after connecting or after
   /// its previous reply, or does not read a reply within this time, is disconnected.
   double idle_timeout_s = 30.0;

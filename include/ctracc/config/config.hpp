@@ -38,9 +38,9 @@ struct LoopConfig {
   int fifo_priority = 0;    ///< SCHED_FIFO priority 1–99; 0 = normal scheduling
   std::vector<int> cpus;    ///< CPU affinity; empty = any
   bool lock_memory = true;  ///< mlockall(MCL_CURRENT | MCL_FUTURE)
-  std::size_t stack_size_bytes = 512 * 1024;
+  std::size_t stack_size_bytes = std::size_t{512} * 1024;
   /// Stack of every other thread of the daemon (they are locked in memory too).
-  std::size_t other_thread_stack_bytes = 256 * 1024;
+  std::size_t other_thread_stack_bytes = std::size_t{256} * 1024;
   double stop_ramp_s = 0.5;  ///< torque ramp to zero on stop (SIGTERM, disable), s
 };
 

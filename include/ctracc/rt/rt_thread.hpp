@@ -18,11 +18,12 @@ namespace ctracc::rt {
 
 /// Options of RtThread.
 struct RtThreadOptions {
-  std::string name = "ctracc-rt";                 ///< at most 15 characters
-  std::size_t stack_size_bytes = 1024 * 1024;     ///< 0 = the default pthread stack size
-  int fifo_priority = 0;                          ///< 1..99 for SCHED_FIFO; 0 = leave SCHED_OTHER
-  std::vector<int> cpus;                          ///< CPUs to pin to; empty = no pinning
-  std::size_t prefault_stack_bytes = 256 * 1024;  ///< stack touched before the body runs
+  std::string name = "ctracc-rt";                           ///< at most 15 characters
+  std::size_t stack_size_bytes = std::size_t{1024} * 1024;  ///< 0 = the default pthread stack size
+  int fifo_priority = 0;  ///< 1..99 for SCHED_FIFO; 0 = leave SCHED_OTHER
+  std::vector<int> cpus;  ///< CPUs to pin to; empty = no pinning
+  std::size_t prefault_stack_bytes =
+      std::size_t{256} * 1024;  ///< stack touched before the body runs
 };
 
 /// Owns one configured pthread running a body once. Not real-time itself: start and join off the
