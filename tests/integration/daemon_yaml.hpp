@@ -21,6 +21,11 @@ struct DaemonYaml {
   double tracking_error_limit_rad = 0.5;
   std::string velocity_limit_rad_s;  ///< empty: the URDF's
   int stale_feedback_ticks = 20;
+  /// Long: what these tests check is what the arm does, not the loop's timing, and an
+  /// ASan-built daemon on two cores shared with a VM and another test has missed 287 periods
+  /// in half a second, latching the default streak of 10 (the guard's overrun fault is tested
+  /// in tests/safety/guard_test.cpp).
+  int overrun_streak_limit = 100000;
   std::string feedback_stops_after_s;  ///< empty: never
   int telemetry_decimation = 1;
   std::string disable_action;  ///< empty: the default (brake, the sim drives have brakes)
@@ -70,6 +75,7 @@ inline std::string daemon_yaml_text(const DaemonYaml& y) {
   t += y.extra_sim;
   t += "safety:\n  tracking_error_limit_rad: " + std::to_string(y.tracking_error_limit_rad) +
        "\n  stale_feedback_ticks: " + std::to_string(y.stale_feedback_ticks) +
+       "\n  overrun_streak_limit: " + std::to_string(y.overrun_streak_limit) +
        "\n  reaction: damping\n  damping_Nms: 5\n";
   if (!y.velocity_limit_rad_s.empty())
     t += "  velocity_limit_rad_s: " + y.velocity_limit_rad_s + "\n";

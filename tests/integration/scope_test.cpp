@@ -98,12 +98,8 @@ std::map<std::string, double> samples(const std::string& text) {
   return out;
 }
 
-// What the scope shows is the subject here, not the daemon's timing: a browser starting beside an
-// ASan-built daemon on two loaded cores made it latch an overrun streak of 10 ticks, so the
-// streak that latches is long (the guard's overrun fault has tests of its own).
 std::string daemon_config(const std::string& dir) {
-  DaemonYaml y;
-  y.extra_safety = "  overrun_streak_limit: 100000\n";
+  DaemonYaml y;  // its overrun streak is long (daemon_yaml.hpp): the page is the subject here
   ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", y);
   return dir + "/ctracc.yaml";
 }
