@@ -17,6 +17,7 @@ option(CTRACC_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang++-14 only; scr
 option(CTRACC_BUILD_TESTS "Build the test suite" ON)
 option(CTRACC_UNITY_BUILD "Compile each module's sources in batches (CMake unity build); scripts/build asan, tsan, fuzz" OFF)
 option(CTRACC_TEST_PCH "Compile the tests with one precompiled header of GoogleTest, Eigen and the standard library; scripts/build asan" OFF)
+set(CTRACC_TEST_OPTIMIZATION "-O1" CACHE STRING "Optimisation of the tests' own code in the optimised builds (tests/CMakeLists.txt); scripts/build asan sets -O0")
 option(CTRACC_BUILD_BENCH "Build the benchmarks (needs Google Benchmark and KDL)" ON)
 
 include(GNUInstallDirs)

@@ -1,12 +1,14 @@
 find_package(GTest REQUIRED)
 
-# The tests' own code is compiled at -O1 in the optimised builds (after the build type's -O2, so
-# it wins): building is most of scripts/test, and gcc takes less time on a test file at -O1
-# (tests/control/riccati_test.cpp: 75 s at -O2, 46 s at -O1 under ASan + UBSan with -g1; 19 and
-# 17 s in Release; tests/integration/daemon_motion_test.cpp 10.2 and 8.3 s; measured). What the
-# tests exercise (the libraries, ctraccd, ctracc-plantd) keeps its flags: the process tests'
-# 1 kHz loops need -O2 under the sanitizers (scripts/build, "asan").
-add_compile_options($<$<CONFIG:Release,RelWithDebInfo>:-O1>)
+# The tests' own code is compiled at CTRACC_TEST_OPTIMIZATION (-O1; -O0 in the ASan + UBSan build)
+# in the optimised builds, after the build type's -O2, so it wins: building is most of
+# scripts/test, and gcc takes less time on a test file at a lower level (under ASan + UBSan with
+# -g1, without the precompiled header: tests/control/riccati_test.cpp 70 s at -O1, 30 s at -O0;
+# tests/ops/control_socket_server_test.cpp 40 and 17 s; tests/hal/socketcan_bus_test.cpp 27 and
+# 12 s; 75 s at -O2 before that). What the tests exercise (the libraries, ctraccd,
+# ctracc-plantd) keeps its flags: the process tests' 1 kHz loops need -O2 under the sanitizers
+# (scripts/build, "asan").
+add_compile_options("$<$<CONFIG:Release,RelWithDebInfo>:${CTRACC_TEST_OPTIMIZATION}>")
 
 # Allocation counter shared by every test (tests/support/allocation_counter.hpp).
 add_library(ctracc_test_support OBJECT support/allocation_counter.cpp)
