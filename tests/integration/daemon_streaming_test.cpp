@@ -15,6 +15,7 @@
 #include <optional>
 #include <regex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "../app/run_command.hpp"
@@ -201,13 +202,28 @@ TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
   Daemon d("python", y);
   d.enable();
   const std::string example = "python3 " CTRACC_SOURCE_DIR "/src/client/python/stream_circle.py";
-  // Lock-step at 100 Hz: 2 s, 200 setpoints, 201 with both ends.
+  // The samples sent and the deadlines skipped because the client woke more than a period late
+  // (it then sends the next deadline's sample; the daemon interpolates over the longer interval):
+  // together every deadline of the schedule, t = 0 .. duration.
+  const auto sent_and_skipped = [](const std::string& out) {
+    std::smatch m;
+    EXPECT_TRUE(std::regex_search(
+        out, m, std::regex("([0-9]+) samples sent.*deadlines skipped \\(late\\): ([0-9]+)")))
+        << out;
+    return m.empty() ? std::pair{-1, -1} : std::pair{std::stoi(m[1]), std::stoi(m[2])};
+  };
+  // Lock-step at 100 Hz: 2 s, 201 deadlines with both ends. Under TSan beside other sanitized
+  // daemons a reply has come more than 10 ms late (197 sent, 4 skipped).
   ctracc::test::CommandResult r = ctracc::test::run_command(
       example + " --socket " + d.stream_path() +
       " --rate-hz 100 --duration-s 2 --radius-rad 0.1 --period-s 2 --lock-step");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
-  EXPECT_THAT(r.out, testing::ContainsRegex("20[01] samples sent")) << r.err;
   EXPECT_THAT(r.out, HasSubstr("refusals: 0"));
+  {
+    const auto [sent, skipped] = sent_and_skipped(r.out);
+    EXPECT_EQ(sent + skipped, 201) << r.out;
+    EXPECT_GE(sent, 180) << r.out;
+  }
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
   // Sending ahead at the loop's 1 kHz: 2001 deadlines; one more than a period late is skipped
   // (the daemon interpolates over the longer interval), so under load a few may be.
@@ -215,11 +231,11 @@ TEST(DaemonStreaming, APythonClientStreamsTheCircle) {
                                 " --rate-hz 1000 --duration-s 2 --radius-rad 0.1 --period-s 2");
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   EXPECT_THAT(r.out, HasSubstr("refusals: 0"));
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("([0-9]+) samples sent"))) << r.out;
-  const int samples = std::stoi(m[1]);
-  EXPECT_LE(samples, 2001);
-  EXPECT_GE(samples, 1000) << r.out;
+  {
+    const auto [sent, skipped] = sent_and_skipped(r.out);
+    EXPECT_EQ(sent + skipped, 2001) << r.out;
+    EXPECT_GE(sent, 1000) << r.out;
+  }
   std::printf("[ python 1 kHz, send-ahead ] %s", r.out.c_str());
   ASSERT_TRUE(d.process.wait_for_state("holding", 10));
   EXPECT_TRUE(d.process.command("status")["fault"].is_null());

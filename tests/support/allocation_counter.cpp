@@ -6,11 +6,21 @@
 #include <cstddef>
 #include <cstdlib>
 
-#if defined(__SANITIZE_ADDRESS__)
-#define CTRACC_TEST_ASAN 1
+// Under a sanitizer the allocations are counted through its malloc hooks and the sanitizer's
+// own malloc stays in place: ThreadSanitizer must see every allocation and free (it resets what
+// it knows of a block's memory when the block is freed), AddressSanitizer owns the heap.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define CTRACC_TEST_SANITIZER_HEAP 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define CTRACC_TEST_ASAN 1
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define CTRACC_TEST_SANITIZER_HEAP 1
+#endif
+#endif
+#if defined(__SANITIZE_THREAD__)
+#define CTRACC_TEST_TSAN 1
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define CTRACC_TEST_TSAN 1
 #endif
 #endif
 
@@ -73,8 +83,9 @@ const ThreadSlot* slot_of(pid_t tid) noexcept {
 }
 }  // namespace
 
-#if defined(CTRACC_TEST_ASAN)
-// Declared here because gcc does not ship <sanitizer/allocator_interface.h>; libasan exports it.
+#if defined(CTRACC_TEST_SANITIZER_HEAP)
+// Declared here because gcc does not ship <sanitizer/allocator_interface.h>; libasan and the
+// ThreadSanitizer runtime export it.
 extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
                                                                              std::size_t),
                                                          void (*free_hook)(const volatile void*));
@@ -116,17 +127,26 @@ void free(void* p) {
 }
 #endif
 
-// Lock counting: pthread_mutex_lock and trylock are interposed and forwarded to libc's.
+// Lock counting: pthread_mutex_lock and trylock are interposed and forwarded to the next
+// definition. Under ThreadSanitizer that is its interceptor, not libc's: a lock that bypassed it
+// would be invisible to it, and every unlock after it reported as "unlock of an unlocked mutex".
+using MutexFn = int (*)(pthread_mutex_t*);
+#if defined(CTRACC_TEST_TSAN)
+extern "C" int __interceptor_pthread_mutex_lock(pthread_mutex_t* m);
+extern "C" int __interceptor_pthread_mutex_trylock(pthread_mutex_t* m);
+#define CTRACC_NEXT_MUTEX_FUNCTION(name) (&__interceptor_##name)
+#else
+#define CTRACC_NEXT_MUTEX_FUNCTION(name) reinterpret_cast<MutexFn>(dlsym(RTLD_NEXT, #name))
+#endif
+
 extern "C" {
 int pthread_mutex_lock(pthread_mutex_t* m) {
-  using Fn = int (*)(pthread_mutex_t*);
-  static Fn next = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_mutex_lock"));
+  static const MutexFn next = CTRACC_NEXT_MUTEX_FUNCTION(pthread_mutex_lock);
   count_lock();
   return next(m);
 }
 int pthread_mutex_trylock(pthread_mutex_t* m) {
-  using Fn = int (*)(pthread_mutex_t*);
-  static Fn next = reinterpret_cast<Fn>(dlsym(RTLD_NEXT, "pthread_mutex_trylock"));
+  static const MutexFn next = CTRACC_NEXT_MUTEX_FUNCTION(pthread_mutex_trylock);
   count_lock();
   return next(m);
 }

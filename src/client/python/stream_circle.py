@@ -79,13 +79,16 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
-    sent_count, max_err = 0, []
+    sent_count, skipped_count, max_err = 0, 0, []
     refusal: Optional[str] = None
 
     def summary() -> None:
         errors = " ".join(f"{e:.6f}" for e in max_err) or "-"
+        # sent + skipped is the number of deadlines passed, so a reader can tell a late client
+        # (skipped deadlines) from a lost sample.
         print(f"stream_circle: {sent_count} samples sent, refusals: {refusal or 0}, "
-              f"max |q_measured - q_sent| per joint (rad): {errors}", flush=True)
+              f"max |q_measured - q_sent| per joint (rad): {errors}, "
+              f"deadlines skipped (late): {skipped_count}", flush=True)
 
     try:
         client = StreamClient(args.socket)
@@ -134,7 +137,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 elif now - deadline > period_ns and k > 0:
                     # More than a period late: skip to the next deadline rather than send a
                     # burst of stale samples; the daemon interpolates over the longer h.
-                    k = -(-(now - start_ns) // period_ns)
+                    next_k = -(-(now - start_ns) // period_ns)
+                    skipped_count += min(next_k, samples) - k
+                    k = next_k
                     continue
                 q, dq = circle((deadline - start_ns) / 1e9, centre, args.radius_rad,
                                args.period_s)

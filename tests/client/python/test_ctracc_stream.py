@@ -10,6 +10,7 @@ import contextlib
 import io
 import math
 import os
+import re
 import socket
 import struct
 import sys
@@ -343,6 +344,10 @@ class CircleExample(unittest.TestCase):
         samples = d.received[:-1]
         self.assertTrue(20 <= len(samples) <= 40, len(samples))
         self.assertIn(f"stream_circle: {len(samples)} samples sent", out)
+        # Every one of the 31 deadlines (t = 0 .. 0.3 s at 100 Hz) was sent or counted as skipped.
+        skipped = re.search(r"deadlines skipped \(late\): (\d+)$", out.strip())
+        self.assertIsNotNone(skipped, out)
+        self.assertEqual(len(samples) + int(skipped.group(1)), 31, out)
         # The circle starts at the held reference qd, exactly, not at the measured q.
         self.assertEqual(samples[0].q, list(QD0))
         self.assertNotEqual(samples[0].q, list(Q0))
