@@ -102,6 +102,19 @@ nlohmann::json error_reply(const std::string& message) {
   return {{"ok", false}, {"error", message}};
 }
 
+// The reply to a request whose handling threw: error_reply(what) or, when even that cannot be
+// built (std::bad_alloc), a null reply, which allocates nothing and which the control socket
+// answers as an internal error. The control handlers are noexcept because an exception escaping
+// one would end ctraccd (std::terminate) with the arm under control; so their catch handlers
+// must not throw either.
+nlohmann::json failure_reply(const char* what) noexcept {
+  try {
+    return error_reply(what);
+  } catch (...) {
+    return nullptr;
+  }
+}
+
 nlohmann::json vector_json(const Eigen::VectorXd& v) {
   // Infinite limits ("none") are null in JSON, which has no infinity.
   nlohmann::json out = nlohmann::json::array();
@@ -767,10 +780,17 @@ nlohmann::json Daemon::reload() noexcept {
             {"theta", theta}};
   } catch (const std::exception& e) {
     ++reloads_refused_;
-    events_->record("reload", 4,
-                    std::string("reload refused, the running configuration stays: ") + e.what(),
-                    {{"OK", "false"}, {"ERROR", e.what()}});
-    return error_reply(e.what());
+    try {
+      events_->record("reload", 4,
+                      std::string("reload refused, the running configuration stays: ") + e.what(),
+                      {{"OK", "false"}, {"ERROR", e.what()}});
+    } catch (...) {
+      // The event is lost (counted by the event log when it can be); the reply still goes out.
+    }
+    return failure_reply(e.what());
+  } catch (...) {
+    ++reloads_refused_;
+    return failure_reply("reload failed: an exception that is not a std::exception");
   }
 }
 
@@ -985,7 +1005,9 @@ nlohmann::json Daemon::dispatch(const nlohmann::json& request) noexcept {
         "estop, reset, reload, dump, events, sdo, metrics, subscribe)",
         cmd));
   } catch (const std::exception& e) {
-    return error_reply(e.what());
+    return failure_reply(e.what());
+  } catch (...) {
+    return failure_reply("an exception that is not a std::exception");
   }
 }
 

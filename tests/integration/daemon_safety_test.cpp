@@ -3,8 +3,10 @@
 // feedback, half-applied and silently ignored reloads. Each runs the daemon as a process, as an
 // operator does, on the sim HAL.
 
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -19,6 +21,7 @@
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 using ctracc::test::DaemonProcess;
 using ctracc::test::DaemonYaml;
@@ -58,6 +61,10 @@ TEST(DaemonSafety, AFaultDuringTheStopRampStillEndsTheProcess) {
   const auto t0 = Clock::now();
   const json status = d.command("status");
   EXPECT_TRUE(status.value("stopping", false)) << status.dump();  // the stop goes on
+  // An emergency stop belongs to no joint: its record says so (null), not "joint 0".
+  ASSERT_TRUE(status.contains("fault") && status["fault"].is_object()) << status.dump();
+  EXPECT_EQ(status["fault"].value("cause", ""), "emergency stop") << status.dump();
+  EXPECT_TRUE(status["fault"]["joint"].is_null()) << status.dump();
   const int code = d.wait_exit(30);
   EXPECT_EQ(code, 0) << d.file("stderr.txt");
   // Bounded: one ramp length (2 s) of the reaction, then the process exits.
@@ -360,6 +367,35 @@ TEST(DaemonSafety, ABrokenPipeOnItsOutputDoesNotKillTheDaemon) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));  // it stopped cleanly
+}
+
+TEST(DaemonSafety, ATelemetryLogThatIsAFifoIsRefusedAtStartNotWrittenOrWaitedOn) {
+  // `--log` a FIFO: once its reader left, every telemetry write would meet a pipe without a
+  // reader (EPIPE; SIGPIPE used to kill the tracking daemon), and without a reader the open
+  // used to block the start for ever. The telemetry log is a regular file (it is rotated, and
+  // a crashed run's log is kept): a FIFO is refused at once, with or without a reader, before
+  // the drives are enabled, naming the path.
+  const std::string dir = temp_dir("log_fifo");
+  ctracc::test::write_daemon_yaml(dir + "/ctracc.yaml", DaemonYaml{});
+  const std::string fifo = dir + "/log.csv";  // the --log path DaemonProcess passes
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const bool with_reader : {true, false}) {
+    const int reader = with_reader ? ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC) : -1;
+    if (with_reader) {
+      ASSERT_GE(reader, 0);
+    }
+    const auto t0 = Clock::now();
+    DaemonProcess d(dir + "/ctracc.yaml", dir, {"--enable"});
+    EXPECT_EQ(d.wait_exit(10), 1) << d.file("stderr.txt");
+    EXPECT_LT(seconds_since(t0), 5.0);
+    EXPECT_THAT(d.file("stderr.txt"), HasSubstr(fifo + ": is a FIFO, not a regular file"));
+    EXPECT_THAT(d.file("stdout.txt"), Not(HasSubstr("tracking")));
+    if (with_reader) {
+      char byte = 0;
+      EXPECT_LE(::read(reader, &byte, 1), 0) << "the daemon wrote to the FIFO";
+      ::close(reader);
+    }
+  }
 }
 
 }  // namespace
