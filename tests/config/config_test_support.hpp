@@ -17,8 +17,11 @@
 
 #include "ctracc/config/config.hpp"
 #include "ctracc/config/config_error.hpp"
+#include "sanitizer_stack_scale.hpp"
 
 namespace ctracc::config::test {
+
+using ctracc::test::kStackScale;
 
 inline const std::string kSourceDir = CTRACC_SOURCE_DIR;
 inline const std::string kPaper = kSourceDir + "/config/paper/two_link.yaml";
@@ -36,14 +39,6 @@ inline std::string read_text(const std::string& path) {
 inline void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
 }
-
-#if defined(__SANITIZE_ADDRESS__)
-// AddressSanitizer surrounds every stack object with red zones (about 3x the stack, its
-// documentation says): the sanitizer build runs the small-stack tests with 4x the stack.
-inline constexpr std::size_t kStackScale = 4;
-#else
-inline constexpr std::size_t kStackScale = 1;
-#endif
 
 /// The stack of the daemon's threads other than the loop at its smallest
 /// (loop.other_thread_stack_kib: 64): reloads run there.

@@ -13,10 +13,14 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
 
 #include "../app/run_command.hpp"
 #include "daemon_process.hpp"
 #include "daemon_yaml.hpp"
+#include "sanitizer_stack_scale.hpp"
 
 namespace {
 
@@ -396,6 +400,91 @@ TEST(DaemonSafety, ATelemetryLogThatIsAFifoIsRefusedAtStartNotWrittenOrWaitedOn)
       ::close(reader);
     }
   }
+}
+
+TEST(DaemonSafety, HostileFilesOnReloadAreRefusedWhileTheArmTracksOn) {
+  // What used to crash or hang a running daemon, reloaded from ctraccctl and by SIGHUP, with the
+  // threads other than the loop on 64 KiB stacks: YAML nested 200 deep (a crash), a URDF whose
+  // joints form a cycle (the control thread spun holding the control mutex: status timed out
+  // and SIGTERM was ignored), and a URDF of 3000 nested elements (a segfault on the control
+  // thread's small stack). Each must be refused quickly, naming the file and the defect, and
+  // the arm must go on tracking under the running configuration.
+  const std::string dir = temp_dir("hostile_reload");
+  DaemonYaml y;
+  // The smallest stack the configuration allows (4x under the sanitizers, whose frames are
+  // larger: sanitizer_stack_scale.hpp).
+  y.extra_loop =
+      "  other_thread_stack_kib: " + std::to_string(64 * ctracc::test::kStackScale) + "\n";
+  const std::string config = dir + "/ctracc.yaml";
+  const std::string good = ctracc::test::daemon_yaml_text(y);
+  { std::ofstream(config) << good; }
+  DaemonProcess d(config, dir, {"--enable"});
+  ASSERT_TRUE(d.wait_for_state("tracking", 30)) << d.file("stderr.txt");
+
+  const std::string nominal = CTRACC_SOURCE_DIR "/config/urdf/two_link_paper_nominal.urdf";
+  const auto with_robot_urdf = [&](const std::string& urdf_path, const std::string& more) {
+    std::string t = good;
+    const std::size_t at = t.find(nominal);
+    EXPECT_NE(at, std::string::npos);
+    t.replace(at, nominal.size(), urdf_path);
+    return t.replace(t.find("\n", at) + 1, 0, more);
+  };
+  const std::string limit = R"(<limit effort="1" velocity="1" lower="-1" upper="1"/>)";
+  {
+    std::ofstream(dir + "/cycle.urdf")
+        << "<robot name=\"cycle\"><link name=\"A\"/><link name=\"B\"/>"
+        << "<joint name=\"joint1\" type=\"revolute\"><parent link=\"A\"/><child link=\"B\"/>"
+        << "<axis xyz=\"0 0 1\"/>" << limit << "</joint>"
+        << "<joint name=\"joint2\" type=\"revolute\"><parent link=\"B\"/><child link=\"A\"/>"
+        << "<axis xyz=\"0 0 1\"/>" << limit << "</joint></robot>\n";
+    std::string deep = "<robot name=\"deep\"><link name=\"A\">";
+    for (int i = 0; i < 3000; ++i) deep += "<visual>";
+    for (int i = 0; i < 3000; ++i) deep += "</visual>";
+    std::ofstream(dir + "/deep.urdf") << deep << "</link></robot>\n";
+  }
+  struct Hostile {
+    std::string name, text, reason;
+  };
+  const std::vector<Hostile> hostile{
+      {"YAML nested 200 deep",
+       good + "extra: " + std::string(200, '[') + std::string(200, ']') + "\n",
+       "nested deeper than"},
+      {"a kinematic cycle", with_robot_urdf(dir + "/cycle.urdf", "  base_link: A\n"),
+       "kinematic cycle"},
+      {"3000 nested URDF elements", with_robot_urdf(dir + "/deep.urdf", ""),
+       "XML nested deeper than"},
+  };
+  int refused = 0;
+  for (const Hostile& h : hostile) {
+    for (const bool by_signal : {false, true}) {
+      SCOPED_TRACE(h.name + (by_signal ? ", by SIGHUP" : ", by the reload command"));
+      { std::ofstream(config + ".tmp") << h.text; }
+      std::filesystem::rename(config + ".tmp", config);
+      const auto t0 = Clock::now();
+      if (by_signal) {
+        d.signal(SIGHUP);
+      } else {
+        const json reply = d.command("reload");
+        EXPECT_FALSE(reply.value("ok", true)) << reply.dump();
+        EXPECT_THAT(reply.value("error", ""), HasSubstr(h.reason)) << reply.dump();
+      }
+      ++refused;
+      const json status = d.wait_for(
+          [&](const json& s) {
+            return s.contains("reloads") && s["reloads"].value("refused", 0) >= refused;
+          },
+          10);
+      EXPECT_LT(seconds_since(t0), 5.0);
+      ASSERT_TRUE(status.contains("reloads")) << "no status: " << d.file("stderr.txt");
+      EXPECT_EQ(status["reloads"].value("refused", 0), refused) << status.dump();
+      EXPECT_EQ(status["reloads"].value("applied", -1), 0) << status.dump();
+      EXPECT_EQ(status.value("state", ""), "tracking") << status.dump();
+      EXPECT_TRUE(status["fault"].is_null()) << status.dump();
+    }
+  }
+  EXPECT_THAT(d.file("stdout.txt") + d.file("stderr.txt"), HasSubstr("kinematic cycle"));
+  d.signal(SIGTERM);
+  EXPECT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");
 }
 
 }  // namespace

@@ -11,18 +11,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "sanitizer_stack_scale.hpp"
+
 namespace ctracc::test {
 
 inline constexpr std::size_t kDaemonMinThreadStackBytes = 64 * 1024;
-
-#if defined(__SANITIZE_ADDRESS__)
-// AddressSanitizer surrounds every stack object with red zones: frames grow several times (its
-// documentation: about 3x stack use). The sanitizer build runs the same tests with 4x the stack;
-// a recursion on input depth still overflows that (3000 levels need megabytes).
-inline constexpr std::size_t kStackScale = 4;
-#else
-inline constexpr std::size_t kStackScale = 1;
-#endif
 
 /// Runs `fn` on a new thread with `stack_bytes` of stack (times kStackScale) and waits for it;
 /// an exception thrown by `fn` is rethrown here.
