@@ -4,7 +4,7 @@
 #   ctracc::app         what two or more families share: the tick (ControlCycle and the state
 #                       machine it steps), the simulated robot and the reference it tracks, the
 #                       control-socket protocol, signals, sd_notify, option and value parsing,
-#                       the build's version;
+#                       the build's version, guarded_main (every main's body);
 #   ctracc::app_daemon  ctraccd: the loop, reloads, the control and stream servers, events, Θ;
 #   ctracc::app_ctl     ctraccctl (and ctracc-scope): the client, status text, the watch view;
 #   ctracc::app_tools   ctracc: offline runs, reports and the model commands;
@@ -12,7 +12,7 @@
 ctracc_module(app
   SOURCES vector_parsing.cpp seconds_option.cpp signal_wait.cpp systemd_notifier.cpp
           control_cycle.cpp daemon_state_machine.cpp reference_factory.cpp simulated_robot.cpp
-          sdo_value.cpp unix_listener.cpp control_socket_server.cpp
+          sdo_value.cpp unix_listener.cpp control_socket_server.cpp guarded_main.cpp
           ${PROJECT_BINARY_DIR}/generated/build_info.cpp
   PUBLIC_DEPS ctracc::config ctracc::control ctracc::hal ctracc::model ctracc::safety
               ctracc::telemetry ctracc::traj nlohmann_json::nlohmann_json

@@ -7,9 +7,12 @@
 #include "ctracc/app/analysis_commands.hpp"
 #include "ctracc/app/build_info.hpp"
 #include "ctracc/app/cli_command.hpp"
+#include "ctracc/app/guarded_main.hpp"
 #include "ctracc/app/model_command.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctracc: offline tools of the CTRACC joint-servo controller"};
   app.set_version_flag("--version", version_text("ctracc"), "print the version and git revision");
@@ -110,4 +113,10 @@ int main(int argc, char** argv) {
     return run_report_command(report_args, std::cout, std::cerr);
   }
   return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ctracc::app::guarded_main("ctracc", run_main, argc, argv);
 }

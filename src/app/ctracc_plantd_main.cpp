@@ -5,9 +5,12 @@
 #include <iostream>
 
 #include "ctracc/app/build_info.hpp"
+#include "ctracc/app/guarded_main.hpp"
 #include "ctracc/app/plantd_process.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{
       "ctracc-plantd: emulates the CiA 402 / MIT drives of hal.socketcan on CAN interfaces, "
@@ -67,4 +70,10 @@ int main(int argc, char** argv) {
   }
   if (duration_opt->count() > 0) options.duration_s = duration;
   return run_plantd_process(options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ctracc::app::guarded_main("ctracc-plantd", run_main, argc, argv);
 }

@@ -11,11 +11,14 @@
 #include "ctracc/app/build_info.hpp"
 #include "ctracc/app/cli_command.hpp"
 #include "ctracc/app/control_client.hpp"
+#include "ctracc/app/guarded_main.hpp"
 #include "ctracc/app/sdo_value.hpp"
 #include "ctracc/app/seconds_option.hpp"
 #include "ctracc/app/vector_parsing.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   using namespace ctracc::app;
   CtlInvocation invocation;
   CLI::App app{"ctraccctl: control a running ctraccd through its control socket"};
@@ -235,4 +238,10 @@ int main(int argc, char** argv) {
   }
   invocation.terminal = ::isatty(STDOUT_FILENO) == 1;
   return run_ctl_command(invocation, std::cout, std::cerr);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ctracc::app::guarded_main("ctraccctl", run_main, argc, argv);
 }

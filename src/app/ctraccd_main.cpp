@@ -6,9 +6,12 @@
 
 #include "ctracc/app/build_info.hpp"
 #include "ctracc/app/daemon_process.hpp"
+#include "ctracc/app/guarded_main.hpp"
 #include "ctracc/app/seconds_option.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   using namespace ctracc::app;
   CLI::App app{"ctraccd: real-time CTRACC joint-servo controller daemon"};
   app.set_version_flag("--version", version_text("ctraccd"), "print the version and git revision");
@@ -68,4 +71,10 @@ int main(int argc, char** argv) {
   if (socket_opt->count() > 0) options.socket_path = socket_path;
   if (state_opt->count() > 0) options.state_dir = state_dir;
   return check_opt->count() > 0 ? check_config(options) : run_daemon_process(options);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ctracc::app::guarded_main("ctraccd", run_main, argc, argv);
 }

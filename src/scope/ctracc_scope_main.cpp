@@ -10,10 +10,13 @@
 
 #include "ctracc/app/build_info.hpp"
 #include "ctracc/app/control_socket_server.hpp"
+#include "ctracc/app/guarded_main.hpp"
 #include "ctracc/app/signal_wait.hpp"
 #include "ctracc/scope/scope_server.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_main(int argc, char** argv) {
   ctracc::scope::ScopeOptions options;
   options.socket_path = ctracc::app::kDefaultControlSocketPath;
   std::string listen = "127.0.0.1:9880";
@@ -80,4 +83,10 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ctracc::app::guarded_main("ctracc-scope", run_main, argc, argv);
 }

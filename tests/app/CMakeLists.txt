@@ -5,6 +5,7 @@ ctracc_add_test(test_app_analysis_commands SOURCES analysis_commands_test.cpp
 add_dependencies(test_app_model_command ctracc ctraccd)
 add_dependencies(test_app_analysis_commands ctracc)
 ctracc_add_test(test_app_control_cycle SOURCES control_cycle_test.cpp LIBS ctracc::app LABELS unit)
+ctracc_add_test(test_app_guarded_main SOURCES guarded_main_test.cpp LIBS ctracc::app LABELS unit)
 ctracc_add_test(test_app_simulated_robot SOURCES simulated_robot_test.cpp LIBS ctracc::app
                 LABELS unit)
 ctracc_add_test(test_app_daemon_state_machine SOURCES daemon_state_machine_test.cpp

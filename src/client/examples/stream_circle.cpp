@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <exception>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -60,9 +62,7 @@ std::string summary(std::int64_t sent, const std::string& outcome,
   return line.str();
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{
       "ctracc-stream-circle: stream a circle on joints 0 and 1 to ctraccd "
       "(docs/STREAMING.md)"};
@@ -154,4 +154,18 @@ int main(int argc, char** argv) {
   }
   std::cout << summary(sent, "", max_error) << '\n';
   return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // What escapes run() (std::bad_alloc, say) ends the program with a line, not an abort.
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ctracc-stream-circle: internal error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "ctracc-stream-circle: internal error\n");
+  }
+  return 1;
 }
