@@ -785,7 +785,7 @@ nlohmann::json Daemon::reload() noexcept {
                       std::string("reload refused, the running configuration stays: ") + e.what(),
                       {{"OK", "false"}, {"ERROR", e.what()}});
     } catch (...) {
-      // The event is lost (counted by the event log when it can be); the reply still goes out.
+      // The event is lost; the reply still goes out.
     }
     return failure_reply(e.what());
   } catch (...) {
