@@ -137,6 +137,7 @@ int run_compare_command(const CompareCommandArgs& args, std::ostream& out, std::
           std::launch::async, [&cfg, c, &args] { return run_offline(cfg, c, args.duration_s); }));
     }
     std::vector<OfflineRunResult> runs;
+    runs.reserve(futures.size());
     for (auto& f : futures) runs.push_back(f.get());
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

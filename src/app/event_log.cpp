@@ -151,7 +151,9 @@ std::vector<std::string> journal_fields(const EventRecord& r) {
       const auto u = static_cast<unsigned char>(c);
       name += std::isalnum(u) ? static_cast<char>(std::toupper(u)) : '_';
     }
-    out.push_back(name + "=" + value);
+    name += '=';
+    name += value;
+    out.push_back(std::move(name));
   }
   return out;
 }
@@ -206,7 +208,7 @@ EventRecord describe_loop_event(const LoopEvent& e, const std::vector<std::strin
   return r;
 }
 
-EventLog::EventLog(Options options, std::vector<std::string> joint_names)
+EventLog::EventLog(const Options& options, std::vector<std::string> joint_names)
     : options_(options),
       joints_(std::move(joint_names)),
       ring_(rt::SpscRingOptions{options.ring_records}, kLoopEventWidth),

@@ -319,7 +319,12 @@ std::string render_status(const json& reply) {
   for (const auto& [key, item] : reply.items()) {
     if (shown.count(key) != 0) continue;
     if (item.is_object() && !item.empty()) {
-      for (const auto& [sub, value] : item.items()) lines.add(key + "." + sub, value_text(value));
+      for (const auto& [sub, value] : item.items()) {
+        std::string path = key;
+        path += '.';
+        path += sub;
+        lines.add(path, value_text(value));
+      }
     } else {
       lines.add(key, value_text(item));
     }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <utility>
 
 #include "value_text.hpp"
 
@@ -114,8 +115,8 @@ std::string parse_yaml_integer(const YAML::Node& n, long& value) {
   return {};
 }
 
-YamlMap::YamlMap(YAML::Node node, std::string file, std::string path, ValueMap* values)
-    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), values_(values) {
+YamlMap::YamlMap(const YAML::Node& node, std::string file, std::string path, ValueMap* values)
+    : node_(node), file_(std::move(file)), path_(std::move(path)), values_(values) {
   if (node_.IsDefined() && !node_.IsNull() && !node_.IsMap()) {
     throw ConfigError(file_, path_, "expected a mapping of keys" + line_of(node_));
   }
@@ -226,13 +227,14 @@ std::string YamlMap::string(const std::string& key) {
 
 std::string YamlMap::choice(const std::string& key, const std::string& fallback,
                             std::initializer_list<const char*> choices) {
-  const std::string value = string(key, fallback);
+  std::string value = string(key, fallback);
   for (const char* c : choices) {
     if (value == c) return value;
   }
   std::string list;
   for (const char* c : choices) list += (list.empty() ? "" : ", ") + std::string(c);
-  fail(key, fmt::format("{} is not one of: {}", quoted(value), list));
+  // std::as_const: for a non-const string, argument-dependent lookup would pick std::quoted.
+  fail(key, fmt::format("{} is not one of: {}", quoted(std::as_const(value)), list));
 }
 
 std::vector<std::string> YamlMap::strings(const std::string& key) {

@@ -24,7 +24,7 @@ using ValueMap = std::map<std::string, std::string>;
 /// ValueMap, every typed read records the key's effective value (present or defaulted) there.
 class YamlMap {
  public:
-  YamlMap(YAML::Node node, std::string file, std::string path, ValueMap* values = nullptr);
+  YamlMap(const YAML::Node& node, std::string file, std::string path, ValueMap* values = nullptr);
 
   const std::string& file() const { return file_; }
   const std::string& path() const { return path_; }

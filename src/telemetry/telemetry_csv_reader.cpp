@@ -121,7 +121,7 @@ class FdInputBuffer : public std::streambuf {
  private:
   int fd_;
   int error_number_ = 0;
-  char buffer_[1 << 16];
+  char buffer_[1 << 16]{};  // filled by read(2) before the get area points into it
 };
 
 }  // namespace

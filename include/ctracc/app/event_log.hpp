@@ -70,7 +70,7 @@ struct EventLogOptions {
 class EventLog {
  public:
   using Options = EventLogOptions;
-  EventLog(Options options, std::vector<std::string> joint_names);
+  EventLog(const Options& options, std::vector<std::string> joint_names);
   ~EventLog();  ///< stop()
   EventLog(const EventLog&) = delete;
   EventLog& operator=(const EventLog&) = delete;
