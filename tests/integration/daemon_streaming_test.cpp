@@ -327,6 +327,12 @@ TEST(DaemonStreaming, OneClientAtATimeAndOnlyFromHolding) {
   // connects a second client and moves (on a loaded machine, that can take more than 0.1 s).
   DaemonYaml y;
   y.extra_sections = "streaming:\n  max_interval_s: 10\n";
+  // The subject is who owns the stream, not the guard: under TSan beside other sanitized
+  // daemons, the loop missed periods during the 0.1 rad move below (the simulated arm ran on
+  // held torques) and latched the guard's 4 rad/s velocity limit at 4.15. The move is planned
+  // under the acceleration limit (4 rad/s^2: at most 0.63 rad/s over 0.1 rad), so a guard
+  // limit of 20 leaves it as it was.
+  y.velocity_limit_rad_s = "[20, 20]";
   Daemon d("owner", y);
   {
     // Disabled: the first setpoint is refused, saying why.
