@@ -289,10 +289,15 @@ void PlantDrives::hold_braked_joints() noexcept {
 void PlantDrives::refresh_torque(Joint& j) noexcept {
   const auto k = static_cast<Eigen::Index>(j.index);
   if (j.cia && options_.settings.brakes && !j.brake_closed &&
-      j.cia->power_state() == cia402::State::kSwitchedOn) {
-    // "Disable operation" with a holding brake: the drive keeps its last torque while the brake
-    // closes (brake_delay_s), and only then switches the power stage off (update_brakes), so
-    // the arm does not drop in between.
+      j.cia->power_state() == cia402::State::kSwitchedOn &&
+      j.cia->disable_operation_option_code() == 1) {
+    // "Disable operation" with 605Ch = 1 ("slow down with slow down ramp; disable of the drive
+    // function", CiA 402-2) and a holding brake: the emulated motor has no speed loop of its
+    // own, so its slow-down is to keep the last torque (the host has brought the arm to rest)
+    // while the brake closes (brake_delay_s); only then is the power stage off
+    // (update_brakes), and the arm does not drop in between. With 605Ch = 0 ("disable drive
+    // function") or a manufacturer's code the power stage is off at once, below: the joint is
+    // free until its brake has closed.
     return;
   }
   tau_[k] = j.cia ? j.scaling.torque_Nm(j.cia->applied_torque_per_mille())

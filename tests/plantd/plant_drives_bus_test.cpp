@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <array>
+#include <iostream>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -15,6 +16,8 @@
 #include "ctracc/hal/drive_fault.hpp"
 #include "ctracc/hal/protocol/emcy.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
+#include "ctracc/model/dynamics.hpp"
+#include "ctracc/model/urdf_loader.hpp"
 #include "ctracc/safety/guard.hpp"
 #include "plant_drives_rig.hpp"
 
@@ -709,28 +712,53 @@ TEST(PlantDrivesBus, ATickThroughHostAndEmulationAllocatesNothing) {
 // writes 605Ah/605Ch at start; request_power(false) takes both drives from Operation enabled to
 // Switched on (disable operation) with zero torque and no fault reported; their brakes close
 // after the configured delay and hold the arm under gravity; request_power(true) walks them
-// back to Operation enabled, the brakes open and the torque flows again. Without brakes the
-// same arm falls.
-double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
+// back to Operation enabled, the brakes open and the torque flows again. What a drive does
+// while its brake closes is its 605Ch: 1 keeps the last torque (the emulated slow-down),
+// 0 switches the power stage off at once. Without brakes the same arm falls.
+struct PowerOff {
+  double while_closing = 0.0;  // largest |Δq| of joint 1 from the power-off to the close, rad
+  double after_closed = 0.0;   // largest |Δq| of joint 1 after the brake has closed, rad
+};
+
+PowerOff power_off(bool brakes, std::int16_t disable_operation_code, PlantRig** keep = nullptr) {
   sim::DriveEmulatorSettings s = settings_with_rated();
   s.brakes = brakes;
   s.brake_delay_s = 0.02;
   std::vector<hal::SocketCanJointOptions> joints = two_cia402();
   for (auto& j : joints) {
     j.cia402.quick_stop_option_code = 2;
-    j.cia402.disable_operation_option_code = 0;
+    j.cia402.disable_operation_option_code = disable_operation_code;
   }
   static std::unique_ptr<PlantRig> rig;
-  rig = std::make_unique<PlantRig>(joints, s, paper_plant({0.5, -0.5}));
+  const Eigen::Vector2d q0(0.5, -0.5);
+  rig = std::make_unique<PlantRig>(joints, s, paper_plant(q0));
   rig->start_and_freeze();
   EXPECT_EQ(rig->drives->cia402(0)->quick_stop_option_code(), 2);
-  EXPECT_EQ(rig->drives->cia402(1)->disable_operation_option_code(), 0);
-  const Eigen::VectorXd tau = Eigen::Vector2d(1.0, 0.5);
-  for (int k = 0; k < 5; ++k) EXPECT_EQ(rig->tick(tau), BusStatus::kOk);
+  EXPECT_EQ(rig->drives->cia402(1)->disable_operation_option_code(), disable_operation_code);
+  // The host holds the arm at q0 and brings it to rest, as the daemon does before a disable:
+  // gravity G(q) from the plant's own URDF plus a PD term on the plant's true state, 2 s. At
+  // rest the torque is the gravity's, which is what a drive that slows down keeps.
+  model::Dynamics dynamics(
+      model::load_urdf_file(CTRACC_SOURCE_DIR "/config/urdf/two_link_paper.urdf", {}));
+  Eigen::VectorXd tau(2);
+  for (int k = 0; k < 500; ++k) {
+    const sim::Plant& plant = rig->drives->plant();
+    dynamics.gravity(plant.q(), tau);
+    tau += 100.0 * (q0 - plant.q()) - 10.0 * plant.dq();
+    EXPECT_EQ(rig->tick(tau), BusStatus::kOk);
+  }
+  // Near rest: the drives' torque steps of 1 per mille (0.25 N·m on joint 1) leave a small
+  // limit cycle of this PD.
+  EXPECT_LT(rig->drives->plant().dq().norm(), 0.02) << "at rest before the power-off";
+  EXPECT_GT(std::abs(tau[0]), 1.0) << "an arm that gravity pulls on";
+  const Eigen::VectorXd holding = rig->drives->torque_Nm();
   // The power-off, the brakes closing and holding: host and emulation allocate nothing.
   NoAllocationScope scope;
   EXPECT_TRUE(rig->bus->request_power(false));
-  double q_at_close = 0.0, worst = 0.0;
+  const double q_at_power_off = rig->drives->plant().q()[0];
+  const bool slows_down = brakes && disable_operation_code == 1;
+  PowerOff r;
+  double q_at_close = 0.0;
   for (int k = 0; k < 125; ++k) {  // 0.5 s
     EXPECT_EQ(rig->tick(tau), BusStatus::kOk) << "tick " << k;
     EXPECT_EQ(rig->state.drive_fault[0], 0u);
@@ -738,26 +766,46 @@ double fall_after_power_off(bool brakes, PlantRig** keep = nullptr) {
     if (k >= 2) {
       EXPECT_EQ(rig->drives->cia402(0)->power_state(), cia402::State::kSwitchedOn) << k;
     }
-    // With brakes the drive keeps its torque until the brake is closed (20 ms), then none;
-    // without, the power stage is off at once.
-    if (k >= (brakes ? 8 : 2)) {
+    // Slowing down, the drive keeps its torque until the brake is closed (20 ms, 5 ticks),
+    // then none; otherwise the power stage is off as soon as it is in Switched on.
+    if (k >= (slows_down ? 8 : 2)) {
       EXPECT_EQ(rig->drives->torque_Nm()[0], 0.0) << k;
     }
-    if (brakes && k == 2) {
-      EXPECT_NE(rig->drives->torque_Nm()[0], 0.0) << "held while closing";
+    if (slows_down && k >= 2 && k <= 4) {
+      EXPECT_EQ(rig->drives->torque_Nm()[0], holding[0]) << "held while closing, tick " << k;
+      EXPECT_EQ(rig->drives->torque_Nm()[1], holding[1]) << "held while closing, tick " << k;
     }
     // Past the brake delay (20 ms) and the statusword's way: measure from tick 10 on.
-    if (k == 10) q_at_close = rig->drives->plant().q()[0];
-    if (k > 10) worst = std::max(worst, std::abs(rig->drives->plant().q()[0] - q_at_close));
+    const double q = rig->drives->plant().q()[0];
+    if (k <= 10) r.while_closing = std::max(r.while_closing, std::abs(q - q_at_power_off));
+    if (k == 10) q_at_close = q;
+    if (k > 10) r.after_closed = std::max(r.after_closed, std::abs(q - q_at_close));
   }
   EXPECT_EQ(scope.allocations(), 0u);
   if (keep != nullptr) *keep = rig.get();
-  return worst;
+  return r;
+}
+
+TEST(PlantDrivesBus, DisableOperationOptionCodeSaysWhetherTheArmDropsWhileTheBrakeCloses) {
+  // 605Ch = 1: the gravity torque held while the brake closes: the arm stays put (to the
+  // host's rounding of the torque to per mille and what is left of its velocity). Measured:
+  // 1.5e-4 to 2.5e-4 rad, against 7.8e-3 rad with 605Ch = 0.
+  const PowerOff slow = power_off(true, 1);
+  EXPECT_LT(slow.while_closing, 1e-3);
+  EXPECT_EQ(slow.after_closed, 0.0);
+  // 605Ch = 0: the power stage off at once: the arm falls under gravity for the brake's 20 ms
+  // (and the statusword's way), then the brake holds it exactly.
+  const PowerOff at_once = power_off(true, 0);
+  EXPECT_GT(at_once.while_closing, 4e-3);
+  EXPECT_LT(at_once.while_closing, 0.05) << "the brake closed after 20 ms, not later";
+  EXPECT_EQ(at_once.after_closed, 0.0);
+  std::cout << "joint 1 while the brakes close: 605Ch = 1 " << slow.while_closing
+            << " rad, 605Ch = 0 " << at_once.while_closing << " rad\n";
 }
 
 TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
   PlantRig* rig = nullptr;
-  EXPECT_EQ(fall_after_power_off(true, &rig), 0.0) << "a closed brake holds the joint exactly";
+  EXPECT_EQ(power_off(true, 1, &rig).after_closed, 0.0) << "a closed brake holds the joint exactly";
   ASSERT_NE(rig, nullptr);
   // Power on: Switched on -> Operation enabled (transition 4), zero torque until then.
   EXPECT_TRUE(rig->bus->request_power(true));
@@ -795,7 +843,8 @@ TEST(PlantDrivesBus, PowerOffClosesTheBrakesAndHoldsTheArmPowerOnReleasesThem) {
 TEST(PlantDrivesBus, WithoutBrakesTheUnpoweredArmFalls) {
   // The paper's arm from (0.5, -0.5) under gravity, no torque: joint 1 swings by far more than
   // 0.05 rad in half a second.
-  EXPECT_GT(fall_after_power_off(false), 0.05);
+  EXPECT_GT(power_off(false, 1).after_closed, 0.05);
+  EXPECT_GT(power_off(false, 0).after_closed, 0.05);
 }
 
 }  // namespace

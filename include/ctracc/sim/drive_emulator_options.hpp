@@ -87,8 +87,10 @@ struct DriveEmulatorSettings {
   /// for Quick stop active, which still brakes electrically) closes its brake after
   /// brake_delay_s, and the joint then stands still whatever the torques; it opens again at
   /// once when the drive is back in Operation enabled. Leaving by "disable operation" (to
-  /// Switched on), the drive keeps its last torque until the brake is closed; by a fault, the
-  /// power stage is off at once. MIT joints have none.
+  /// Switched on), a drive whose 605Ch is 1 (slow down first, the power-on default) keeps its
+  /// last torque until the brake is closed; with 605Ch = 0 (or a manufacturer's code) and by a
+  /// fault, the power stage is off at once and the joint is free until the brake has closed.
+  /// MIT joints have none.
   bool brakes = false;
   double brake_delay_s = 0.0;
   InjectedFaults faults;
