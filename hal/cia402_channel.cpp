@@ -524,7 +524,13 @@ std::size_t Cia402Channel::encode_command(double tau, can::CanFrame* out) noexce
   }
   cia402::ObjectValues v;
   v.controlword = controlword_;
-  v.target_torque = recover_until_ns_ != 0 || !powered_ ? 0 : scaling_.torque_per_mille(tau);
+  // The law's torque goes with every "enable operation", the recovery's last step included: a
+  // drive follows its target torque only in Operation enabled (CiA 402-2, 6071h), and it gets
+  // there on this very RPDO, a tick before the host sees the statusword say so. A zero torque
+  // in that RPDO would leave a gravity-loaded joint unheld, its brake open, for that tick and
+  // the next (the arm drops at `enable`).
+  const bool enabling = powered_ && controlword_ == cia402::cw::kEnableOperation;
+  v.target_torque = enabling ? scaling_.torque_per_mille(tau) : 0;
   std::size_t n = 0;
   for (const cia402::PdoMap& map : plan_.rpdos) out[n++] = cia402::encode_pdo(map, v);
   return n;

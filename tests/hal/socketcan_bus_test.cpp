@@ -762,7 +762,9 @@ TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
 
 // Power off and on through the RPDO (request_power): "disable operation" 0007h (transition 5)
 // with zero torque, the drive in Switched on reported as no fault; then the power state machine
-// back to Operation enabled with no torque on the way. 605Ah / 605Ch are written at start as
+// back to Operation enabled with no torque on the way but the law's torque in the very RPDO that
+// enables operation, so that the drive applies it from its first tick in Operation enabled (a
+// zero there would drop a gravity-loaded arm for a tick or two). 605Ah / 605Ch are written at start as
 // configured (values other than the drive's power-on 2 and 1, so that they show), with the bytes
 // of an expedited 2-byte download (CiA 301: 2Bh, index LE, sub); a joint without them gets
 // neither write.
@@ -801,6 +803,10 @@ TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {
   for (; ticks < 10 && rig.cia(0).applied_torque_per_mille() == 0; ++ticks) {
     EXPECT_EQ(rig.tick(s, tau), BusStatus::kOk) << "tick " << ticks;
     EXPECT_EQ(s.drive_fault[0], 0u);
+    // Never in Operation enabled without the law's torque.
+    if (rig.cia(0).power_state() == cia402::State::kOperationEnabled) {
+      EXPECT_NE(rig.cia(0).applied_torque_per_mille(), 0) << "tick " << ticks;
+    }
   }
   EXPECT_EQ(scope.allocations(), 0u);
   EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kOperationEnabled);
