@@ -4,6 +4,7 @@ ctracc_module(config
     config_error.cpp
     config_loader.cpp
     controller_section.cpp
+    damping_stability.cpp
     hal_section.cpp
     motion_section.cpp
     teach_section.cpp

@@ -5,8 +5,8 @@
 
 #include <limits>
 
-#include "ctracc/model/dynamics.hpp"
 #include "ctracc/safety/guard.hpp"
+#include "damping_stability.hpp"
 #include "sections.hpp"
 
 namespace ctracc::config::detail {
@@ -60,23 +60,14 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
   g.reaction =
       reaction == "damping" ? safety::FaultReaction::kDamping : safety::FaultReaction::kZeroTorque;
   g.damping_Nms = m.vector("damping_Nms", index, Eigen::VectorXd::Constant(index, 5.0));
-  // The damping reaction τ = −d q̇, held over a period dt, is itself a discrete loop on the
-  // joint's inertia D_jj: it is stable only for d < 2 D_jj / dt (checked at q = 0, with the
-  // nominal model).
-  model::Dynamics dynamics(chain);
-  Eigen::MatrixXd D(index, index);
-  dynamics.mass_matrix(Eigen::VectorXd::Zero(index), D);
   for (Eigen::Index i = 0; i < index; ++i) {
     if (g.damping_Nms[i] < 0.0) m.fail("damping_Nms", "must not be negative");
-    const double stable_below = 2.0 * D(i, i) * rate_hz;
-    if (g.damping_Nms[i] >= stable_below) {
-      m.fail("damping_Nms",
-             fmt::format(
-                 "joint {}: {:g} N m s/rad would make the damping reaction unstable at {:g} Hz "
-                 "(it needs d < 2 D_jj / dt = {:.3g} for D_jj = {:.3g} kg m^2)",
-                 i + 1, g.damping_Nms[i], rate_hz, stable_below, D(i, i)));
-    }
   }
+  // The damping reaction τ = −d q̇ is itself a discrete loop on the arm's inertia
+  // (damping_stability.hpp).
+  const std::string unstable =
+      damping_stability_problem(chain, g.damping_Nms, rate_hz, hal, "the damping reaction");
+  if (!unstable.empty()) m.fail("damping_Nms", unstable);
   const long ticks = m.integer_in("postmortem_ticks", 500, 1, 100000);
   // The guard holds the last ticks in a ring and a frozen copy, each (2 + 7 n) doubles a tick.
   const std::size_t bytes_per_tick = 2 * safety::Guard::postmortem_record_width(n) * sizeof(double);

@@ -42,8 +42,10 @@ SafetyConfig read_safety(YamlMap m, const model::Chain& chain, double rate_hz, H
 MotionConfig read_motion(YamlMap m, const model::Chain& chain,
                          const Eigen::VectorXd& guard_velocity_rad_s);
 
-/// `teach`: the teach torque, its walls inside `guard`'s position limits.
-TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard);
+/// `teach`: the teach torque, its walls inside `guard`'s position limits, its damping stable
+/// on the `nominal` arm at `rate_hz` with `hal`.
+TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard, const model::Chain& nominal,
+                       double rate_hz, HalType hal);
 
 /// The FNV-1a hex of a file's bytes for Config::values ("" when it cannot be read).
 std::string file_content_hash(const std::string& path);

@@ -7,19 +7,28 @@
 #include <string>
 
 #include "ctracc/config/config_error.hpp"
+#include "damping_stability.hpp"
 #include "sections.hpp"
 
 namespace ctracc::config::detail {
 
-TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard) {
+TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard, const model::Chain& nominal,
+                       double rate_hz, HalType hal) {
   const Eigen::Index n = guard.effort_limit_Nm.size();
   TeachConfig c;
   control::TeachTorqueOptions& t = c.torque;
-  t.damping_Nms = m.vector("damping_Nms", n, Eigen::VectorXd::Constant(n, 1.0));
+  // Default: 1 N·m·s/rad, lower on joints too light for it (a wrist).
+  t.damping_Nms =
+      m.vector("damping_Nms", n, stable_default_damping(nominal, 1.0, rate_hz, hal));
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!(t.damping_Nms[i] >= 0.0))
       m.fail("damping_Nms", fmt::format("joint {}: must not be negative", i + 1));
   }
+  // Teach's torque is gravity and this damper, which must be stable on its own (the hand is
+  // not a controller): damping_stability.hpp.
+  const std::string unstable =
+      damping_stability_problem(nominal, t.damping_Nms, rate_hz, hal, "the teach damping");
+  if (!unstable.empty()) m.fail("damping_Nms", unstable);
   c.wall_margin_rad = m.number_in("wall_margin_rad", c.wall_margin_rad, 0.0, 1.0, true);
   const double margin = c.wall_margin_rad;
   t.wall_lower_rad = guard.position_lower_rad.array() + margin;  // −∞ stays −∞: no wall

@@ -42,6 +42,7 @@ const std::string kFixtures = CTRACC_SOURCE_DIR "/tests/fixtures/config/";
 const std::string kCia402 = kFixtures + "socketcan_cia402.yaml";
 const std::string kMit = kFixtures + "socketcan_mit.yaml";
 const std::string kCia402Brakes = kFixtures + "socketcan_cia402_brakes.yaml";
+const std::string kCia402Teach = kFixtures + "socketcan_cia402_teach.yaml";
 
 bool have_vcan0() {
   return ChildProcess::read_text("/sys/class/net/vcan0/type").rfind("280", 0) == 0;  // ARPHRD_CAN
@@ -547,6 +548,84 @@ TEST(PlantdVcan, Cia402EnableMoveDisableWithBrakes) {
   EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   std::cout << d.out() << p.err();
+}
+
+// Teach over CiA 402 (docs/OPERATIONS.md, "Teach"): the loop's torque is gravity from the
+// nominal model (here the plant's own) plus the damping, sent as target torque through the
+// drives' per-mille steps. A hand (hal.sim.external_torque: -6 N·m on joint 1 over [10 s, 11 s)
+// of plantd's plant time) moves the arm down; let go, it stays where it is; `hold` holds
+// there, and `disable` brakes it there.
+TEST(PlantdVcan, Cia402TeachAPushMovesTheArmAndItStaysWhereItIsLeft) {
+  REQUIRE_VCAN();
+  Pair pair("teach");
+  const auto plantd_start = std::chrono::steady_clock::now();
+  ChildProcess& p = pair.start_plantd(kCia402Teach);
+  ChildProcess& d = pair.start_daemon(kCia402Teach, {});
+  nlohmann::json s;
+  ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
+  EXPECT_EQ(pair.ctl("teach"), 1) << "refused while disabled";
+  EXPECT_EQ(pair.ctl("enable"), 0);
+  ASSERT_TRUE(pair.wait_state("holding", 10.0, &s)) << s.dump();
+  EXPECT_EQ(pair.ctl("teach"), 0);
+  ASSERT_TRUE(pair.wait_state("teach", 10.0, &s)) << s.dump();
+  // Plant time never runs ahead of the wall clock since plantd started (it is clipped over
+  // stalls), so teach came before the push when this is below its start.
+  const double teach_at_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - plantd_start).count();
+  ASSERT_LT(teach_at_s, 9.0) << "teach must begin before the push at plant time 10 s";
+  // Still before the push (past the 0.2 s blend into teach).
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const nlohmann::json before = pair.poll_status();
+  ASSERT_FALSE(before.is_null());
+  EXPECT_NEAR(before["q"][0].get<double>(), 0.5, 0.02) << before.dump();
+  // The push moves joint 1 down (polled against a deadline: the VM stalls now and then).
+  ASSERT_TRUE(pair.wait_status(
+      [&](const nlohmann::json& st) {
+        return st["q"][0].get<double>() < before["q"][0].get<double>() - 0.1;
+      },
+      30.0, &s))
+      << s.dump();
+  // Let go: the damping brings it to rest, and it stays there: two readings 1.5 s apart agree
+  // once it has settled.
+  nlohmann::json rest, later;
+  bool settled = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!settled && std::chrono::steady_clock::now() < deadline) {
+    rest = pair.poll_status();
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    later = pair.poll_status();
+    ASSERT_FALSE(rest.is_null() || later.is_null());
+    settled = std::abs(later["q"][0].get<double>() - rest["q"][0].get<double>()) < 2e-3 &&
+              std::abs(later["q"][1].get<double>() - rest["q"][1].get<double>()) < 2e-3;
+  }
+  ASSERT_TRUE(settled) << rest.dump() << "\n" << later.dump();
+  EXPECT_EQ(later["state"], "teach") << later.dump();
+  EXPECT_TRUE(later["fault"].is_null()) << later.dump();
+  // The push moved it well down, and it came to rest where it was let go, not back.
+  const double moved = later["q"][0].get<double>() - before["q"][0].get<double>();
+  EXPECT_LT(moved, -0.1) << later.dump();
+  EXPECT_GT(moved, -1.0) << later.dump();
+  // `hold`: holds where teach left it.
+  EXPECT_EQ(pair.ctl("hold"), 0);
+  ASSERT_TRUE(pair.wait_state("holding", 10.0, &s)) << s.dump();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const nlohmann::json held = pair.status();
+  ASSERT_FALSE(held.is_null());
+  for (int j = 0; j < 2; ++j) {
+    EXPECT_NEAR(held["q"][j].get<double>(), later["q"][j].get<double>(), 0.01) << held.dump();
+  }
+  // `disable`: the brakes close there.
+  const std::size_t before_disable = p.err().size();
+  EXPECT_EQ(pair.ctl("disable"), 0);
+  ASSERT_TRUE(pair.wait_state("disabled", 30.0, &s)) << s.dump();
+  EXPECT_TRUE(p.wait_for_err("joint1 (node 1 on vcan0): brake closed", 10.0, before_disable))
+      << p.err();
+  EXPECT_EQ(d.terminate(15.0), 0) << d.err();
+  EXPECT_THAT(d.out(), HasSubstr("fault: none"));
+  EXPECT_EQ(pair.plantd().terminate(5.0), 0);
+  std::cout << "teach over CiA 402: joint 1 moved " << moved << " rad by the push, then "
+            << later["q"][0].get<double>() - rest["q"][0].get<double>()
+            << " rad in 1.5 s let go; held at " << held["q"][0].get<double>() << "\n";
 }
 
 // candump beside the pair (docs/PROTOCOLS.md, "Annotated capture"): one capture per protocol

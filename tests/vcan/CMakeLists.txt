@@ -120,6 +120,7 @@ if(TARGET test_plantd_vcan)
   set(CTRACC_PLANTD_VCAN_FILES ctracc-plantd ctraccd ctraccctl
       ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_cia402.yaml
       ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_cia402_brakes.yaml
+      ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_cia402_teach.yaml
       ${PROJECT_SOURCE_DIR}/tests/fixtures/config/socketcan_mit.yaml
       ${PROJECT_SOURCE_DIR}/config/urdf/two_link_paper.urdf
       ${PROJECT_SOURCE_DIR}/config/urdf/two_link_paper_nominal.urdf)
@@ -134,10 +135,11 @@ if(TARGET test_plantd_vcan)
             --gtest_filter=PlantdVcan.MitDriveFault*:PlantdVcan.*Dropped*:PlantdVcan.*DaemonDies*
     FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
   # The motion interface through the CiA 402 power state machine: enable, move, disable with
-  # the emulated drives' brakes; ctraccctl sdo while disabled.
+  # the emulated drives' brakes; teach with a simulated hand; ctraccctl sdo while disabled.
   ctracc_add_vcan_test(vcan_plantd_motion
-    COMMAND test_plantd_vcan --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*:PlantdVcan.Cia402Sdo*
-    FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 90 LABELS no_sanitizer)
+    COMMAND test_plantd_vcan
+            --gtest_filter=PlantdVcan.Cia402EnableMoveDisable*:PlantdVcan.Cia402Sdo*:PlantdVcan.Cia402Teach*
+    FILES ${CTRACC_PLANTD_VCAN_FILES} CPUS 1 TIMEOUT 150 LABELS no_sanitizer)
   set_tests_properties(vcan_plantd_motion PROPERTIES PROCESSORS 2)
   # Drives that fail the daemon's start from power-on (SDO abort, mode stuck): ctraccd exits 1
   # naming the joint, its node and what was wrong.
