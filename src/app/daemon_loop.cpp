@@ -112,6 +112,11 @@ void DaemonLoop::on_event(DaemonEvent event, double loop_t) noexcept {
     powered_ = !bus_.request_power(false);
   }
   if (after == DaemonState::kFaulted) trajectory_ = nullptr;
+  if (after == DaemonState::kTracking) {
+    if (before != DaemonState::kTracking) tracked_since_s_ = loop_t;
+  } else if (!(after == DaemonState::kHolding && event == DaemonEvent::kTrajectoryDone)) {
+    tracked_since_s_ = -1.0;  // anything else than the trajectory and the hold at its end
+  }
   // Entering teach, the law holds on at the hold position while the teach torque blends in.
   teaching_ = after == DaemonState::kTeach;
 }
@@ -229,6 +234,14 @@ void DaemonLoop::check_motion_end(double loop_t) noexcept {
         on_event(DaemonEvent::kStop, loop_t);
       } else if (t >= active_->duration_s()) {
         on_event(DaemonEvent::kTrajectoryDone, loop_t);  // it holds its last position
+      }
+      break;
+    case DaemonState::kHolding:
+      // A trajectory shorter than the duration (a hold, a CSV file): the run still ends when
+      // the duration since it began to be tracked is over.
+      if (tracked_since_s_ >= 0.0 && options_.daemon_duration_s > 0.0 &&
+          loop_t - tracked_since_s_ >= options_.daemon_duration_s) {
+        on_event(DaemonEvent::kStop, loop_t);
       }
       break;
     case DaemonState::kStopping:

@@ -254,6 +254,40 @@ TEST(Daemon, RunsForAConfiguredDurationAndExitsByItself) {
   EXPECT_THAT(d.file("stdout.txt"), HasSubstr("fault: none"));
 }
 
+// A trajectory shorter than the duration (here a hold, which ends at once): the run still
+// ends by itself, the duration after tracking began, holding meanwhile.
+TEST(Daemon, ADurationLongerThanTheTrajectoryStillEndsTheRun) {
+  const std::string config_dir = temp_dir("duration_hold_config");
+  std::filesystem::create_directories(config_dir);
+  const std::string config = config_dir + "/hold.yaml";
+  {
+    std::ifstream in(kFixtures + "daemon_sim.yaml");
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string yaml = text.str();
+    const std::string sinusoids = "  type: sinusoids\n  period_s: 6.283185307179586\n";
+    const auto at = yaml.find(sinusoids);
+    ASSERT_NE(at, std::string::npos);
+    yaml.replace(at, sinusoids.size(), "  type: hold\n  hold_position_rad: [0.5, -0.5]\n");
+    // Absolute paths: the copy lives elsewhere.
+    for (std::string::size_type p = 0; (p = yaml.find("../../../", p)) != std::string::npos;)
+      yaml.replace(p, 9, std::string(CTRACC_SOURCE_DIR) + "/");
+    std::ofstream out(config);
+    out << yaml;
+    ASSERT_TRUE(out.flush()) << config;
+  }
+  DaemonProcess d(config, temp_dir("duration_hold"), {"--enable", "--duration", "1.5"});
+  ASSERT_EQ(d.wait_exit(30), 0) << d.file("stderr.txt");
+  const std::string out = d.file("stdout.txt");
+  EXPECT_THAT(out, HasSubstr("fault: none"));
+  // Approach, 1.5 s from the start of tracking, and the stop: under 4 s of loop time.
+  const auto at = out.find("ticks (");
+  ASSERT_NE(at, std::string::npos) << out;
+  const double loop_s = std::atof(out.c_str() + at + 7);
+  EXPECT_GE(loop_s, 1.5) << out;
+  EXPECT_LT(loop_s, 4.0) << out;
+}
+
 TEST(Daemon, BadConfigIsOneLineAndStatus2) {
   DaemonProcess d(kFixtures + "bad_unknown_key.yaml", temp_dir("badconfig"));
   EXPECT_EQ(d.wait_exit(30), 2);

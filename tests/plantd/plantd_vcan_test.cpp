@@ -577,7 +577,10 @@ TEST(PlantdVcan, Cia402TeachAPushMovesTheArmAndItStaysWhereItIsLeft) {
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const nlohmann::json before = pair.poll_status();
   ASSERT_FALSE(before.is_null());
-  EXPECT_NEAR(before["q"][0].get<double>(), 0.5, 0.02) << before.dump();
+  // Where the brakes held it: no drop at `enable` (the drives get the law's torque with the
+  // controlword that enables them; a tick of 0 N·m dropped joint 1 by 11 mrad, then it rang).
+  EXPECT_NEAR(before["q"][0].get<double>(), 0.5, 5e-3) << before.dump();
+  EXPECT_NEAR(before["q"][1].get<double>(), -0.5, 5e-3) << before.dump();
   // The push moves joint 1 down (polled against a deadline: the VM stalls now and then).
   ASSERT_TRUE(pair.wait_status(
       [&](const nlohmann::json& st) {
@@ -623,7 +626,8 @@ TEST(PlantdVcan, Cia402TeachAPushMovesTheArmAndItStaysWhereItIsLeft) {
   EXPECT_EQ(d.terminate(15.0), 0) << d.err();
   EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
-  std::cout << "teach over CiA 402: joint 1 moved " << moved << " rad by the push, then "
+  std::cout << "teach over CiA 402: at enable q = (" << before["q"][0].get<double>() << ", "
+            << before["q"][1].get<double>() << "); joint 1 moved " << moved << " rad by the push, then "
             << later["q"][0].get<double>() - rest["q"][0].get<double>()
             << " rad in 1.5 s let go; held at " << held["q"][0].get<double>() << "\n";
 }

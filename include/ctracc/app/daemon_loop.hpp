@@ -195,6 +195,10 @@ class DaemonLoop {
   const traj::Reference* active_ = nullptr;
   const traj::ApproachThenTrack* trajectory_ = nullptr;  // the active one, when tracking
   double active_start_s_ = 0.0;
+  // Loop time the configured trajectory began to be tracked (-1: not tracking it, nor holding
+  // at its end): what daemon_duration_s counts from, also once a finite trajectory (a hold, a
+  // CSV file) has ended and the arm holds its last position.
+  double tracked_since_s_ = -1.0;
   Eigen::VectorXd now_q_, now_dq_, now_ddq_, zeros_;
   std::int64_t first_deadline_ns_ = 0;
   std::uint64_t tick_ = 0;
