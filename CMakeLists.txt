@@ -67,3 +67,4 @@ if(CTRACC_FUZZ)
 endif()
 
 install(DIRECTORY config/ DESTINATION ${CMAKE_INSTALL_DATADIR}/ctracc/examples)
+include(cmake/CtraccPackage.cmake)

@@ -30,7 +30,8 @@ int run_main(int argc, char** argv) {
           ->type_name("[FILE]");
   CLI::Option* duration_opt =
       app.add_option("--duration", duration,
-                     "Stop this long after tracking began (a shorter trajectory holds its end meanwhile), s (0: run until stopped)")
+                     "Stop this long after tracking began (a shorter trajectory holds its end "
+                     "meanwhile), s (0: run until stopped)")
           ->type_name("SECONDS")
           ->check(CLI::Validator(
               [](const std::string& t) {

@@ -256,8 +256,8 @@ Config load_config_file(const std::string& path) {
   c.motion =
       detail::read_motion(root.map("motion"), c.nominal, c.safety.guard.velocity_limit_rad_s);
   fit_approach_within_motion(c);
-  c.teach = detail::read_teach(root.map("teach"), c.safety.guard, c.nominal, c.loop.rate_hz,
-                               c.hal.type);
+  c.teach =
+      detail::read_teach(root.map("teach"), c.safety.guard, c.nominal, c.loop.rate_hz, c.hal.type);
   // The configured trajectory within the reference limits (ctraccd checks it again when it
   // starts; a hold where the robot is has nothing to check).
   if (trajectory) {

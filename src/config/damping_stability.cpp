@@ -54,7 +54,9 @@ DampingMode fastest_damping_mode(const model::Chain& nominal, const Eigen::Vecto
   return m;
 }
 
-double stable_damping_mode_limit(HalType hal) { return hal == HalType::kSocketCan ? 1.0 : 2.0; }
+double stable_damping_mode_limit(HalType hal) {
+  return hal == HalType::kSocketCan ? 1.0 : 2.0;
+}
 
 Eigen::VectorXd stable_default_damping(const model::Chain& nominal, double preferred,
                                        double rate_hz, HalType hal) {

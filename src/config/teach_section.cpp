@@ -18,8 +18,7 @@ TeachConfig read_teach(YamlMap m, const safety::GuardOptions& guard, const model
   TeachConfig c;
   control::TeachTorqueOptions& t = c.torque;
   // Default: 1 N·m·s/rad, lower on joints too light for it (a wrist).
-  t.damping_Nms =
-      m.vector("damping_Nms", n, stable_default_damping(nominal, 1.0, rate_hz, hal));
+  t.damping_Nms = m.vector("damping_Nms", n, stable_default_damping(nominal, 1.0, rate_hz, hal));
   for (Eigen::Index i = 0; i < n; ++i) {
     if (!(t.damping_Nms[i] >= 0.0))
       m.fail("damping_Nms", fmt::format("joint {}: must not be negative", i + 1));

@@ -3,6 +3,8 @@
 // apply a torque a tick later (hal.socketcan), and the default teach damping of a six-axis arm
 // whose wrist is too light for 1 N·m·s/rad.
 
+#include "damping_stability.hpp"
+
 #include <gmock/gmock.h>
 
 #include <cmath>
@@ -11,7 +13,6 @@
 #include "config_test_support.hpp"
 #include "ctracc/model/dynamics.hpp"
 #include "ctracc/model/urdf_loader.hpp"
-#include "damping_stability.hpp"
 
 namespace ctracc::config::test {
 namespace {
@@ -35,7 +36,7 @@ double closed_form_lambda(const model::Chain& chain, const Eigen::Vector2d& d) {
 TEST(DampingStability, FastestModeIsTheClosedFormsEigenvalueTimesDt) {
   const model::Chain chain = model::load_urdf_file(kNominalUrdf, {});
   for (const Eigen::Vector2d& d : {Eigen::Vector2d(5, 7), Eigen::Vector2d(1, 1),
-                                  Eigen::Vector2d(0, 3), Eigen::Vector2d(40, 0.5)}) {
+                                   Eigen::Vector2d(0, 3), Eigen::Vector2d(40, 0.5)}) {
     const double lambda = closed_form_lambda(chain, d);
     EXPECT_NEAR(fastest_damping_mode(chain, d, 250.0).a, lambda / 250.0, 1e-12 * lambda) << d;
     EXPECT_NEAR(fastest_damping_mode(chain, d, 1000.0).a, lambda / 1000.0, 1e-12 * lambda) << d;
@@ -90,8 +91,8 @@ TEST(DampingStability, TeachAndSafetyDampingAreRefusedOverTheBusWhereTheSimAccep
     EXPECT_THAT(error_of(bus.path()),
                 HasSubstr(": safety.damping_Nms: joint 2: 15 N m s/rad would make the damping "
                           "reaction unstable at 250 Hz"));
-    VariantFile sim(kTeachFixture,
-                    {{"  damping_Nms: 5\n", "  damping_Nms: 15\n"}, {"  type: socketcan", "  type: sim"}});
+    VariantFile sim(kTeachFixture, {{"  damping_Nms: 5\n", "  damping_Nms: 15\n"},
+                                    {"  type: socketcan", "  type: sim"}});
     EXPECT_NO_THROW(load_config_file(sim.path())) << error_of(sim.path());
   }
 }

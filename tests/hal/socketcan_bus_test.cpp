@@ -764,8 +764,8 @@ TEST(SocketCanBus, ConfigurationErrorsNameTheJoint) {
 // with zero torque, the drive in Switched on reported as no fault; then the power state machine
 // back to Operation enabled with no torque on the way but the law's torque in the very RPDO that
 // enables operation, so that the drive applies it from its first tick in Operation enabled (a
-// zero there would drop a gravity-loaded arm for a tick or two). 605Ah / 605Ch are written at start as
-// configured (values other than the drive's power-on 2 and 1, so that they show), with the bytes
+// zero there would drop a gravity-loaded arm for a tick or two). 605Ah / 605Ch are written at start
+// as configured (values other than the drive's power-on 2 and 1, so that they show), with the bytes
 // of an expedited 2-byte download (CiA 301: 2Bh, index LE, sub); a joint without them gets
 // neither write.
 TEST(SocketCanBus, PowerOffDisablesOperationAndPowerOnEnablesAgain) {

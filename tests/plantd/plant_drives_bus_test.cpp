@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <iostream>
 #include <cmath>
+#include <iostream>
 #include <numbers>
 #include <vector>
 

@@ -627,8 +627,8 @@ TEST(PlantdVcan, Cia402TeachAPushMovesTheArmAndItStaysWhereItIsLeft) {
   EXPECT_THAT(d.out(), HasSubstr("fault: none"));
   EXPECT_EQ(pair.plantd().terminate(5.0), 0);
   std::cout << "teach over CiA 402: at enable q = (" << before["q"][0].get<double>() << ", "
-            << before["q"][1].get<double>() << "); joint 1 moved " << moved << " rad by the push, then "
-            << later["q"][0].get<double>() - rest["q"][0].get<double>()
+            << before["q"][1].get<double>() << "); joint 1 moved " << moved
+            << " rad by the push, then " << later["q"][0].get<double>() - rest["q"][0].get<double>()
             << " rad in 1.5 s let go; held at " << held["q"][0].get<double>() << "\n";
 }
 
