@@ -8,7 +8,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
-#include <signal.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -27,10 +27,16 @@ class HeadlessChromium {
   /// Starts the browser with a profile under `dir` (root needs --no-sandbox; nothing but
   /// loopback is touched: no first run, sync or component updates).
   explicit HeadlessChromium(const std::string& dir) {
-    ::signal(SIGPIPE, SIG_IGN);  // a browser that died is an error reply, not a dead test
+    // The commands go over a socket pair rather than a pipe, so that send(MSG_NOSIGNAL) to a
+    // browser that died is an error reply, not a SIGPIPE that kills the test (and nothing in
+    // the test process has to ignore SIGPIPE for it). The browser reads its fd 3 with read(2),
+    // which a stream socket serves as a pipe would.
     int to_browser[2], from_browser[2];
-    if (::pipe2(to_browser, O_CLOEXEC) != 0 || ::pipe2(from_browser, O_CLOEXEC) != 0)
-      throw std::runtime_error("pipe2 failed");
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, to_browser) != 0 ||
+        ::pipe2(from_browser, O_CLOEXEC) != 0)
+      throw std::runtime_error("socketpair or pipe2 failed");
+    ::shutdown(to_browser[0], SHUT_WR);  // the browser's end only reads
+    ::shutdown(to_browser[1], SHUT_RD);
     // Above 10, so that neither end already is the 3 or 4 the child needs (a dup2 onto itself
     // would keep O_CLOEXEC and the browser would find the descriptor closed).
     command_fd_ = ::fcntl(to_browser[1], F_DUPFD_CLOEXEC, 10);
@@ -89,7 +95,7 @@ class HeadlessChromium {
     if (!session.empty()) message["sessionId"] = session;
     const std::string bytes = message.dump() + '\0';
     for (std::size_t done = 0; done < bytes.size();) {
-      const ssize_t n = ::write(command_fd_, bytes.data() + done, bytes.size() - done);
+      const ssize_t n = ::send(command_fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
       if (n <= 0) return -1;
       done += static_cast<std::size_t>(n);
     }

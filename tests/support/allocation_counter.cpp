@@ -6,22 +6,13 @@
 #include <cstddef>
 #include <cstdlib>
 
+#include "sanitizer_build.hpp"
+
 // Under a sanitizer the allocations are counted through its malloc hooks and the sanitizer's
 // own malloc stays in place: ThreadSanitizer must see every allocation and free (it resets what
 // it knows of a block's memory when the block is freed), AddressSanitizer owns the heap.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#if defined(CTRACC_TEST_ASAN) || defined(CTRACC_TEST_TSAN)
 #define CTRACC_TEST_SANITIZER_HEAP 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define CTRACC_TEST_SANITIZER_HEAP 1
-#endif
-#endif
-#if defined(__SANITIZE_THREAD__)
-#define CTRACC_TEST_TSAN 1
-#elif defined(__has_feature)
-#if __has_feature(thread_sanitizer)
-#define CTRACC_TEST_TSAN 1
-#endif
 #endif
 
 #include <dirent.h>

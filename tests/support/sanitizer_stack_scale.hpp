@@ -4,17 +4,11 @@
 
 #include <cstddef>
 
+#include "sanitizer_build.hpp"
+
 namespace ctracc::test {
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-#define CTRACC_TEST_SANITIZED_STACK 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define CTRACC_TEST_SANITIZED_STACK 1
-#endif
-#endif
-
-#if defined(CTRACC_TEST_SANITIZED_STACK)
+#if defined(CTRACC_TEST_ASAN) || defined(CTRACC_TEST_TSAN)
 // AddressSanitizer surrounds every stack object with red zones (about 3x the stack, its
 // documentation says), and ThreadSanitizer's frames grow too: the sanitizer builds run the
 // small-stack tests with 4x the stack. A recursion on input depth still overflows that (3000
