@@ -38,7 +38,7 @@ struct PlantDrives::Joint final : DriveFrameSink {
   PlantDrives* owner = nullptr;
   std::size_t index = 0;
   std::uint8_t iface = 0;
-  hal::SocketCanJointOptions o;
+  hal::SocketCanJointOptions config;  // the host's options of this joint, as it has them
   hal::protocol::JointScaling scaling;
   double counts_per_rad = 0.0, velocity_units_per_rad_s = 0.0;
   std::unique_ptr<Cia402DriveEmulator> cia;
@@ -56,8 +56,8 @@ struct PlantDrives::Joint final : DriveFrameSink {
     owner->record(static_cast<int>(index), PlantEvent::kDrive, e, value);
   }
   std::string where() const {
-    return fmt::format("{} ({} {} on {})", o.name, cia ? "node" : "MIT motor", o.node_id,
-                       o.interface);
+    return fmt::format("{} ({} {} on {})", config.name, cia ? "node" : "MIT motor", config.node_id,
+                       config.interface);
   }
 };
 
@@ -104,37 +104,38 @@ PlantDrives::PlantDrives(Plant plant, Options options)
     auto j = std::make_unique<Joint>();
     j->owner = this;
     j->index = k;
-    j->o = options_.joints[k];
-    if (j->o.name.empty()) j->o.name = "joint" + std::to_string(k + 1);
+    j->config = options_.joints[k];
+    if (j->config.name.empty()) j->config.name = "joint" + std::to_string(k + 1);
     const auto it =
-        std::find(options_.interfaces.begin(), options_.interfaces.end(), j->o.interface);
+        std::find(options_.interfaces.begin(), options_.interfaces.end(), j->config.interface);
     if (it == options_.interfaces.end()) {
       throw EmulatorError(fmt::format("plant drives: joint '{}': interface '{}' is not open",
-                                      j->o.name, j->o.interface));
+                                      j->config.name, j->config.interface));
     }
     j->iface = static_cast<std::uint8_t>(it - options_.interfaces.begin());
     try {
-      hal::protocol::validate(j->o.units);
+      hal::protocol::validate(j->config.units);
     } catch (const std::invalid_argument& e) {
-      throw EmulatorError(fmt::format("plant drives: joint '{}': units: {}", j->o.name, e.what()));
+      throw EmulatorError(
+          fmt::format("plant drives: joint '{}': units: {}", j->config.name, e.what()));
     }
-    const hal::protocol::JointUnits& u = j->o.units;
+    const hal::protocol::JointUnits& u = j->config.units;
     const double vcpr =
         u.velocity_counts_per_rev != 0.0 ? u.velocity_counts_per_rev : u.counts_per_rev;
     // Inverse of the host's JointScaling (hal/protocol/joint_units.hpp).
     j->counts_per_rad = u.direction * u.counts_per_rev * u.gear_ratio / kTwoPi;
     j->velocity_units_per_rad_s = u.direction * vcpr * u.gear_ratio / kTwoPi;
-    if (j->o.protocol == hal::DriveProtocol::kCia402) {
+    if (j->config.protocol == hal::DriveProtocol::kCia402) {
       const double rated_Nm = u.rated_torque_Nm > 0.0 ? u.rated_torque_Nm
                               : rated.empty()         ? 1.0
                                                       : rated[k];
       if (!(rated_Nm > 0.0) || rated_Nm > 4294967.295)
         throw EmulatorError(
-            fmt::format("plant drives: joint '{}': rated torque {} N m", j->o.name, rated_Nm));
+            fmt::format("plant drives: joint '{}': rated torque {} N m", j->config.name, rated_Nm));
       Cia402DriveEmulator::Options d;
-      d.node_id = j->o.node_id;
+      d.node_id = j->config.node_id;
       d.interface = j->iface;
-      d.stored_pdos = j->o.cia402.pdo;
+      d.stored_pdos = j->config.cia402.pdo;
       d.rated_torque_mNm = static_cast<std::uint32_t>(std::llround(rated_Nm * 1000.0));
       const int joint = static_cast<int>(k);
       d.defects.mode_stuck = f.mode_stuck_joint == joint;
@@ -147,20 +148,20 @@ PlantDrives::PlantDrives(Plant plant, Options options)
       j->cia = std::make_unique<Cia402DriveEmulator>(d);
     } else {
       MitActuatorEmulator::Options m;
-      m.motor_id = j->o.node_id;
-      m.master_id = j->o.mit.master_id;
+      m.motor_id = j->config.node_id;
+      m.master_id = j->config.mit.master_id;
       m.interface = j->iface;
-      m.ranges = j->o.mit.ranges;
+      m.ranges = j->config.mit.ranges;
       m.timeout_s = options_.settings.mit_timeout_s;
       j->scaling = hal::protocol::JointScaling(u, 0.0);
       j->mit = std::make_unique<MitActuatorEmulator>(m);
     }
     for (const auto& other : joints_) {
-      if (other->iface == j->iface && other->o.node_id == j->o.node_id &&
+      if (other->iface == j->iface && other->config.node_id == j->config.node_id &&
           (other->cia != nullptr) == (j->cia != nullptr)) {
         throw EmulatorError(fmt::format("plant drives: joints '{}' and '{}' have the same {} {}",
-                                        other->o.name, j->o.name, j->cia ? "node-ID" : "motor ID",
-                                        j->o.node_id));
+                                        other->config.name, j->config.name,
+                                        j->cia ? "node-ID" : "motor ID", j->config.node_id));
       }
     }
     joints_.push_back(std::move(j));
@@ -187,7 +188,7 @@ const MitActuatorEmulator* PlantDrives::mit(std::size_t joint) const noexcept {
 
 std::int32_t PlantDrives::position_counts(std::size_t joint, double q_rad) const noexcept {
   const Joint& j = *joints_[joint];
-  return saturate_int32((q_rad - j.o.units.offset_rad) * j.counts_per_rad);
+  return saturate_int32((q_rad - j.config.units.offset_rad) * j.counts_per_rad);
 }
 
 std::int32_t PlantDrives::velocity_units(std::size_t joint, double dq_rad_s) const noexcept {
@@ -196,7 +197,7 @@ std::int32_t PlantDrives::velocity_units(std::size_t joint, double dq_rad_s) con
 
 double PlantDrives::actuator_position_rad(std::size_t joint, double q_rad) const noexcept {
   const Joint& j = *joints_[joint];
-  return j.o.units.direction * j.o.units.gear_ratio * (q_rad - j.o.units.offset_rad);
+  return j.config.units.direction * j.config.units.gear_ratio * (q_rad - j.config.units.offset_rad);
 }
 
 void PlantDrives::power_on(std::int64_t now_ns) noexcept {
@@ -406,7 +407,7 @@ void PlantDrives::on_frame(const hal::can::CanFrame& f, std::int64_t now_ns) noe
       integrate_to(now_ns);
       plant_.measure(q_meas_, dq_meas_);
       const auto k = static_cast<Eigen::Index>(j.index);
-      const double direction_gear = j.o.units.direction * j.o.units.gear_ratio;
+      const double direction_gear = j.config.units.direction * j.config.units.gear_ratio;
       const std::uint64_t commands = j.mit->counters().commands;
       j.mit->on_frame(f, now_ns, actuator_position_rad(j.index, q_meas_[k]),
                       direction_gear * dq_meas_[k], j);
