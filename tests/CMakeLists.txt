@@ -74,6 +74,6 @@ set_tests_properties(module_deps_check PROPERTIES LABELS "unit;no_sanitizer")
 add_test(NAME citation_check COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-citations)
 set_tests_properties(citation_check PROPERTIES LABELS "unit;no_sanitizer")
 
-foreach(dir common client model control traj rt telemetry safety hal sim config app scope ops integration plantd vcan package)
+foreach(dir common client model control traj rt telemetry safety hal sim config app scope ops integration plantd vcan package docs)
   add_subdirectory(${dir})
 endforeach()
