@@ -37,21 +37,20 @@ TEST(SimulatedRobot, IsTheTrueUrdfWithTheRobotsGravity) {
 TEST(SimulatedRobot, RefusesAnotherRobotOrAFileItCannotUse) {
   ctracc::config::Config c = paper();
   c.hal.sim.urdf = CTRACC_SOURCE_DIR "/config/urdf/puma560.urdf";
-  try {
-    load_simulated_robot(c);
-    FAIL() << "a six-joint plant for a two-joint robot was taken";
-  } catch (const ctracc::config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "hal.sim.urdf");
-    EXPECT_EQ(e.reason(), "its joints differ from robot.urdf's");
-  }
+  using ctracc::config::ConfigError;
+  EXPECT_THAT([&] { load_simulated_robot(c); },
+              ::testing::Throws<ConfigError>(::testing::AllOf(
+                  ::testing::Property("key_path", &ConfigError::key_path, "hal.sim.urdf"),
+                  ::testing::Property("reason", &ConfigError::reason,
+                                      "its joints differ from robot.urdf's"))))
+      << "a six-joint plant for a two-joint robot was taken";
   c.hal.sim.urdf = "/nonexistent/robot.urdf";
-  try {
-    load_simulated_robot(c);
-    FAIL() << "a missing URDF was taken";
-  } catch (const ctracc::config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "hal.sim.urdf");
-    EXPECT_THAT(e.reason(), HasSubstr("/nonexistent/robot.urdf")) << e.what();
-  }
+  EXPECT_THAT([&] { load_simulated_robot(c); },
+              ::testing::Throws<ConfigError>(::testing::AllOf(
+                  ::testing::Property("key_path", &ConfigError::key_path, "hal.sim.urdf"),
+                  ::testing::Property("reason", &ConfigError::reason,
+                                      HasSubstr("/nonexistent/robot.urdf")))))
+      << "a missing URDF was taken";
 }
 
 TEST(SimulatedRobot, StartsAtTheTrajectorysStartUnlessConfigured) {

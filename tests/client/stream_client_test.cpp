@@ -345,14 +345,14 @@ TEST_F(StreamClientTest, ReceiveTimeoutIsBounded) {
 
 TEST_F(StreamClientTest, RefusedInitialStateThrowsWithTheReason) {
   FakeDaemon daemon(path_, Behaviour::kRefuse);
-  try {
-    StreamClient client(path_);
-    FAIL() << "no refusal";
-  } catch (const StreamRefusedError& e) {
-    EXPECT_EQ(e.reason(), kOwnedReason);
-    EXPECT_THAT(e.what(), HasSubstr(kOwnedReason));
-    EXPECT_THAT(e.what(), HasSubstr(path_));
-  }
+  EXPECT_THAT(
+      [&] { StreamClient client(path_); },
+      ::testing::Throws<StreamRefusedError>(::testing::AllOf(
+          ::testing::Property("reason", &StreamRefusedError::reason,
+                              ::testing::StrEq(kOwnedReason)),
+          ::testing::Property("what", &StreamRefusedError::what,
+                              ::testing::AllOf(HasSubstr(kOwnedReason), HasSubstr(path_))))))
+      << "no refusal";
 }
 
 TEST_F(StreamClientTest, EndOfFileThrowsClosedAndSendRaisesNoSigpipe) {

@@ -239,19 +239,17 @@ bool kernel_has_pf_can() {
 TEST(SocketCanTransport, MissingCanSupportOrInterfaceNamesTheInterface) {
   SocketCanTransport::Options o;
   o.interfaces = {{"ctraccnx0", {}}};  // never exists
-  try {
-    SocketCanTransport t(o);
-    FAIL() << "opening a nonexistent CAN interface succeeded";
-  } catch (const HalError& e) {
-    const std::string msg = e.what();
-    EXPECT_THAT(msg, HasSubstr("'ctraccnx0'"));
-    if (kernel_has_pf_can()) {
-      EXPECT_THAT(msg, HasSubstr("does not exist"));
-    } else {
-      // This machine: socket(PF_CAN) fails with EAFNOSUPPORT.
-      EXPECT_THAT(msg, HasSubstr("socket(PF_CAN"));
-      EXPECT_THAT(msg, HasSubstr("no SocketCAN support"));
-    }
+  const auto open_missing = [&] { SocketCanTransport t(o); };
+  if (kernel_has_pf_can()) {
+    EXPECT_THAT(open_missing, ::testing::ThrowsMessage<HalError>(::testing::AllOf(
+                                  HasSubstr("'ctraccnx0'"), HasSubstr("does not exist"))))
+        << "opening a nonexistent CAN interface succeeded";
+  } else {
+    // This machine: socket(PF_CAN) fails with EAFNOSUPPORT.
+    EXPECT_THAT(open_missing, ::testing::ThrowsMessage<HalError>(::testing::AllOf(
+                                  HasSubstr("'ctraccnx0'"), HasSubstr("socket(PF_CAN"),
+                                  HasSubstr("no SocketCAN support"))))
+        << "opening a nonexistent CAN interface succeeded";
   }
 }
 

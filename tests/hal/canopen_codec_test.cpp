@@ -518,13 +518,10 @@ TEST(Pdo, MappingSdoSequenceLiteral) {
 
 TEST(Pdo, InvalidMappingsAreRefusedWithAReason) {
   const auto refuses = [](const PdoConfig& c, bool transmit, const std::string& needle) {
-    try {
-      cia402::make_pdo_map(c, transmit, 3);
-      ADD_FAILURE() << "accepted: " << needle;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr(needle)) << e.what();
-      EXPECT_THAT(std::string(e.what()), HasSubstr("node 3")) << e.what();
-    }
+    EXPECT_THAT([&] { cia402::make_pdo_map(c, transmit, 3); },
+                ::testing::ThrowsMessage<std::invalid_argument>(
+                    ::testing::AllOf(HasSubstr(needle), HasSubstr("node 3"))))
+        << "refusing: " << needle;
   };
   refuses(PdoConfig{1, 0, {}}, true, "no mapped objects");
   refuses(PdoConfig{5, 0, {{Object::kStatusword, 0}}}, true, "PDO number");

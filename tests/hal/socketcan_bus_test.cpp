@@ -304,15 +304,11 @@ TEST(SocketCanBus, SilentNodeIsNamedAndTheOthersAreDisabled) {
     d.settings.faults.silent_joint = 1;
     d.settings.faults.silent_from_power_on = true;
   });
-  try {
-    rig.bus->start();
-    FAIL() << "started with a silent node";
-  } catch (const HalError& e) {
-    const std::string msg = e.what();
-    EXPECT_THAT(msg, HasSubstr("joint 'b' (node 2 on can0)"));
-    EXPECT_THAT(msg, HasSubstr("1000h:00"));
-    EXPECT_THAT(msg, HasSubstr("no answer within 0.05 s"));
-  }
+  EXPECT_THAT([&] { rig.bus->start(); },
+              ::testing::ThrowsMessage<HalError>(
+                  ::testing::AllOf(HasSubstr("joint 'b' (node 2 on can0)"), HasSubstr("1000h:00"),
+                                   HasSubstr("no answer within 0.05 s"))))
+      << "started with a silent node";
   // Node 1 had been enabled; the failed start took it back (shutdown: transition 8 at the SYNC).
   EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kReadyToSwitchOn);
   JointState s(2);
@@ -327,16 +323,9 @@ TEST(SocketCanBus, SdoAbortIsReportedWithItsCode) {
     d.settings.faults.sdo_abort_index = 0x6060;
     d.settings.faults.sdo_abort_code = 0x06090030;
   });
-  try {
-    rig.bus->start();
-    FAIL();
-  } catch (const HalError& e) {
-    const std::string msg = e.what();
-    EXPECT_THAT(msg, HasSubstr("node 4"));
-    EXPECT_THAT(msg, HasSubstr("6060h:00 = 10"));
-    EXPECT_THAT(msg, HasSubstr("06090030h"));
-    EXPECT_THAT(msg, HasSubstr("invalid value"));
-  }
+  EXPECT_THAT([&] { rig.bus->start(); }, ::testing::ThrowsMessage<HalError>(::testing::AllOf(
+                                             HasSubstr("node 4"), HasSubstr("6060h:00 = 10"),
+                                             HasSubstr("06090030h"), HasSubstr("invalid value"))));
   EXPECT_EQ(rig.cia(0).counters().sdo_aborts, 1u);
   EXPECT_EQ(rig.cia(0).mode_of_operation(), 0);
 }
@@ -367,15 +356,9 @@ TEST(SocketCanBus, FaultAtStartNeedsPermissionToReset) {
     Rig rig(o);
     rig.drives->raise_fault(0, 0x3210, fake_now());  // DC link over-voltage
     rig.flush();
-    try {
-      rig.bus->start();
-      FAIL();
-    } catch (const HalError& e) {
-      const std::string msg = e.what();
-      EXPECT_THAT(msg, HasSubstr("Fault"));
-      EXPECT_THAT(msg, HasSubstr("3210h"));
-      EXPECT_THAT(msg, HasSubstr("fault_reset"));
-    }
+    EXPECT_THAT([&] { rig.bus->start(); },
+                ::testing::ThrowsMessage<HalError>(::testing::AllOf(
+                    HasSubstr("Fault"), HasSubstr("3210h"), HasSubstr("fault_reset"))));
     EXPECT_EQ(rig.cia(0).power_state(), cia402::State::kFault);
   }
   o.joints[0].cia402.fault_reset = true;
@@ -394,14 +377,10 @@ TEST(SocketCanBus, MappingMismatchIsFoundAtStart) {
   Rig rig(o, [](DriveSide& d) {
     d.joints[0].cia402.pdo = cia402::PdoLayout::compact();  // ... which is another one
   });
-  try {
-    rig.bus->start();
-    FAIL();
-  } catch (const HalError& e) {
-    const std::string msg = e.what();
-    EXPECT_THAT(msg, HasSubstr("joint 'a' (node 1 on can0): no TPDO1 0x181"));
-    EXPECT_THAT(msg, HasSubstr("PDO mapping"));
-  }
+  EXPECT_THAT(
+      [&] { rig.bus->start(); },
+      ::testing::ThrowsMessage<HalError>(::testing::AllOf(
+          HasSubstr("joint 'a' (node 1 on can0): no TPDO1 0x181"), HasSubstr("PDO mapping"))));
   EXPECT_GT(rig.bus->counters().malformed_frames, 0u);  // the 8-byte TPDO1 was rejected
   // The host did not touch the mapping: the drive still has its stored one.
   const cia402::PdoLayout compact = cia402::PdoLayout::compact();
@@ -647,15 +626,9 @@ TEST(SocketCanBus, MitSilentMotorIsNamed) {
             d.settings.faults.silent_from_power_on = true;
           },
           {"can0"});
-  try {
-    rig.bus->start();
-    FAIL();
-  } catch (const HalError& e) {
-    EXPECT_NE(
-        std::string(e.what()).find("joint 'w' (MIT motor 5 on can0): no reply to enter motor mode"),
-        std::string::npos)
-        << e.what();
-  }
+  EXPECT_THAT([&] { rig.bus->start(); },
+              ::testing::ThrowsMessage<HalError>(
+                  HasSubstr("joint 'w' (MIT motor 5 on can0): no reply to enter motor mode")));
 }
 
 TEST(SocketCanBus, StopZeroesTorqueDisablesAndIsSafeTwice) {
@@ -869,14 +842,9 @@ TEST(SocketCanBus, InterfaceBitRateAndStateAreCheckedAtStart) {
   }
   {
     Rig rig(with_reader(1000000, "bus-off", true));
-    try {
-      rig.bus->start();
-      FAIL() << "started on a bus-off controller";
-    } catch (const HalError& e) {
-      EXPECT_NE(std::string(e.what()).find("can0: the CAN controller is bus-off"),
-                std::string::npos)
-          << e.what();
-    }
+    EXPECT_THAT([&] { rig.bus->start(); }, ::testing::ThrowsMessage<HalError>(
+                                               HasSubstr("can0: the CAN controller is bus-off")))
+        << "started on a bus-off controller";
   }
   {
     Rig rig(with_reader(1000000, "error-active", true));

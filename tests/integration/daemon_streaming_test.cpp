@@ -345,12 +345,11 @@ TEST(DaemonStreaming, OneClientAtATimeAndOnlyFromHolding) {
   d.enable();
   StreamClient first(d.stream_path());
   ASSERT_EQ(first.exchange(first.initial_state().qd).status, StreamStatus::kActive);
-  try {
-    StreamClient second(d.stream_path());
-    ADD_FAILURE() << "a second client was accepted";
-  } catch (const ctracc::client::StreamRefusedError& e) {
-    EXPECT_THAT(e.reason(), HasSubstr("another client owns the stream"));
-  }
+  EXPECT_THAT([&] { StreamClient second(d.stream_path()); },
+              ::testing::Throws<ctracc::client::StreamRefusedError>(
+                  ::testing::Property("reason", &ctracc::client::StreamRefusedError::reason,
+                                      HasSubstr("another client owns the stream"))))
+      << "a second client was accepted";
   // A move takes over from the stream: the stream's client is told.
   const json moved = d.process.request({{"cmd", "move"}, {"to", {0.1, 0.1}}});
   ASSERT_TRUE(moved.value("ok", false)) << moved.dump();

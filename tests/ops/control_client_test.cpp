@@ -285,14 +285,15 @@ TEST(ControlClient, ExchangeFailuresAreControlClientErrors) {
            {"{\"state\": \"x\"}\n", "not an object with a boolean \"ok\""}}) {
     std::thread t = raw.serve_once(reply);
     ControlClient client({path, 5.0});
-    try {
-      client.request({{"cmd", "status"}});
-      ADD_FAILURE() << "accepted " << reply;
-    } catch (const ControlConnectError& e) {
-      ADD_FAILURE() << "not a connect error: " << e.what();
-    } catch (const ControlClientError& e) {
-      EXPECT_THAT(std::string(e.what()), HasSubstr(expected)) << e.what();
-    }
+    // A ControlClientError, but not the ControlConnectError of an unreachable daemon.
+    EXPECT_THAT(
+        [&] {
+          client.request({{"cmd", "status"}});
+        },
+        ::testing::Throws<ControlClientError>(::testing::AllOf(
+            Not(::testing::WhenDynamicCastTo<const ControlConnectError&>(::testing::_)),
+            ::testing::Property("what", &ControlClientError::what, HasSubstr(expected)))))
+        << "reply " << ::testing::PrintToString(reply);
     t.join();
   }
 }
@@ -303,14 +304,13 @@ TEST(ControlClient, ASilentDaemonTimesOut) {
   RawServer raw(path);  // listens, never accepts: the kernel completes the connect
   ControlClient client({path, 0.3});
   const auto start = std::chrono::steady_clock::now();
-  try {
-    client.request({{"cmd", "status"}});
-    ADD_FAILURE() << "no timeout";
-  } catch (const ControlClientError& e) {
-    EXPECT_NE(std::string(e.what()).find("no reply from ctraccd on " + path + " within 0.3 s"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_THAT(
+      [&] {
+        client.request({{"cmd", "status"}});
+      },
+      ::testing::ThrowsMessage<ControlClientError>(
+          HasSubstr("no reply from ctraccd on " + path + " within 0.3 s")))
+      << "no timeout";
   const double waited =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(waited, 0.28);

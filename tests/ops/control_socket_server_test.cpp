@@ -570,13 +570,10 @@ TEST_F(ControlSocketServerTest, ALiveSocketIsRefusedAndKeepsWorking) {
   first.start();
   FakeHandler other_handler;
   ControlSocketServer second(other_handler, options());
-  try {
-    second.start();
-    FAIL() << "a second server took over a live socket";
-  } catch (const ControlSocketError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("another process is listening")) << e.what();
-    EXPECT_THAT(std::string(e.what()), HasSubstr(options().path)) << e.what();
-  }
+  EXPECT_THAT([&] { second.start(); },
+              ::testing::ThrowsMessage<ControlSocketError>(::testing::AllOf(
+                  HasSubstr("another process is listening"), HasSubstr(options().path))))
+      << "a second server took over a live socket";
   EXPECT_FALSE(second.running());
   second.stop();  // must not remove the first server's socket
   RawClient client(options().path);

@@ -4,6 +4,7 @@
 #include "ctracc/app/state_dir_lock.hpp"
 
 #include <fcntl.h>
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
@@ -102,14 +103,14 @@ TEST(StateDirLock, ASecondProcessIsRefusedWithTheHoldersPid) {
   TempDirectory dir;
   LockingChild holder(dir.path());
   ASSERT_TRUE(holder.locked());
-  try {
-    StateDirLock lock(dir.path());
-    FAIL() << "locked a directory another process holds";
-  } catch (const StateDirLockError& e) {
-    EXPECT_EQ(std::string(e.what()),
-              dir.path() + ": held by another ctraccd (pid " + std::to_string(holder.pid()) + ")");
-    EXPECT_EQ(e.holder(), holder.pid());
-  }
+  EXPECT_THAT(
+      [&] { StateDirLock lock(dir.path()); },
+      ::testing::Throws<StateDirLockError>(::testing::AllOf(
+          ::testing::Property("what", &StateDirLockError::what,
+                              ::testing::StrEq(dir.path() + ": held by another ctraccd (pid " +
+                                               std::to_string(holder.pid()) + ")")),
+          ::testing::Property("holder", &StateDirLockError::holder, holder.pid()))))
+      << "locked a directory another process holds";
   const int status = holder.finish();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   EXPECT_EQ(error_of(dir.path()), "(locked)") << "free once the holder is gone";

@@ -320,14 +320,9 @@ TEST(ThetaStore, DirectoriesAndLeftovers) {
   ThetaStore missing({dir.file("state-missing"), "theta.json", false});
   EXPECT_THROW(missing.save("f", random_theta({3}, 13)), ThetaStoreError);
   ThetaStore no_parent({dir.file("a/b"), "theta.json", true});
-  try {
-    no_parent.save("f", random_theta({3}, 14));
-    ADD_FAILURE();
-  } catch (const ThetaStoreError& e) {
-    EXPECT_NE(std::string(e.what()).find(dir.file("a/b") + ": cannot create the state directory"),
-              std::string::npos)
-        << e.what();
-  }
+  EXPECT_THAT([&] { no_parent.save("f", random_theta({3}, 14)); },
+              ::testing::ThrowsMessage<ThetaStoreError>(
+                  HasSubstr(dir.file("a/b") + ": cannot create the state directory")));
   // A temporary file left by a crash mid-save is removed by the next save.
   write_file(dir.file("state/.theta.json.AbC123"), "{\"format\": \"ctr");
   created.save("f", random_theta({3}, 15));

@@ -655,12 +655,12 @@ TEST(PlantDrivesFaults, RaiseFaultAndPowerCycleAJoint) {
 
 TEST(PlantDrivesFaults, RefusesInjectionsNoDriveCouldTake) {
   const auto refuses = [](InjectedFaults f, const std::string& needle) {
-    try {
-      Emulation e(f, {hal::DriveProtocol::kCia402, hal::DriveProtocol::kMit});
-      ADD_FAILURE() << "accepted: " << needle;
-    } catch (const EmulatorError& err) {
-      EXPECT_THAT(std::string(err.what()), HasSubstr(needle)) << err.what();
-    }
+    EXPECT_THAT(
+        [&] {
+          Emulation e(f, {hal::DriveProtocol::kCia402, hal::DriveProtocol::kMit});
+        },
+        ::testing::ThrowsMessage<EmulatorError>(HasSubstr(needle)))
+        << "refusing: " << needle;
   };
   InjectedFaults f;
   f.mute_heartbeat_joint = 1;

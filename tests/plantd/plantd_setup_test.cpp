@@ -378,24 +378,20 @@ TEST(PlantdSetup, BadDriveFaultInjectionsAreConfigErrors) {
       edits.push_back({text.substr(from, to - from), ""});
     }
     config::test::VariantFile v(file, edits);
-    try {
-      config::load_config_file(v.path());
-      ADD_FAILURE() << b.faults << " accepted";
-    } catch (const config::ConfigError& e) {
-      EXPECT_EQ(e.key_path(), b.key) << b.faults << ": " << e.what();
-      EXPECT_THAT(e.reason(), HasSubstr(b.reason)) << b.faults << ": " << e.what();
-    }
+    EXPECT_THAT(
+        [&] { config::load_config_file(v.path()); },
+        ::testing::Throws<config::ConfigError>(::testing::AllOf(
+            ::testing::Property("key_path", &config::ConfigError::key_path, ::testing::Eq(b.key)),
+            ::testing::Property("reason", &config::ConfigError::reason, HasSubstr(b.reason)))))
+        << "faults: " << b.faults;
   }
 }
 
 TEST(PlantdSetup, ANonSocketCanConfigurationIsRefused) {
   const config::Config c = config::load_config_file(kDir + "daemon_sim.yaml");
-  try {
-    make_plantd(c, {});
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key_path(), "hal.socketcan");
-  }
+  EXPECT_THAT([&] { make_plantd(c, {}); },
+              ::testing::Throws<config::ConfigError>(::testing::Property(
+                  "key_path", &config::ConfigError::key_path, "hal.socketcan")));
 }
 
 std::pair<int, std::string> run_plantd(const std::string& args) {

@@ -18,14 +18,10 @@ using ::testing::HasSubstr;
 TEST(PeriodicTimer, AcceptsOnly250HzTo8kHz) {
   for (double rate : {249.9, 8000.1, 0.0, -1000.0, std::numeric_limits<double>::quiet_NaN(),
                       std::numeric_limits<double>::infinity()}) {
-    try {
-      PeriodicTimer timer(PeriodicTimerOptions{rate});
-      ADD_FAILURE() << "rate " << rate << " accepted";
-    } catch (const RtError& e) {
-      const std::string what = e.what();
-      EXPECT_THAT(what, HasSubstr("rate_hz"));
-      EXPECT_THAT(what, HasSubstr("250 Hz to 8000 Hz"));
-    }
+    EXPECT_THAT([&] { PeriodicTimer timer(PeriodicTimerOptions{rate}); },
+                ::testing::ThrowsMessage<RtError>(
+                    ::testing::AllOf(HasSubstr("rate_hz"), HasSubstr("250 Hz to 8000 Hz"))))
+        << "rate " << rate;
   }
   EXPECT_EQ(PeriodicTimer(PeriodicTimerOptions{250.0}).period_ns(), 4'000'000);
   EXPECT_EQ(PeriodicTimer(PeriodicTimerOptions{1000.0}).period_ns(), 1'000'000);

@@ -1,5 +1,6 @@
 #include "ctracc/rt/spsc_ring.hpp"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <array>
@@ -15,14 +16,10 @@ namespace {
 
 TEST(SpscRing, RejectsCapacityThatIsNotAPowerOfTwo) {
   for (std::size_t capacity : {0u, 1u, 3u, 6u, 1000u}) {
-    try {
-      SpscRing<double> ring(SpscRingOptions{capacity}, 4);
-      ADD_FAILURE() << "capacity " << capacity << " accepted";
-    } catch (const RtError& e) {
-      EXPECT_NE(std::string(e.what()).find("capacity_records " + std::to_string(capacity)),
-                std::string::npos)
-          << e.what();
-    }
+    EXPECT_THAT([&] { SpscRing<double> ring(SpscRingOptions{capacity}, 4); },
+                ::testing::ThrowsMessage<RtError>(
+                    ::testing::HasSubstr("capacity_records " + std::to_string(capacity))))
+        << "capacity " << capacity;
   }
   EXPECT_THROW(SpscRing<double>(SpscRingOptions{8}, 0), RtError);
   EXPECT_NO_THROW(SpscRing<double>(SpscRingOptions{8}, 13));

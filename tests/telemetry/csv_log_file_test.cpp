@@ -112,14 +112,10 @@ TEST(CsvLogFile, ValuesReadBackBitForBit) {
 
 TEST(CsvLogFile, UnopenablePathNamesTheFileAndTheReason) {
   const std::string path = temp_path("no-such-dir/run.csv");
-  try {
-    CsvLogFile file(path, TickRecordLayout(2));
-    FAIL() << "opened " << path;
-  } catch (const TelemetryError& e) {
-    const std::string what = e.what();
-    EXPECT_THAT(what, HasSubstr(path));
-    EXPECT_THAT(what, HasSubstr("No such file or directory"));
-  }
+  EXPECT_THAT([&] { CsvLogFile file(path, TickRecordLayout(2)); },
+              ::testing::ThrowsMessage<TelemetryError>(
+                  ::testing::AllOf(HasSubstr(path), HasSubstr("No such file or directory"))))
+      << "opened " << path;
 }
 
 // /dev/full accepts open() and fails every write with ENOSPC: the header write already fails.

@@ -197,29 +197,28 @@ TEST(QuinticMove, InvalidRequestsAreRefusedNamingTheJoint) {
                TrajectoryError);
   options.max_velocity_rad_s = {0.5};
   options.max_duration_s = 1.0;
-  try {  // rest to rest needs 15 · 10 / (8 · 0.5) = 37.5 s
-    QuinticMove move(start, MoveBoundary::at_rest(vec({10.0, 0.0})), options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("beyond max_duration_s 1 s")) << e.what();
-  }
-  try {  // the same with a moving goal: the search finds 34.6 s, beyond the maximum
-    QuinticMove move(start, MoveBoundary{vec({10.0, 0.0}), vec({0.1, 0.0}), vec({0.0, 0.0})},
-                     options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_THAT(std::string(e.what()), HasSubstr("beyond max_duration_s 1 s")) << e.what();
-  }
+  // Rest to rest needs 15 · 10 / (8 · 0.5) = 37.5 s.
+  EXPECT_THAT(
+      [&] {
+        QuinticMove move(start, MoveBoundary::at_rest(vec({10.0, 0.0})), options);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(HasSubstr("beyond max_duration_s 1 s")));
+  // The same with a moving goal: the search finds 34.6 s, beyond the maximum.
+  EXPECT_THAT(
+      [&] {
+        QuinticMove move(start, MoveBoundary{vec({10.0, 0.0}), vec({0.1, 0.0}), vec({0.0, 0.0})},
+                         options);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(HasSubstr("beyond max_duration_s 1 s")));
   options.max_acceleration_rad_s2 = {0.2};
-  try {  // already there but moving at 0.45 rad/s: accelerating to it at 0.2 rad/s² takes > 1 s
-    QuinticMove move(start, MoveBoundary{vec({0.0, 0.0}), vec({0.45, 0.0}), vec({0.0, 0.0})},
-                     options);
-    FAIL();
-  } catch (const TrajectoryError& e) {
-    EXPECT_NE(std::string(e.what()).find("no duration up to max_duration_s 1 s keeps joint 1"),
-              std::string::npos)
-        << e.what();
-  }
+  // Already there but moving at 0.45 rad/s: accelerating to it at 0.2 rad/s² takes > 1 s.
+  EXPECT_THAT(
+      [&] {
+        QuinticMove move(start, MoveBoundary{vec({0.0, 0.0}), vec({0.45, 0.0}), vec({0.0, 0.0})},
+                         options);
+      },
+      ::testing::ThrowsMessage<TrajectoryError>(
+          HasSubstr("no duration up to max_duration_s 1 s keeps joint 1")));
   EXPECT_THROW(QuinticMove(start, MoveBoundary::at_rest(vec({1.0})), 1.0), TrajectoryError);
   EXPECT_THROW(QuinticMove(MoveBoundary::at_rest(vec({std::nan(""), 0.0})),
                            MoveBoundary::at_rest(vec({1.0, 1.0})), 1.0),
