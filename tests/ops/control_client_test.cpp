@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -248,6 +249,7 @@ class RawServer {
       std::string got;
       while (got.find('\n') == std::string::npos) {
         const ssize_t n = ::recv(c, buffer, sizeof buffer, 0);
+        if (n < 0 && errno == EINTR) continue;  // not the client's doing: read on
         if (n <= 0) break;
         got.append(buffer, static_cast<std::size_t>(n));
       }
