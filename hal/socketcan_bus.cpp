@@ -1,7 +1,5 @@
 #include "ctracc/hal/socketcan_bus.hpp"
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -9,6 +7,7 @@
 
 #include "bus_text.hpp"
 #include "cia402_channel.hpp"
+#include "ctracc/hal/can/monotonic_clock.hpp"
 #include "ctracc/hal/can/socketcan_transport.hpp"
 #include "ctracc/hal/protocol/nmt.hpp"
 #include "ctracc/hal/protocol/sync.hpp"
@@ -19,16 +18,6 @@ namespace ctracc::hal {
 
 namespace canopen = protocol::canopen;
 using detail::to_ns;
-
-namespace {
-
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-}  // namespace
 
 // What one channel may do on the bus while it starts: its frames go to its own interface.
 class SocketCanBus::Link final : public ChannelLink {
@@ -61,7 +50,7 @@ SocketCanBus::SocketCanBus(Options options, std::unique_ptr<can::CanTransport> t
                            Clock clock)
     : plan_(plan_bus(std::move(options))),
       transport_(std::move(transport)),
-      clock_(clock != nullptr ? clock : &monotonic_ns),
+      clock_(clock != nullptr ? clock : &can::monotonic_ns),
       reads_kernel_(!transport_ || plan_.options.interface_reader),
       events_(std::make_unique<BusEventQueue>()) {
   for (const InterfacePlan& ifc : plan_.interfaces) interface_names_.push_back(ifc.name);

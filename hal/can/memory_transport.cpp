@@ -2,17 +2,10 @@
 
 #include <time.h>
 
+#include "ctracc/hal/can/monotonic_clock.hpp"
 #include "ctracc/hal/joint_bus.hpp"
 
 namespace ctracc::hal::can {
-
-namespace {
-std::int64_t monotonic_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-}  // namespace
 
 MemoryTransport::MemoryTransport(Options options) : names_(std::move(options.interfaces)) {
   if (names_.empty()) throw HalError("MemoryTransport: no interface configured");
