@@ -61,6 +61,18 @@ Eigen::VectorXd computed_torque(model::Dynamics& model, const CtraccOptions& o, 
   return D * (s.ddqd + o.Kv * de + o.Kp * e + extra_acceleration) + H;
 }
 
+// ξ of the paper's fuzzy inputs z = (q1, q̇1, q2, q̇2) with the default memberships (625 rules),
+// from a basis of its own: the reference the two-link tests check ρ and Θ against.
+Eigen::VectorXd paper_basis(const State& s) {
+  Eigen::VectorXd z(4);
+  z << s.q[0], s.dq[0], s.q[1], s.dq[1];
+  FuzzyBasis basis({std::vector<MembershipOptions>(4)});
+  basis.evaluate(z);
+  Eigen::VectorXd xi(625);
+  basis.basis(xi);
+  return xi;
+}
+
 TEST(Ctracc, ControlCaseNames) {
   EXPECT_EQ(parse_control_case("ct"), ControlCase::kComputedTorque);
   EXPECT_EQ(parse_control_case("ct_af"), ControlCase::kAdaptiveFuzzy);
@@ -118,13 +130,7 @@ TEST(Ctracc, TermsAndCompositionMatchTheirEquations) {
     EXPECT_LT((controller.s() - s_expected).norm(), 1e-13 * (1.0 + s_expected.norm()));
     EXPECT_LT((controller.Phi_h() - Phi_h).norm(), 1e-12 * (1.0 + Phi_h.norm()));
     // ρ from Θ and the basis of z = (q1, q̇1, q2, q̇2), the paper's inputs.
-    Eigen::VectorXd z(4);
-    z << s.q[0], s.dq[0], s.q[1], s.dq[1];
-    FuzzyBasis basis({std::vector<MembershipOptions>(4)});
-    basis.evaluate(z);
-    Eigen::VectorXd xi(625);
-    basis.basis(xi);
-    const double rho = theta.dot(xi);
+    const double rho = theta.dot(paper_basis(s));
     EXPECT_NEAR(controller.rho()[0], rho, 1e-12 * rho);
     EXPECT_EQ(controller.rho()[1], controller.rho()[0]);
     for (Eigen::Index i = 0; i < 2; ++i) {
@@ -162,12 +168,7 @@ TEST(Ctracc, AdaptiveLawIsDrivenByTheNormOfBtPx) {
   ASSERT_EQ(controller.update(s.q, s.dq, s.qd, s.dqd, s.ddqd, dt, tau), Ctracc::Status::kOk);
   // From Θ = 0 one tick gives Θ = (1 − e^{−λ dt})/λ · L ξ ‖s‖.
   controller.rule_base(0).theta(theta);
-  Eigen::VectorXd z(4);
-  z << s.q[0], s.dq[0], s.q[1], s.dq[1];
-  FuzzyBasis basis({std::vector<MembershipOptions>(4)});
-  basis.evaluate(z);
-  Eigen::VectorXd xi(625);
-  basis.basis(xi);
+  const Eigen::VectorXd xi = paper_basis(s);
   const Eigen::VectorXd expected =
       (-std::expm1(-o.lambda * dt) / o.lambda) * o.L * controller.s().norm() * xi;
   EXPECT_LT((theta - expected).cwiseAbs().maxCoeff(), 1e-15 + 1e-13 * expected.maxCoeff());
