@@ -510,6 +510,15 @@ TEST(LogWriter, PreviousLogsAreKept) {
     tick.push(writer);
     writer.stop();
   };
+  // A start that logs nothing (header only), as a start that failed leaves it.
+  auto header_only_run = [&] {
+    LogWriterOptions options;
+    options.path = path;
+    options.keep_previous = 2;
+    LogWriter writer(options, 2);
+    writer.start();
+    writer.stop();
+  };
   auto first_tick_of = [](const std::string& file) -> long {
     const TelemetryLog log = read_telemetry_csv(file);
     return log.empty() ? -1 : static_cast<long>(std::lround(log.time_s(0) * 1e3));
@@ -529,24 +538,10 @@ TEST(LogWriter, PreviousLogsAreKept) {
   EXPECT_EQ(first_tick_of(path + ".2"), 2);
   EXPECT_FALSE(std::filesystem::exists(path + ".3"));
   // A start that logged nothing (header only) does not push the last real log out.
-  {
-    LogWriterOptions options;
-    options.path = path;
-    options.keep_previous = 2;
-    LogWriter writer(options, 2);
-    writer.start();
-    writer.stop();
-  }
+  header_only_run();
   EXPECT_EQ(first_tick_of(path), -1);
   EXPECT_EQ(first_tick_of(path + ".1"), 4);
-  {
-    LogWriterOptions options;
-    options.path = path;
-    options.keep_previous = 2;
-    LogWriter writer(options, 2);
-    writer.start();
-    writer.stop();
-  }
+  header_only_run();
   EXPECT_EQ(first_tick_of(path + ".1"), 4);
   EXPECT_EQ(first_tick_of(path + ".2"), 3);
   // 0: truncated, nothing moved.
