@@ -1,8 +1,8 @@
 #include "ctracc/sim/simulated_joint_bus.hpp"
 
-#include <time.h>
-
 #include <cmath>
+
+#include "ctracc/hal/can/monotonic_clock.hpp"
 
 namespace ctracc::sim {
 
@@ -23,9 +23,7 @@ std::int64_t SimulatedJointBus::now_ns() const noexcept {
   if (options_.time_source == TimeSource::kPlantTime) {
     return static_cast<std::int64_t>(std::llround(plant_.time() * 1e9)) + 1;  // 0 means "never"
   }
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  return hal::can::monotonic_ns();
 }
 
 hal::BusStatus SimulatedJointBus::read(hal::JointState& state) noexcept {

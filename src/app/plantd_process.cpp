@@ -4,7 +4,6 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
-#include <time.h>
 
 #include <algorithm>
 #include <array>
@@ -20,15 +19,15 @@
 #include "ctracc/app/systemd_notifier.hpp"
 #include "ctracc/config/config_error.hpp"
 #include "ctracc/hal/can/socketcan_transport.hpp"
+#include "ctracc/rt/monotonic_clock.hpp"
 #include "ctracc/rt/scheduling.hpp"
 
 namespace ctracc::app {
 namespace {
 
+// CLOCK_MONOTONIC, the clock of the frames' stamps and of the emulation's schedule.
 std::int64_t now_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  return rt::monotonic_now_ns();
 }
 
 // The longest the loop sleeps without a frame: the resolution of heartbeats, consumer
