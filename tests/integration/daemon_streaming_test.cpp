@@ -161,6 +161,11 @@ TEST(DaemonStreaming, ACircleStreamedAt1kHzAnd100HzIsTracked) {
   DaemonYaml y;
   y.friction_and_disturbance = false;  // the arm under gravity, the nominal model off the plant
   y.extra_sections = kContinuousStreamingSection;
+  // The subject is the stream's tracking, not the guard: an ASan daemon beside two other
+  // sanitized tests on 2 cores missed periods mid-circle (the simulated arm ran on held
+  // torques) and latched the guard's 4 rad/s velocity limit at 4.04, where the circle moves at
+  // 0.66 rad/s at most. The tracking bounds below still hold the arm to the circle.
+  y.velocity_limit_rad_s = "[20, 20]";
   Daemon d("circle", y);
   d.enable();
   for (const double rate : {1000.0, 100.0}) {
