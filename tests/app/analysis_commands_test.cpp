@@ -155,9 +155,9 @@ TEST(SimCommand, TheApproachRowsAreMovingAndNotCounted) {
   EXPECT_EQ(approach["rows_counted"], total - 6500);
   EXPECT_EQ(approach["short_window"], true);  // the approach is shorter than 2π s
   const auto text = run_ctracc("report " + csv);
-  EXPECT_NE(text.out.find("Ep, Ev over the last period of the 6500 rows in state tracking of " +
-                          std::to_string(total)),
-            std::string::npos)
+  EXPECT_THAT(text.out,
+              HasSubstr("Ep, Ev over the last period of the 6500 rows in state tracking of " +
+                        std::to_string(total)))
       << text.out;
   std::filesystem::remove(csv);
   std::filesystem::remove(yaml);
@@ -262,9 +262,8 @@ TEST(SimCommand, BadConfigurationIsStatus2) {
           ""}});
     const auto r = run_ctracc("sim --config " + v.path());
     EXPECT_EQ(r.status, 2);
-    EXPECT_NE(r.err.find(": trajectory.csv_file: " CTRACC_SOURCE_DIR
-                         "/config/paper/missing.csv: no such file"),
-              std::string::npos)
+    EXPECT_THAT(r.err, HasSubstr(": trajectory.csv_file: " CTRACC_SOURCE_DIR
+                                 "/config/paper/missing.csv: no such file"))
         << r.err;
   }
 }
@@ -286,8 +285,7 @@ TEST(SimCommand, DurationIsBounded) {
   PaperVariant v({std::pair<std::string, std::string>("duration_s: 20 ", "duration_s: 1e8 ")});
   r = run_ctracc("sim --config " + v.path());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find(v.path() + ": run.duration_s: 1e+08 s at 1000 Hz is 1e+11 ticks"),
-            std::string::npos)
+  EXPECT_THAT(r.err, HasSubstr(v.path() + ": run.duration_s: 1e+08 s at 1000 Hz is 1e+11 ticks"))
       << r.err;
 }
 
@@ -426,12 +424,11 @@ TEST(ReportCommand, ACutShortLastRowIsLeftOutAndSaidSo) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr(": 20 rows"));
   // (0.009, 0.019]: 10 samples of the 20 tracking rows.
-  EXPECT_NE(r.out.find("Ep, Ev over the last period of the 20 rows in state tracking of 20 (10 "
-                       "samples, t = 0.0090 to 0.0190 s)"),
-            std::string::npos)
+  EXPECT_THAT(r.out,
+              HasSubstr("Ep, Ev over the last period of the 20 rows in state tracking of 20 (10 "
+                        "samples, t = 0.0090 to 0.0190 s)"))
       << r.out;
-  EXPECT_NE(r.err.find("ctracc report: warning: " + csv + ":22: the last row is cut short"),
-            std::string::npos)
+  EXPECT_THAT(r.err, HasSubstr("ctracc report: warning: " + csv + ":22: the last row is cut short"))
       << r.err;
   const auto j = run_ctracc("report " + csv + " --period 0.01 --json");
   ASSERT_EQ(j.status, 0) << j.err;

@@ -172,8 +172,8 @@ TEST(EventLog, DriveEventsInWordsWithTheirJournalFields) {
   LoopEvent f = fault_event();
   f.fault.cause = ctracc::safety::FaultCause::kDriveFault;
   const EventRecord fr = ctracc::app::describe_loop_event(f, joints);
-  EXPECT_NE(fr.message.find(": EMCY 2310h continuous over-current (current, device output side)"),
-            std::string::npos)
+  EXPECT_THAT(fr.message,
+              HasSubstr(": EMCY 2310h continuous over-current (current, device output side)"))
       << fr.message;
 }
 

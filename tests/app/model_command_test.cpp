@@ -152,10 +152,10 @@ TEST(ModelCommand, DaemonConfigCheckRefusesAKinematicCycle) {
   const Result r = ctracc::test::run_command("timeout 60 " + ctraccd + " --check-config " + config);
   std::remove(config.c_str());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find(kCycle +
+  EXPECT_THAT(
+      r.err, HasSubstr(kCycle +
                        ": joint 'b_to_a': closes the kinematic cycle A -> B -> A; a URDF must be a "
-                       "tree"),
-            std::string::npos)
+                       "tree"))
       << r.err;
 }
 

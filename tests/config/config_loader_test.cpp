@@ -97,9 +97,9 @@ TEST(Config, UnstableDampingReactionIsRefused) {
   PaperVariant v("  velocity_limit_rad_s: 10",
                  "  velocity_limit_rad_s: 10\n  damping_Nms: [5, 500]");
   const std::string msg = error_of(v.path());
-  EXPECT_NE(msg.find(": safety.damping_Nms: joint 2: 500 N m s/rad would make the damping reaction "
-                     "unstable at 1000 Hz"),
-            std::string::npos)
+  EXPECT_THAT(
+      msg, HasSubstr(": safety.damping_Nms: joint 2: 500 N m s/rad would make the damping reaction "
+                     "unstable at 1000 Hz"))
       << msg;
 }
 

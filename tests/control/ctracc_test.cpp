@@ -397,8 +397,7 @@ TEST(Ctracc, RefusesInadmissibleOptions) {
       o.rule_bases = per_joint_rule_bases(3);
       Ctracc c(two_link(), o);
     });
-    EXPECT_NE(what.find("rule base 2: input q of joint 2, but the model has 2 joints"),
-              std::string::npos)
+    EXPECT_THAT(what, HasSubstr("rule base 2: input q of joint 2, but the model has 2 joints"))
         << what;
   }
   {

@@ -278,17 +278,13 @@ std::string options_error(const FuzzyBasis::Options& options) {
 
 TEST(FuzzyBasis, RefusesInadmissibleOptions) {
   EXPECT_THAT(options_error({}), HasSubstr("no inputs"));
-  EXPECT_NE(options_error({{MembershipOptions{{}, {0.2}}}}).find("input 0 has no labels"),
-            std::string::npos);
-  EXPECT_NE(options_error({{MembershipOptions{}, MembershipOptions{{0.0, 1.0}, {0.2, 0.0}}}})
-                .find("input 1: sigma 0 of label 1 is not positive"),
-            std::string::npos);
-  EXPECT_NE(options_error({{MembershipOptions{{0.0, 1.0, 2.0}, {0.2, 0.3}}}})
-                .find("3 centres and 2 sigmas"),
-            std::string::npos);
-  EXPECT_NE(options_error({{MembershipOptions{{0.0, std::nan("")}, {0.2}}}})
-                .find("centre 1 is not finite"),
-            std::string::npos);
+  EXPECT_THAT(options_error({{MembershipOptions{{}, {0.2}}}}), HasSubstr("input 0 has no labels"));
+  EXPECT_THAT(options_error({{MembershipOptions{}, MembershipOptions{{0.0, 1.0}, {0.2, 0.0}}}}),
+              HasSubstr("input 1: sigma 0 of label 1 is not positive"));
+  EXPECT_THAT(options_error({{MembershipOptions{{0.0, 1.0, 2.0}, {0.2, 0.3}}}}),
+              HasSubstr("3 centres and 2 sigmas"));
+  EXPECT_THAT(options_error({{MembershipOptions{{0.0, std::nan("")}, {0.2}}}}),
+              HasSubstr("centre 1 is not finite"));
   // A subnormal σ (1/(√2 σ) = inf) and a σ tiny against the centres' distance from the states
   // (|z - c| / (√2 σ) overflows): evaluate() would fail at every z, and the basis used to be
   // returned without a tail.

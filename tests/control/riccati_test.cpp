@@ -179,10 +179,8 @@ TEST(Riccati, AcceptsRInsteadOfRInverse) {
   RiccatiProblem p = paper_problem();
   p.R_inv = r_inverse_from_r(0.05 * Eigen::MatrixXd::Identity(2, 2));
   EXPECT_NEAR((p.R_inv - 20.0 * Eigen::MatrixXd::Identity(2, 2)).norm(), 0.0, 1e-12);
-  EXPECT_NE(error_of([] {
-              r_inverse_from_r(-Eigen::MatrixXd::Identity(2, 2));
-            }).find("R is not positive definite"),
-            std::string::npos);
+  EXPECT_THAT(error_of([] { r_inverse_from_r(-Eigen::MatrixXd::Identity(2, 2)); }),
+              HasSubstr("R is not positive definite"));
 }
 
 TEST(Riccati, RefusesRInverseMinusIOverXiNotPositiveDefinite) {
@@ -202,8 +200,7 @@ TEST(Riccati, RefusesInadmissibleData) {
   {
     RiccatiProblem p = paper_problem();
     p.Kp(0, 0) = -1.0;
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("Kp is not positive definite"),
-              std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("Kp is not positive definite"));
   }
   {
     RiccatiProblem p = paper_problem();
@@ -213,28 +210,24 @@ TEST(Riccati, RefusesInadmissibleData) {
   {
     RiccatiProblem p = paper_problem();
     p.Q(3, 3) = 0.0;  // only semidefinite
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("Q is not positive definite"),
-              std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("Q is not positive definite"));
   }
   {
     RiccatiProblem p = paper_problem();
     p.Q = Eigen::MatrixXd::Identity(3, 3);
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("Q is 3x3, expected 4x4"),
-              std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("Q is 3x3, expected 4x4"));
   }
   {
     RiccatiProblem p = paper_problem();
     p.xi = 0.0;
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("xi = 0 is not positive"),
-              std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("xi = 0 is not positive"));
     p.xi = std::nan("");
     EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("not positive"));
   }
   {
     RiccatiProblem p = paper_problem();
     p.R_inv(1, 1) = std::numeric_limits<double>::infinity();
-    EXPECT_NE(error_of([&] { solve_riccati(p); }).find("R_inv has a non-finite entry"),
-              std::string::npos);
+    EXPECT_THAT(error_of([&] { solve_riccati(p); }), HasSubstr("R_inv has a non-finite entry"));
   }
   {
     RiccatiProblem p;
@@ -273,10 +266,10 @@ TEST(Care, RefusesAStabilizingSolutionThatIsNotPositiveDefinite) {
 TEST(Care, RefusesAsymmetricQuadraticTerm) {
   Eigen::MatrixXd S(2, 2);
   S << 1, 1, 0, 1;
-  EXPECT_NE(error_of([&] {
-              solve_care(-Eigen::MatrixXd::Identity(2, 2), S, Eigen::MatrixXd::Identity(2, 2));
-            }).find("S is not symmetric"),
-            std::string::npos);
+  EXPECT_THAT(error_of([&] {
+                solve_care(-Eigen::MatrixXd::Identity(2, 2), S, Eigen::MatrixXd::Identity(2, 2));
+              }),
+              HasSubstr("S is not symmetric"));
 }
 
 TEST(Care, ResidualThresholdIsEnforced) {

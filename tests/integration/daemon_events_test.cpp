@@ -107,8 +107,7 @@ TEST(DaemonEvents, StateChangesFaultsCommandsAndReloadsAreLoggedInOrder) {
   EXPECT_EQ(ev[enable_cmd]["fields"]["PID"], pid);
   EXPECT_EQ(ev[move]["fields"]["OK"], "false");
   EXPECT_EQ(ev[move]["fields"]["ERROR"], "cannot move while faulted (reset first)");
-  EXPECT_NE(ev[reload]["fields"]["ERROR"].get<std::string>().find("loop.stop_ramp_s"),
-            std::string::npos);
+  EXPECT_THAT(ev[reload]["fields"]["ERROR"].get<std::string>(), HasSubstr("loop.stop_ramp_s"));
   // Statuses are no events.
   EXPECT_EQ(find_event(ev, "command", "status from"), ev.size());
 

@@ -81,8 +81,7 @@ TEST(Daemon, StartsDisabledThenEnablesTracksAndStopsOnSigterm) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/theta.json"));
   DaemonProcess again(kFixtures + "daemon_sim.yaml", dir);
   ASSERT_TRUE(again.wait_for_state("disabled", 20)) << again.file("stderr.txt");
-  EXPECT_NE(again.file("stderr.txt").find("Θ restored from " + dir + "/theta.json"),
-            std::string::npos)
+  EXPECT_THAT(again.file("stderr.txt"), HasSubstr("Θ restored from " + dir + "/theta.json"))
       << again.file("stderr.txt");
   again.signal(SIGTERM);
   EXPECT_EQ(again.wait_exit(30), 0);
@@ -311,9 +310,7 @@ TEST(Daemon, CheckConfigTakesTheFileAsItsValue) {
       ctracc::test::run_command(CTRACC_BINARY_DIR "/src/app/ctraccd --check-config " + kFixtures +
                                 "socketcan_cia402.yaml")
           .out;
-  EXPECT_NE(out.find("socketcan_cia402.yaml: OK (2 joints, case ctracc, 250 Hz)"),
-            std::string::npos)
-      << out;
+  EXPECT_THAT(out, HasSubstr("socketcan_cia402.yaml: OK (2 joints, case ctracc, 250 Hz)")) << out;
   // The bus-load estimate of hal.socketcan is part of the check.
   EXPECT_THAT(out, HasSubstr("bus load: vcan0: "));
 }

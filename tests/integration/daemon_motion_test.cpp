@@ -238,10 +238,8 @@ TEST(DaemonMotion, CommandsThatMakeNoSenseAreRefusedWithAReason) {
   EXPECT_EQ(d.request({{"cmd", "move"}, {"to", {0.1, 0.1}}, {"max_velocity_rad_s", 9.0}})["error"],
             "move: max_velocity_rad_s of joint 1 must be in (0, 3.2] (motion.max_velocity_rad_s)");
   const json fast = d.move({1.5, -1.5}, 0.1);
-  EXPECT_NE(fast.value("error", "")
-                .find("would exceed motion.max_velocity_rad_s or "
-                      "motion.max_acceleration_rad_s2"),
-            std::string::npos)
+  EXPECT_THAT(fast.value("error", ""), HasSubstr("would exceed motion.max_velocity_rad_s or "
+                                                 "motion.max_acceleration_rad_s2"))
       << fast.dump();
   EXPECT_EQ(d.process.command("status")["state"], "holding");  // nothing of that moved it
   ASSERT_TRUE(d.move({0.8, 0.4}).value("ok", false));
@@ -365,10 +363,8 @@ TEST(DaemonMotion, PlayLoopRepeatsAFileUntilHold) {
   EXPECT_EQ(d.request({{"cmd", "play"}, {"file", file}, {"loop", "yes"}})["error"],
             "play: \"loop\" must be true or false");
   const std::string open = write_excursion(d.dir + "/open.csv", 1.0);
-  EXPECT_NE(d.request({{"cmd", "play"}, {"file", open}, {"loop", true}})
-                .value("error", "")
-                .find(open + ":42: a looped trajectory must end where it starts: joint 1"),
-            std::string::npos);
+  EXPECT_THAT(d.request({{"cmd", "play"}, {"file", open}, {"loop", true}}).value("error", ""),
+              HasSubstr(open + ":42: a looped trajectory must end where it starts: joint 1"));
   const json reply = d.request({{"cmd", "play"}, {"file", file}, {"loop", true}});
   ASSERT_TRUE(reply.value("ok", false)) << reply.dump();
   EXPECT_TRUE(reply["trajectory_s"].is_null()) << reply.dump();  // no end: until hold
@@ -442,9 +438,8 @@ TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
   const std::string beyond = play(far);
   EXPECT_EQ(beyond.rfind("play: the trajectory breaks a limit: joint2 at t = ", 0), 0u) << beyond;
   EXPECT_THAT(beyond, HasSubstr(" s: position 3.14"));
-  EXPECT_NE(beyond.find("rad beyond the limit 3.14 rad (safety.position_lower_rad/"
-                        "position_upper_rad)"),
-            std::string::npos)
+  EXPECT_THAT(beyond, HasSubstr("rad beyond the limit 3.14 rad (safety.position_lower_rad/"
+                                "position_upper_rad)"))
       << beyond;
   const json status = d.process.command("status");
   EXPECT_EQ(status["state"], "holding");  // nothing of that moved it
@@ -456,9 +451,8 @@ TEST(DaemonMotion, PlayRefusesABadFileAndAFileBeyondTheLimits) {
   const auto r = ctracc::test::run_command(ctl + " play ok.csv");
   EXPECT_EQ(r.status, 0) << r.err;
   EXPECT_THAT(r.out, HasSubstr("play: ok, state moving, approach move "));
-  EXPECT_NE(r.out.find("then the trajectory 2.00 s, file " +
-                       std::filesystem::path(file).lexically_normal().string()),
-            std::string::npos)
+  EXPECT_THAT(r.out, HasSubstr("then the trajectory 2.00 s, file " +
+                               std::filesystem::path(file).lexically_normal().string()))
       << r.out;
   d.stop_and_read_log();
 }

@@ -128,8 +128,7 @@ TEST(DaemonSafety, ASecondStopSignalEndsTheStopAtOnce) {
     d.signal(second);
     EXPECT_EQ(d.wait_exit(10), 0) << d.file("stderr.txt");
     EXPECT_LT(seconds_since(t0), 3.0) << name;
-    EXPECT_NE(d.file("stderr.txt").find("second " + name + ": ending the loop now"),
-              std::string::npos)
+    EXPECT_THAT(d.file("stderr.txt"), HasSubstr("second " + name + ": ending the loop now"))
         << d.file("stderr.txt");
     EXPECT_THAT(d.file("stdout.txt"), HasSubstr("Θ saved to "));
   }
@@ -312,9 +311,8 @@ TEST(DaemonSafety, ASecondDaemonOnTheSameStateDirectoryExits1NamingTheFirst) {
   // Its own socket and log, the same state directory.
   DaemonProcess second(dir + "/ctracc.yaml", dir + "/second", {}, dir);
   EXPECT_EQ(second.wait_exit(30), 1);
-  EXPECT_NE(second.file("stderr.txt")
-                .find(dir + ": held by another ctraccd (pid " + std::to_string(first.pid()) + ")"),
-            std::string::npos)
+  EXPECT_THAT(second.file("stderr.txt"), HasSubstr(dir + ": held by another ctraccd (pid " +
+                                                   std::to_string(first.pid()) + ")"))
       << second.file("stderr.txt");
   EXPECT_EQ(first.command("status")["state"], "disabled");  // the first runs on, untouched
   first.signal(SIGTERM);

@@ -126,8 +126,7 @@ TEST_F(ControlClientTest, StatusIsPrintedAsText) {
   EXPECT_EQ(r.code, kCtlExitOk);
   EXPECT_EQ(r.err, "");
   EXPECT_THAT(r.out, HasSubstr("state:        tracking\n"));
-  EXPECT_NE(r.out.find("wake latency: p50 5.0 us  p99 9.0 us  p99.9 12.0 us  max 20.0 us"),
-            std::string::npos)
+  EXPECT_THAT(r.out, HasSubstr("wake latency: p50 5.0 us  p99 9.0 us  p99.9 12.0 us  max 20.0 us"))
       << r.out;
   EXPECT_THAT(r.out, HasSubstr("fault:        none\n"));
   EXPECT_EQ(daemon.last_cmd(), "status");

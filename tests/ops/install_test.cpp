@@ -47,9 +47,9 @@ TEST(Install, PutsEveryFileInItsPlace) {
   const fs::path unit = prefix / "lib/systemd/system/ctraccd.service";
   ASSERT_TRUE(fs::is_regular_file(unit));
   const std::string unit_text = read_whole_file(unit);
-  EXPECT_NE(unit_text.find("\nExecStart=" + (prefix / "bin/ctraccd").string() + " --config " +
-                           (prefix / "etc/ctracc/ctracc.yaml").string() + "\n"),
-            std::string::npos)
+  EXPECT_THAT(unit_text,
+              HasSubstr("\nExecStart=" + (prefix / "bin/ctraccd").string() + " --config " +
+                        (prefix / "etc/ctracc/ctracc.yaml").string() + "\n"))
       << unit_text;
   EXPECT_EQ(file_mode(unit), 0644u);
   EXPECT_EQ(read_whole_file(prefix / "lib/sysusers.d/ctracc.conf"),
@@ -82,8 +82,7 @@ TEST(Install, PutsEveryFileInItsPlace) {
   for (const nlohmann::json& joint : metrics["joints"]) {
     EXPECT_LT(joint["max_abs_e"].get<double>(), 0.1) << sim.out;
   }
-  EXPECT_NE(read_whole_file(yaml).find("# For real drives: robot.urdf is your arm's URDF"),
-            std::string::npos);
+  EXPECT_THAT(read_whole_file(yaml), HasSubstr("# For real drives: robot.urdf is your arm's URDF"));
 
   // The installed daemon accepts it.
   const CommandResult check = run_command((prefix / "bin/ctraccd").string() + " --config " +
@@ -117,8 +116,7 @@ TEST(Install, ThePrefixUsrWithDestdirIsWhatAPackageShips) {
             read_whole_file(CTRACC_SOURCE_DIR "/systemd/ctraccd.service"));
   EXPECT_TRUE(fs::is_regular_file(root / "usr/lib/sysusers.d/ctracc.conf"));
   const std::string yaml = read_whole_file(root / "etc/ctracc/ctracc.yaml");
-  EXPECT_NE(yaml.find("urdf: /usr/share/ctracc/examples/urdf/two_link_paper_nominal.urdf"),
-            std::string::npos)
+  EXPECT_THAT(yaml, HasSubstr("urdf: /usr/share/ctracc/examples/urdf/two_link_paper_nominal.urdf"))
       << yaml;
   EXPECT_FALSE(fs::exists(root / "usr/etc"));
 }

@@ -3,6 +3,7 @@
 // integration of the plant), and every injected fault -> the host-side status and drive_fault
 // (and the safety guard's latched fault), plus the host heartbeat watched by the drives.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <array>
@@ -27,6 +28,7 @@ namespace {
 namespace cia402 = hal::protocol::cia402;
 namespace canopen = hal::protocol::canopen;
 using hal::BusStatus;
+using ::testing::HasSubstr;
 
 constexpr double kPi = std::numbers::pi;
 // One count of a joint with 4096 counts per motor revolution behind gear 100, rad.
@@ -92,10 +94,9 @@ TEST(PlantDrivesBus, CiA402StartUpConfiguresAndEnablesTheEmulatedDrives) {
   ASSERT_EQ(lines.size(), 3u);  // one interface, two drives
   for (std::size_t k = 0; k < 2; ++k) {
     const std::string serial = "serial " + std::to_string(rig.drives->cia402(k)->node_id());
-    EXPECT_NE(lines[1 + k].find("vendor 00000000h, product 402, revision 1, " + serial +
-                                "; 'ctracc-plantd CiA 402 drive', hardware 'emulated', "
-                                "software 'ctracc-plantd'"),
-              std::string::npos)
+    EXPECT_THAT(lines[1 + k], HasSubstr("vendor 00000000h, product 402, revision 1, " + serial +
+                                        "; 'ctracc-plantd CiA 402 drive', hardware 'emulated', "
+                                        "software 'ctracc-plantd'"))
         << lines[1 + k];
   }
 

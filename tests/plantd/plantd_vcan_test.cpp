@@ -326,9 +326,9 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   EXPECT_EQ(first.value("error_register", ""), "01");  // the emulator's generic error bit
   EXPECT_EQ(first.value("manufacturer", ""), "0000000000");
   const std::string status_text = pair.ctl_text("status");
-  EXPECT_NE(status_text.find(": 3210h DC link over-voltage (voltage inside the device); error "
-                             "register 01h"),
-            std::string::npos)
+  EXPECT_THAT(status_text,
+              HasSubstr(": 3210h DC link over-voltage (voltage inside the device); error "
+                        "register 01h"))
       << status_text;
   EXPECT_EQ(pair.ctl("reset"), 0);
   ASSERT_TRUE(pair.wait_state("disabled", 10.0, &s)) << s.dump();
@@ -356,10 +356,10 @@ TEST(PlantdVcan, Cia402DriveFaultLatchesThenResetBringsTheDriveBack) {
   std::cout << d.out() << events;
   EXPECT_THAT(events, HasSubstr("(node 2 on vcan0): fault reset"));
   // The daemon logged the EMCY as it came, in words (an event "drive").
-  EXPECT_NE(d.err().find("drive: EMCY from '" + s["joints"][1].get<std::string>() +
-                         "' (joint 2): 3210h DC link over-voltage (voltage inside the device); "
-                         "error register 01h (generic); manufacturer bytes 00 00 00 00 00"),
-            std::string::npos)
+  EXPECT_THAT(d.err(),
+              HasSubstr("drive: EMCY from '" + s["joints"][1].get<std::string>() +
+                        "' (joint 2): 3210h DC link over-voltage (voltage inside the device); "
+                        "error register 01h (generic); manufacturer bytes 00 00 00 00 00"))
       << d.err();
 }
 
@@ -749,8 +749,7 @@ TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
   ASSERT_TRUE(drives.is_array()) << s.dump();
   ASSERT_EQ(drives.size(), 4u) << drives.dump();  // bus load, the interface, two drives
   EXPECT_EQ(drives[1], "vcan0: no bit timing (a virtual interface, e.g. vcan, has none)");
-  EXPECT_NE(drives[2].get<std::string>().find("serial 1; 'ctracc-plantd CiA 402 drive'"),
-            std::string::npos)
+  EXPECT_THAT(drives[2].get<std::string>(), HasSubstr("serial 1; 'ctracc-plantd CiA 402 drive'"))
       << drives.dump();
   // What the kernel says of vcan0 (rtnetlink): a virtual interface, no bit timing.
   const nlohmann::json& links = s["bus"]["interfaces"];
@@ -762,16 +761,14 @@ TEST(PlantdVcan, Cia402SdoReadsAndWritesWhileDisabled) {
             std::string::npos)
       << out;
   out = pair.ctl_text("sdo read joint2 1018:4");
-  EXPECT_NE(out.find("(node 2 on vcan0) 1018h:04h = 2 (2h) (4 bytes: 02 00 00 00)"),
-            std::string::npos)
-      << out;
+  EXPECT_THAT(out, HasSubstr("(node 2 on vcan0) 1018h:04h = 2 (2h) (4 bytes: 02 00 00 00)")) << out;
   EXPECT_EQ(pair.ctl("sdo write 2 1017 250 --type u16"), 0);
   out = pair.ctl_text("sdo read 2 1017:0 --type u16");
   EXPECT_THAT(out, HasSubstr("1017h:00h = 250"));
   out = pair.ctl_text("sdo read 1 2345");
-  EXPECT_NE(out.find("aborted by the drive with 06020000h (object does not exist in the object "
-                     "dictionary)"),
-            std::string::npos)
+  EXPECT_THAT(out,
+              HasSubstr("aborted by the drive with 06020000h (object does not exist in the object "
+                        "dictionary)"))
       << out;
   EXPECT_EQ(pair.ctl("sdo read 1 2345"), 1);
   EXPECT_EQ(pair.ctl("sdo write 1 1017 70000 --type u16"), 2) << "out of range: usage error";

@@ -328,8 +328,8 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
   ASSERT_EQ(log.lines().size(), 1u) << "the first loss is logged once, at once";
   EXPECT_TRUE(starts_with(log.lines()[0], "telemetry log " + options.path + ": records lost: "))
       << log.lines()[0];
-  EXPECT_NE(log.lines()[0].find(" not written (" + options.path + ": write: File too large)"),
-            std::string::npos)
+  EXPECT_THAT(log.lines()[0],
+              HasSubstr(" not written (" + options.path + ": write: File too large)"))
       << log.lines()[0];
   // 1.2 s of losses at 0.25 s between summaries: at most 5 more lines (fewer on a loaded machine).
   const auto start = std::chrono::steady_clock::now();
@@ -347,8 +347,7 @@ TEST(LogWriter, WriteLossIsCountedLiveAndLoggedRateLimited) {
     EXPECT_TRUE(starts_with(lines[i], "telemetry log " + options.path + ": "));
     EXPECT_THAT(lines[i], HasSubstr(" more records lost in the last "));
   }
-  EXPECT_NE(lines.back().find(std::to_string(summary.counters.lost) + " in all: "),
-            std::string::npos)
+  EXPECT_THAT(lines.back(), HasSubstr(std::to_string(summary.counters.lost) + " in all: "))
       << "stop() reports the rest: " << lines.back();
   EXPECT_EQ(summary.counters.lost, summary.counters.write_failed + summary.counters.dropped);
   EXPECT_EQ(summary.counters.written + summary.counters.write_failed, summary.counters.queued);

@@ -14,6 +14,8 @@
 namespace ctracc::telemetry {
 namespace {
 
+using ::testing::HasSubstr;
+
 std::string parse_error(const std::string& text) {
   std::istringstream in(text);
   try {
@@ -49,26 +51,20 @@ TEST(TelemetryCsvReader, ReadsTwoJointsWithCrlfSpacesAndBlankLines) {
 
 TEST(TelemetryCsvReader, HeaderErrorsNameLineAndColumn) {
   EXPECT_EQ(parse_error(""), "run.csv: empty, expected a header line starting with 't,qd1,q1'");
-  EXPECT_NE(parse_error("time,qd1,q1,dqd1,dq1,tau1,rho1\n")
-                .find("run.csv:1: column 1 is 'time', expected 't'"),
-            std::string::npos);
-  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1\n").find("run.csv:1: 6 columns, expected 2 + 6 n"),
-            std::string::npos);
-  EXPECT_NE(parse_error("t,state\n").find("run.csv:1: 2 columns, expected 2 + 6 n"),
-            std::string::npos);
+  EXPECT_THAT(parse_error("time,qd1,q1,dqd1,dq1,tau1,rho1\n"),
+              HasSubstr("run.csv:1: column 1 is 'time', expected 't'"));
+  EXPECT_THAT(parse_error("t,qd1,q1,dqd1,dq1,tau1\n"),
+              HasSubstr("run.csv:1: 6 columns, expected 2 + 6 n"));
+  EXPECT_THAT(parse_error("t,state\n"), HasSubstr("run.csv:1: 2 columns, expected 2 + 6 n"));
   // After the state only a post-mortem's tau_req<J>, all of them.
-  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau1\n")
-                .find("run.csv:1: column 9 is 'tau1', expected 'tau_req1'"),
-            std::string::npos);
-  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state,tau_req1\n")
-                .find("run.csv:1: 15 columns, expected 16 for 2 joints"),
-            std::string::npos);
-  EXPECT_NE(parse_error("\nt,qd1,dq1,dqd1,q1,tau1,rho1\n")
-                .find("run.csv:2: column 3 is 'dq1', expected 'q1'"),
-            std::string::npos);
-  EXPECT_NE(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,qd3,q3,dqd3,dq3,tau3,rho3\n")
-                .find("column 8 is 'qd3', expected 'qd2'"),
-            std::string::npos);
+  EXPECT_THAT(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,state,tau1\n"),
+              HasSubstr("run.csv:1: column 9 is 'tau1', expected 'tau_req1'"));
+  EXPECT_THAT(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,qd2,q2,dqd2,dq2,tau2,rho2,state,tau_req1\n"),
+              HasSubstr("run.csv:1: 15 columns, expected 16 for 2 joints"));
+  EXPECT_THAT(parse_error("\nt,qd1,dq1,dqd1,q1,tau1,rho1\n"),
+              HasSubstr("run.csv:2: column 3 is 'dq1', expected 'q1'"));
+  EXPECT_THAT(parse_error("t,qd1,q1,dqd1,dq1,tau1,rho1,qd3,q3,dqd3,dq3,tau3,rho3\n"),
+              HasSubstr("column 8 is 'qd3', expected 'qd2'"));
 }
 
 TEST(TelemetryCsvReader, RowErrorsNameLineAndField) {
