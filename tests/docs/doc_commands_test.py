@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Every command line of ctracc's programs that README.md and docs/*.md write out names only
 subcommands and options the program has, as its own --help lists them: a renamed or removed
-option cannot stay in the docs. Code spans (`...`), fenced and indented code blocks are read;
+option cannot stay in the docs. Those that only read (ctraccd --check-config, ctracc model,
+ctracc riccati) and name files of the repository are run as written and must exit 0. Code spans (`...`), fenced and indented code blocks are read;
 an invocation is a program's name (also as a path, e.g. build/release/src/app/ctraccd) followed
 by its words up to the end of the line or span, a pipe, `;`, `&&` or a `#` comment.
 
@@ -11,6 +12,7 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 
 PROGRAMS = ["ctraccd", "ctraccctl", "ctracc", "ctracc-plantd", "ctracc-scope"]
 # What a doc may name on purpose that no program has (an example of an error).
@@ -74,13 +76,60 @@ def invocations(code):
                 yield name, words[i + 1:]
 
 
+# The invocations that only read (a configuration checked, a model or the Riccati equation
+# printed) or run offline (ctracc sim, compare: their --out/--out-dir sent to a scratch
+# directory instead of the docs' paths) are also run as written, from the source directory, when
+# every file they name is in the repository and they hold no placeholder: each must exit 0.
+READ_ONLY = {("ctraccd", "--check-config"), ("ctracc", "model"), ("ctracc", "riccati"),
+             ("ctracc", "compare"), ("ctracc", "sim")}
+
+
+def run_as_written(source, docs, path, problems):
+    ran = 0
+    seen = set()
+    for doc in docs:
+        with open(doc, encoding="utf-8") as f:
+            text = f.read()
+        rel = os.path.relpath(doc, source)
+        for number, code in snippets(text):
+            for program, words in invocations(code):
+                kind = next((w for w in words if not w.startswith("-") or w == "--check-config"),
+                            None)
+                if (program, kind) not in READ_ONLY:
+                    continue
+                args = [w.strip('"') for w in words]
+                if any(re.search(r"[A-Z]{2,}|\.\.\.|[<>\[\]{}|*]", w) for w in args):
+                    continue  # a placeholder: FILE, Q1,..., [--json]
+                outputs = {args[i + 1] for i, w in enumerate(args[:-1]) if w in ("--out", "--out-dir")}
+                files = [w for w in args if (w.endswith((".yaml", ".urdf", ".csv")) or "/" in w)
+                         and w not in outputs]
+                if not files or not all(os.path.exists(os.path.join(source, w)) for w in files):
+                    continue
+                key = (program, tuple(args))
+                if key in seen:
+                    continue
+                seen.add(key)
+                with tempfile.TemporaryDirectory() as scratch:
+                    for i, w in enumerate(args[:-1]):
+                        if w in ("--out", "--out-dir"):
+                            args[i + 1] = os.path.join(scratch, os.path.basename(args[i + 1]))
+                    result = subprocess.run([path[program]] + args, cwd=source,
+                                            capture_output=True, text=True, check=False,
+                                            timeout=120)
+                ran += 1
+                if result.returncode != 0:
+                    problems.append(f"{rel}:{number}: `{program} {' '.join(args)}` exited "
+                                    f"{result.returncode}: {result.stderr.strip()[:300]}")
+    return ran
+
+
 def main():
     source, bins = sys.argv[1], sys.argv[2:]
     path = {}
     for program in PROGRAMS:
         for d in bins:
             if os.path.exists(os.path.join(d, program)):
-                path[program] = os.path.join(d, program)
+                path[program] = os.path.abspath(os.path.join(d, program))
     missing = [p for p in PROGRAMS if p not in path]
     if missing:
         print("no binary for " + ", ".join(missing) + " in " + " ".join(bins))
@@ -130,10 +179,11 @@ def main():
                         where = f"{program} {command}" if command else program
                         problems.append(f"{rel}:{number}: {where} has no option {m.group(1)}: "
                                         f"{code.strip()}")
+    ran = run_as_written(source, docs, path, problems)
     for p in problems:
         print(p)
     print(f"{checked} invocations of {len(PROGRAMS)} programs in {len(docs)} files checked, "
-          f"{len(problems)} problems")
+          f"{ran} of them run as written, {len(problems)} problems")
     return 1 if problems else 0
 
 
