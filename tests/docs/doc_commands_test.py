@@ -84,42 +84,48 @@ READ_ONLY = {("ctraccd", "--check-config"), ("ctracc", "model"), ("ctracc", "ric
              ("ctracc", "compare"), ("ctracc", "sim")}
 
 
-def run_as_written(source, docs, path, problems):
-    ran = 0
-    seen = set()
+def doc_invocations(source, docs):
+    """(doc relative to source, line number, code, program, words) of every invocation."""
     for doc in docs:
         with open(doc, encoding="utf-8") as f:
             text = f.read()
         rel = os.path.relpath(doc, source)
         for number, code in snippets(text):
             for program, words in invocations(code):
-                kind = next((w for w in words if not w.startswith("-") or w == "--check-config"),
-                            None)
-                if (program, kind) not in READ_ONLY:
-                    continue
-                args = [w.strip('"') for w in words]
-                if any(re.search(r"[A-Z]{2,}|\.\.\.|[<>\[\]{}|*]", w) for w in args):
-                    continue  # a placeholder: FILE, Q1,..., [--json]
-                outputs = {args[i + 1] for i, w in enumerate(args[:-1]) if w in ("--out", "--out-dir")}
-                files = [w for w in args if (w.endswith((".yaml", ".urdf", ".csv")) or "/" in w)
-                         and w not in outputs]
-                if not files or not all(os.path.exists(os.path.join(source, w)) for w in files):
-                    continue
-                key = (program, tuple(args))
-                if key in seen:
-                    continue
-                seen.add(key)
-                with tempfile.TemporaryDirectory() as scratch:
-                    for i, w in enumerate(args[:-1]):
-                        if w in ("--out", "--out-dir"):
-                            args[i + 1] = os.path.join(scratch, os.path.basename(args[i + 1]))
-                    result = subprocess.run([path[program]] + args, cwd=source,
-                                            capture_output=True, text=True, check=False,
-                                            timeout=120)
-                ran += 1
-                if result.returncode != 0:
-                    problems.append(f"{rel}:{number}: `{program} {' '.join(args)}` exited "
-                                    f"{result.returncode}: {result.stderr.strip()[:300]}")
+                yield rel, number, code, program, words
+
+
+def run_as_written(source, docs, path, problems):
+    ran = 0
+    seen = set()
+    for rel, number, code, program, words in doc_invocations(source, docs):
+        kind = next((w for w in words if not w.startswith("-") or w == "--check-config"),
+                    None)
+        if (program, kind) not in READ_ONLY:
+            continue
+        args = [w.strip('"') for w in words]
+        if any(re.search(r"[A-Z]{2,}|\.\.\.|[<>\[\]{}|*]", w) for w in args):
+            continue  # a placeholder: FILE, Q1,..., [--json]
+        outputs = {args[i + 1] for i, w in enumerate(args[:-1]) if w in ("--out", "--out-dir")}
+        files = [w for w in args if (w.endswith((".yaml", ".urdf", ".csv")) or "/" in w)
+                 and w not in outputs]
+        if not files or not all(os.path.exists(os.path.join(source, w)) for w in files):
+            continue
+        key = (program, tuple(args))
+        if key in seen:
+            continue
+        seen.add(key)
+        with tempfile.TemporaryDirectory() as scratch:
+            for i, w in enumerate(args[:-1]):
+                if w in ("--out", "--out-dir"):
+                    args[i + 1] = os.path.join(scratch, os.path.basename(args[i + 1]))
+            result = subprocess.run([path[program]] + args, cwd=source,
+                                    capture_output=True, text=True, check=False,
+                                    timeout=120)
+        ran += 1
+        if result.returncode != 0:
+            problems.append(f"{rel}:{number}: `{program} {' '.join(args)}` exited "
+                            f"{result.returncode}: {result.stderr.strip()[:300]}")
     return ran
 
 
@@ -147,38 +153,33 @@ def main():
         os.path.join(source, "docs", f) for f in os.listdir(os.path.join(source, "docs"))
         if f.endswith(".md"))
     problems, checked = [], 0
-    for doc in docs:
-        with open(doc, encoding="utf-8") as f:
-            text = f.read()
-        rel = os.path.relpath(doc, source)
-        for number, code in snippets(text):
-            for program, words in invocations(code):
-                checked += 1
-                options, commands = words_of(program, None)
-                command = None
-                takes_value = False
-                for w in words:
-                    if w.startswith("-"):
-                        takes_value = "=" not in w
-                        continue
-                    if commands and command is None and not takes_value:
-                        if re.fullmatch(r"[a-z][a-z0-9-]*", w):
-                            command = w
-                        break
-                    takes_value = False
-                if command is not None:
-                    if command not in commands and (program, command) not in DELIBERATE:
-                        problems.append(f"{rel}:{number}: {program} has no command '{command}' "
-                                        f"(its commands: {' '.join(commands)}): {code.strip()}")
-                        continue
-                    sub_options, _ = words_of(program, command) if command in commands else (set(), [])
-                    options = options | sub_options
-                for w in words:
-                    m = re.match(r"^(--[a-z][a-z0-9-]*)", w)
-                    if m and m.group(1) not in options and (program, m.group(1)) not in DELIBERATE:
-                        where = f"{program} {command}" if command else program
-                        problems.append(f"{rel}:{number}: {where} has no option {m.group(1)}: "
-                                        f"{code.strip()}")
+    for rel, number, code, program, words in doc_invocations(source, docs):
+        checked += 1
+        options, commands = words_of(program, None)
+        command = None
+        takes_value = False
+        for w in words:
+            if w.startswith("-"):
+                takes_value = "=" not in w
+                continue
+            if commands and command is None and not takes_value:
+                if re.fullmatch(r"[a-z][a-z0-9-]*", w):
+                    command = w
+                break
+            takes_value = False
+        if command is not None:
+            if command not in commands and (program, command) not in DELIBERATE:
+                problems.append(f"{rel}:{number}: {program} has no command '{command}' "
+                                f"(its commands: {' '.join(commands)}): {code.strip()}")
+                continue
+            sub_options, _ = words_of(program, command) if command in commands else (set(), [])
+            options = options | sub_options
+        for w in words:
+            m = re.match(r"^(--[a-z][a-z0-9-]*)", w)
+            if m and m.group(1) not in options and (program, m.group(1)) not in DELIBERATE:
+                where = f"{program} {command}" if command else program
+                problems.append(f"{rel}:{number}: {where} has no option {m.group(1)}: "
+                                f"{code.strip()}")
     ran = run_as_written(source, docs, path, problems)
     for p in problems:
         print(p)
